@@ -1,0 +1,1 @@
+packrelax_module(friction DEPS packrelax_contact PkgConfig::IPOPT)

@@ -1,0 +1,1 @@
+packrelax_module(newton DEPS packrelax_contact packrelax_geometry CHOLMOD::CHOLMOD)

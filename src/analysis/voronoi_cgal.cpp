@@ -1,0 +1,1 @@
+// Placeholder translation unit: the CGAL Voronoi implementation arrives with the analysis module.

@@ -1,0 +1,1 @@
+packrelax_module(explicit DEPS packrelax_contact packrelax_geometry OpenMP::OpenMP_CXX)

@@ -1,0 +1,1 @@
+packrelax_module(geometry DEPS packrelax_model)

@@ -1,0 +1,1 @@
+packrelax_module(model DEPS Eigen3::Eigen)

@@ -1,0 +1,1 @@
+packrelax_module(relax DEPS packrelax_explicit packrelax_newton packrelax_friction packrelax_io)

@@ -1,0 +1,1 @@
+packrelax_test(analysis DEPS packrelax_analysis)

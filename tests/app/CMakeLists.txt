@@ -1,0 +1,1 @@
+packrelax_test(app DEPS packrelax_io nlohmann_json::nlohmann_json)

@@ -1,0 +1,1 @@
+packrelax_test(contact DEPS packrelax_contact)

@@ -1,0 +1,1 @@
+packrelax_test(explicit DEPS packrelax_explicit packrelax_io)

@@ -1,0 +1,1 @@
+packrelax_test(friction DEPS packrelax_friction)

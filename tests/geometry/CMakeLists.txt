@@ -1,0 +1,1 @@
+packrelax_test(geometry DEPS packrelax_geometry packrelax_io)

@@ -1,0 +1,1 @@
+packrelax_test(io DEPS packrelax_io)

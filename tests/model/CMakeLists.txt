@@ -1,0 +1,1 @@
+packrelax_test(model DEPS packrelax_model)

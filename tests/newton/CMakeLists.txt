@@ -1,0 +1,1 @@
+packrelax_test(newton DEPS packrelax_newton)

@@ -1,0 +1,1 @@
+packrelax_test(relax DEPS packrelax_relax packrelax_io packrelax_geometry)
