@@ -32,11 +32,12 @@ struct Grid {
       lo = lo.cwiseMin(x);
       hi = hi.cwiseMax(x);
     }
-    // Cap the cell count: a sparse cloud with a tiny cut-off would otherwise allocate a huge grid.
-    const double span = (hi - lo).maxCoeff();
-    const double max_cells_per_axis = 1024.0;
-    edge = std::max(cell_edge, span / max_cells_per_axis);
-    if (!(edge > 0)) edge = 1.0;
+    // Cap the cell count near 8 cells per point: a sparse cloud with a tiny cut-off would
+    // otherwise allocate a huge, almost empty grid. Larger cells only cost extra distance checks.
+    edge = cell_edge;
+    const Vec3 span = hi - lo;
+    const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
+    while (((span.array() / edge).floor() + 1.0).prod() > max_cells) edge *= 1.25;
     nx = static_cast<std::int64_t>((hi.x() - lo.x()) / edge) + 1;
     ny = static_cast<std::int64_t>((hi.y() - lo.y()) / edge) + 1;
     nz = static_cast<std::int64_t>((hi.z() - lo.z()) / edge) + 1;
