@@ -36,6 +36,7 @@ struct Grid {
     // otherwise allocate a huge, almost empty grid. Larger cells only cost extra distance checks.
     edge = cell_edge;
     const Vec3 span = hi - lo;
+    if (!span.allFinite()) throw InputError("neighbour search: the coordinates span more than a double can hold");
     const double max_cells = 8.0 * static_cast<double>(p.size()) + 64.0;
     while (((span.array() / edge).floor() + 1.0).prod() > max_cells) edge *= 1.25;
     nx = static_cast<std::int64_t>((hi.x() - lo.x()) / edge) + 1;
@@ -106,24 +107,51 @@ std::vector<double> nearest_neighbor_distances(const std::vector<Vec3>& points) 
   const std::size_t n = points.size();
   std::vector<double> nn(n, std::numeric_limits<double>::infinity());
   if (n < 2) return nn;
-  // Start from a cut-off set by the mean spacing and double it until every point has a neighbour.
+  // Cell edge ≈ the mean spacing, measured over the dimensions the cloud really spans (a coplanar
+  // or collinear cloud has a zero extent, which would make a volume-based spacing vanish).
   Vec3 lo = points[0], hi = points[0];
   for (const auto& x : points) {
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
-  const Vec3 ext = (hi - lo).cwiseMax(1e-300);
-  double cutoff = std::cbrt(ext.prod() / static_cast<double>(n));
-  if (!(cutoff > 0) || !std::isfinite(cutoff)) cutoff = ext.maxCoeff() / static_cast<double>(n);
-  if (!(cutoff > 0)) cutoff = 1.0;
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    std::fill(nn.begin(), nn.end(), std::numeric_limits<double>::infinity());
-    for (const auto& p : find_pairs_within(points, cutoff)) {
-      nn[p.i] = std::min(nn[p.i], p.distance);
-      nn[p.j] = std::min(nn[p.j], p.distance);
+  const Vec3 ext = hi - lo;
+  const double big = ext.maxCoeff();
+  double vol = 1.0;
+  int dims = 0;
+  for (int a = 0; a < 3; ++a)
+    if (ext[a] > 1e-9 * big) {
+      vol *= ext[a];
+      ++dims;
     }
-    if (std::all_of(nn.begin(), nn.end(), [](double d) { return std::isfinite(d); })) return nn;
-    cutoff *= 2.0;
+  double edge = dims == 0 ? 1.0 : std::pow(vol / static_cast<double>(n), 1.0 / dims);
+  if (!(edge > 0) || !std::isfinite(edge)) edge = big > 0 ? big : 1.0;
+  const Grid g(points, edge);
+  // Per point, visit shells of cells at Chebyshev distance s = 0, 1, 2 ... from its own cell. Any
+  // point beyond shell s is at least s·edge away, so the search stops once the best distance found
+  // is within that bound. Unlike growing a global cut-off, one outlier costs only its own search.
+  const std::int64_t smax = std::max({g.nx, g.ny, g.nz});
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& x = points[i];
+    const std::int64_t cx = g.coord(x.x(), g.lo.x(), g.nx), cy = g.coord(x.y(), g.lo.y(), g.ny),
+                       cz = g.coord(x.z(), g.lo.z(), g.nz);
+    double best2 = std::numeric_limits<double>::infinity();
+    for (std::int64_t s = 0; s <= smax; ++s) {
+      for (std::int64_t oz = std::max<std::int64_t>(cz - s, 0); oz <= std::min(cz + s, g.nz - 1); ++oz)
+        for (std::int64_t oy = std::max<std::int64_t>(cy - s, 0); oy <= std::min(cy + s, g.ny - 1); ++oy)
+          for (std::int64_t ox = std::max<std::int64_t>(cx - s, 0); ox <= std::min(cx + s, g.nx - 1); ++ox) {
+            const std::int64_t cheb = std::max({std::abs(ox - cx), std::abs(oy - cy), std::abs(oz - cz)});
+            if (cheb != s) continue;
+            const std::int64_t o = (oz * g.ny + oy) * g.nx + ox;
+            for (auto b = g.cell_start[o]; b < g.cell_start[o + 1]; ++b) {
+              const Index j = g.order[b];
+              if (static_cast<std::size_t>(j) == i) continue;
+              best2 = std::min(best2, (x - points[j]).squaredNorm());
+            }
+          }
+      const double reach = static_cast<double>(s) * g.edge;
+      if (best2 <= reach * reach) break;
+    }
+    nn[i] = std::sqrt(best2);
   }
   return nn;
 }
