@@ -1,0 +1,83 @@
+#include "io/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <string>
+
+#include "model/types.hpp"
+
+namespace packrelax {
+namespace {
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what, int err) {
+  throw InputError("cannot write '" + path.string() + "': " + what + ": " + std::strerror(err));
+}
+
+// Creates a fresh temporary file beside `path` (O_EXCL, so concurrent writers never share one)
+// and returns its name. Mode 0666 filtered by the umask, like an ordinary ofstream would create.
+std::filesystem::path create_temporary(const std::filesystem::path& path) {
+  static std::atomic<unsigned> counter{0};
+  const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::string name = path.filename().string();
+    name.insert(0, 1, '.');
+    name += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    const auto tmp = dir / name;
+    int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      ::close(fd);
+      return tmp;
+    }
+    if (errno != EEXIST) fail(path, "cannot create a temporary file in '" + dir.string() + "'", errno);
+  }
+  fail(path, "cannot create a unique temporary file", EEXIST);
+}
+
+void fsync_path(const std::filesystem::path& p, const std::filesystem::path& target, int flags) {
+  int fd = ::open(p.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) fail(target, "cannot reopen '" + p.string() + "' to sync it", errno);
+  int rc = ::fsync(fd);
+  int err = errno;
+  ::close(fd);
+  // Some file systems cannot fsync a directory (EINVAL); the rename is still atomic there.
+  if (rc != 0 && !(flags & O_DIRECTORY && err == EINVAL)) fail(target, "fsync failed", err);
+}
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(std::ostream&)>& write) {
+  const auto tmp = create_temporary(path);
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) fail(path, "cannot open temporary file '" + tmp.string() + "'", errno);
+      out.exceptions(std::ios::badbit);  // a failed write must not go unnoticed
+      write(out);
+      out.flush();
+      if (!out) fail(path, "write failed", errno);
+      out.close();
+      if (out.fail()) fail(path, "close failed", errno);
+    }
+    fsync_path(tmp, path, O_RDONLY);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(path, "rename failed", errno);
+  } catch (const std::ios_base::failure&) {
+    int err = errno;
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    fail(path, "write failed", err);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  // Make the rename itself durable.
+  fsync_path(path.has_parent_path() ? path.parent_path() : ".", path, O_RDONLY | O_DIRECTORY);
+}
+
+}  // namespace packrelax
