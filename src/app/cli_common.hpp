@@ -1,0 +1,71 @@
+#pragma once
+// Options shared by every command that reads a packing (file format, length unit, nominal
+// diameter, material) or selects the mobile region, and the one function that turns them into a
+// Packing in SI units with its container fit and mobility.
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+
+#include "geometry/container.hpp"
+#include "geometry/region.hpp"
+#include "io/reader.hpp"
+#include "io/units.hpp"
+#include "model/material.hpp"
+#include "model/packing.hpp"
+
+namespace packrelax::cli {
+
+struct PackingInputOptions {
+  std::string path;
+  std::string format = "auto";     // auto | text | dump
+  std::string columns;             // explicit text layout, e.g. "id,x,y,z,r"
+  int frame = -1;                  // dump frame, negative from the end
+  std::string length_unit = "m";   // m | mm | um | d
+  std::optional<double> diameter;  // nominal d in file units
+  std::optional<double> bead_diameter;  // [m], with --length-unit d
+};
+
+struct MaterialCliOptions {
+  std::string preset = "acrylic";
+  std::optional<double> youngs_modulus, poisson_ratio, density, friction;
+};
+
+struct RegionCliOptions {
+  std::string container = "auto";  // auto | cylinder | box | cluster
+  std::string region = "shell";    // shell | box | cylinder | sphere | mobile-count
+  double shell = 4.0;
+  std::vector<double> box;          // xlo ylo zlo xhi yhi zhi [d]
+  std::vector<double> centre;       // x y z [d]
+  double radius = 0.0;              // [d]
+  std::vector<double> z_range;      // zlo zhi [d]
+  std::size_t mobile_count = 0;
+  bool about_container_centre = false;
+};
+
+void add_packing_options(CLI::App& cmd, PackingInputOptions& o);
+void add_material_options(CLI::App& cmd, MaterialCliOptions& o);
+void add_region_options(CLI::App& cmd, RegionCliOptions& o);
+
+Material make_material(const MaterialCliOptions& o);
+
+// The packing in file units with its nominal diameter (file units) set: the --diameter option,
+// else the median measured diameter, else the median nearest-neighbour distance.
+struct LoadedPacking {
+  Packing packing;          // SI once `apply_units` ran; see load_packing
+  double file_diameter = 0; // nominal d in the file's units
+  std::string diameter_source;  // "option", "median measured diameter", "median nearest-neighbour distance"
+  LengthUnit unit = LengthUnit::Metre;
+  double metres_per_unit = 1.0;
+};
+
+// Reads, validates and converts to SI (nominal_diameter set). `min_spheres` is the smallest
+// count the calling command can work with.
+LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres = 1);
+
+// Reads and validates, keeping the file's units (nominal_diameter in file units).
+LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres = 1);
+
+ContainerOptions make_container_options(const RegionCliOptions& o);
+RegionOptions make_region_options(const RegionCliOptions& o);
+
+}  // namespace packrelax::cli

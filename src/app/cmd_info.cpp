@@ -1,0 +1,179 @@
+// `packrelax info`: what a packing looks like before any relaxation — size, container, region,
+// diameters, neighbour distances and the overlaps created by giving every sphere the nominal
+// diameter (the starting condition of the virtual-packing protocol, paper §IV).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "geometry/neighbors.hpp"
+
+namespace packrelax::cli {
+namespace {
+
+struct Stats {
+  std::size_t n = 0;
+  double min = 0, max = 0, mean = 0, stddev = 0, median = 0;
+};
+
+Stats stats_of(std::vector<double> v) {
+  Stats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  double ss = 0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.stddev = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+  return s;
+}
+
+nlohmann::json to_json(const Stats& s) {
+  return {{"n", s.n}, {"min", s.min}, {"max", s.max}, {"mean", s.mean}, {"stddev", s.stddev}, {"median", s.median}};
+}
+
+std::string fmt(const char* f, double a) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, a);
+  return buf;
+}
+
+std::string line(const char* label, const Stats& s) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-30s min %.5f  median %.5f  mean %.5f  max %.5f  (sd %.5f)\n", label, s.min,
+                s.median, s.mean, s.max, s.stddev);
+  return buf;
+}
+
+struct InfoArgs {
+  PackingInputOptions input;
+  MaterialCliOptions material;
+  RegionCliOptions region;
+  bool json = false;
+};
+
+int run_info(const InfoArgs& a) {
+  const Material material = make_material(a.material);
+  LoadedPacking lp = load_packing(a.input, material, 1);
+  Packing& p = lp.packing;
+  const double d = p.nominal_diameter;
+  const std::size_t n = p.size();
+
+  Vec3 lo = p.centres[0], hi = p.centres[0];
+  for (const auto& x : p.centres) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+
+  const ContainerFit fit = fit_container(p, make_container_options(a.region));
+  const RegionSummary region = select_region(p, fit, make_region_options(a.region));
+
+  std::vector<double> nn = nearest_neighbor_distances(p.centres);
+  for (double& x : nn) x /= d;
+  const Stats nn_stats = n > 1 ? stats_of(nn) : Stats{};
+
+  // Overlaps once every sphere has the nominal diameter: pairs closer than d.
+  std::size_t overlapping_pairs = 0;
+  std::vector<double> overlaps;
+  std::vector<char> touched(n, 0);
+  for (const auto& pr : find_pairs_within(p.centres, d)) {
+    ++overlapping_pairs;
+    overlaps.push_back((d - pr.distance) / d);
+    touched[pr.i] = touched[pr.j] = 1;
+  }
+  const Stats ov = stats_of(overlaps);
+  const double touched_fraction =
+      static_cast<double>(std::count(touched.begin(), touched.end(), 1)) / static_cast<double>(n);
+
+  Stats diam;
+  if (p.has_radii()) {
+    std::vector<double> dd;
+    for (double r : p.radii) dd.push_back(2 * r / d);
+    diam = stats_of(dd);
+  }
+
+  if (a.json) {
+    nlohmann::json j;
+    j["file"] = a.input.path;
+    j["n"] = n;
+    j["length_unit"] = a.input.length_unit;
+    j["nominal_diameter"] = {{"file_units", lp.file_diameter}, {"metres", d}, {"source", lp.diameter_source}};
+    j["bounds_d"] = {{"lo", {lo.x() / d, lo.y() / d, lo.z() / d}}, {"hi", {hi.x() / d, hi.y() / d, hi.z() / d}}};
+    if (p.has_radii()) j["measured_diameter_over_d"] = to_json(diam);
+    nlohmann::json c;
+    c["kind"] = to_string(fit.kind);
+    c["reason"] = fit.reason;
+    c["centre_d"] = {fit.centre.x(), fit.centre.y(), fit.centre.z()};
+    if (fit.kind == ContainerKind::Cylinder) {
+      c["wall_radius_d"] = fit.wall_radius;
+      c["outer_centre_radius_d"] = fit.outer_centre_radius;
+    } else if (fit.kind == ContainerKind::Box) {
+      c["box_lo_d"] = {fit.box_lo.x(), fit.box_lo.y(), fit.box_lo.z()};
+      c["box_hi_d"] = {fit.box_hi.x(), fit.box_hi.y(), fit.box_hi.z()};
+    } else {
+      c["bounding_radius_d"] = fit.bounding_radius;
+    }
+    c["floor"] = {{"kind", to_string(fit.floor_kind)}, {"z_d", fit.floor_z}};
+    c["top"] = {{"kind", to_string(fit.top_kind)}, {"z_d", fit.top_z}};
+    j["container"] = c;
+    j["region"] = {{"kind", to_string(region.kind)},     {"description", region.region},
+                   {"mobile", region.mobile},            {"fixed", region.fixed},
+                   {"min_mobile_clearance_d", region.min_mobile_clearance},
+                   {"max_clearance_d", region.max_clearance}};
+    j["nearest_neighbour_distance_over_d"] = to_json(nn_stats);
+    j["overlap_at_nominal_diameter"] = {{"pairs", overlapping_pairs},
+                                        {"pairs_per_sphere", 2.0 * static_cast<double>(overlapping_pairs) /
+                                                                 static_cast<double>(n)},
+                                        {"spheres_overlapping_fraction", touched_fraction},
+                                        {"overlap_over_d", to_json(ov)}};
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+
+  std::cout << "file                           " << a.input.path << "\n"
+            << "spheres                        " << n << "\n"
+            << "nominal diameter d             " << lp.file_diameter << " file units = " << fmt("%.6g", d)
+            << " m (" << lp.diameter_source << ")\n";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "bounds of centres [d]          x %.3f .. %.3f  y %.3f .. %.3f  z %.3f .. %.3f\n",
+                lo.x() / d, hi.x() / d, lo.y() / d, hi.y() / d, lo.z() / d, hi.z() / d);
+  std::cout << buf;
+  if (p.has_radii()) {
+    std::cout << line("measured diameter / d", diam)
+              << "polydispersity (sd/mean)       " << fmt("%.4f", diam.stddev / diam.mean) << "\n";
+  } else {
+    std::cout << "measured diameters             none in the file\n";
+  }
+  std::cout << "container\n" << fit.describe() << "\n";
+  std::cout << "region\n" << region.describe() << "\n";
+  if (n > 1) std::cout << line("nearest-neighbour distance / d", nn_stats);
+  std::snprintf(buf, sizeof buf,
+                "overlaps at nominal d          %zu pairs (%.3f per sphere), %.1f %% of spheres overlap\n",
+                overlapping_pairs, 2.0 * static_cast<double>(overlapping_pairs) / static_cast<double>(n),
+                100.0 * touched_fraction);
+  std::cout << buf;
+  if (overlapping_pairs) std::cout << line("overlap / d", ov);
+  return 0;
+}
+
+}  // namespace
+
+Command add_info_command(CLI::App& app) {
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* cmd = app.add_subcommand("info", "Describe a packing: size, container, region, distances, overlaps");
+  add_packing_options(*cmd, args->input);
+  add_material_options(*cmd, args->material);
+  add_region_options(*cmd, args->region);
+  cmd->add_flag("--json", args->json, "Machine-readable JSON on stdout");
+  return [args] { return run_info(*args); };
+}
+
+}  // namespace packrelax::cli

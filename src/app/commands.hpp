@@ -1,0 +1,14 @@
+#pragma once
+// Subcommands of the packrelax CLI. Each `add_*` registers its options on `app` and returns a
+// callback that runs the command and yields its exit code (0 success, 2 bad input).
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace packrelax::cli {
+
+using Command = std::function<int()>;
+
+Command add_info_command(CLI::App& app);
+Command add_perturb_command(CLI::App& app);
+
+}  // namespace packrelax::cli

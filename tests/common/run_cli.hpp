@@ -1,0 +1,16 @@
+#pragma once
+// Runs the packrelax CLI as a user would, capturing exit code and output.
+#include <string>
+
+namespace packrelax::testing {
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// `args` is appended to the binary path as given (shell words; quote paths yourself if needed).
+CliResult run_cli(const std::string& args);
+
+}  // namespace packrelax::testing
