@@ -1,1 +1,1 @@
-packrelax_module(newton DEPS packrelax_contact packrelax_geometry CHOLMOD::CHOLMOD)
+packrelax_module(newton DEPS packrelax_contact packrelax_geometry packrelax_friction CHOLMOD::CHOLMOD nlohmann_json::nlohmann_json)

@@ -1,1 +1,1 @@
-packrelax_module(relax DEPS packrelax_explicit packrelax_newton packrelax_friction packrelax_io)
+packrelax_module(relax DEPS packrelax_explicit packrelax_newton packrelax_friction packrelax_io nlohmann_json::nlohmann_json)

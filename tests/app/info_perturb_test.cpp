@@ -58,6 +58,7 @@ struct BadInput {
   const char* name;
   const char* content;
   const char* message;  // a fragment the error must contain
+  friend void PrintTo(const BadInput& b, std::ostream* os) { *os << b.name; }
 };
 
 class CliBadInput : public ::testing::TestWithParam<BadInput> {};
