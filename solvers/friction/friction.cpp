@@ -1,0 +1,645 @@
+#include "friction/friction.hpp"
+
+#include "contact/hertz_mindlin.hpp"
+
+#include <Eigen/Geometry>
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+namespace packrelax::friction {
+
+std::mutex& ipopt_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+const char* to_string(FrictionStatus s) {
+  switch (s) {
+    case FrictionStatus::Solved: return "solved";
+    case FrictionStatus::Acceptable: return "acceptable";
+    case FrictionStatus::Infeasible: return "infeasible";
+    case FrictionStatus::Failed: return "failed";
+  }
+  return "?";
+}
+
+std::pair<Vec3, Vec3> tangent_frame(const Vec3& n) {
+  Eigen::Index k = 0;
+  n.cwiseAbs().minCoeff(&k);
+  Vec3 e = Vec3::Zero();
+  e[k] = 1.0;
+  Vec3 t1 = n.cross(e).normalized();
+  Vec3 t2 = n.cross(t1);
+  return {t1, t2};
+}
+
+namespace {
+
+const char* ipopt_status_name(Ipopt::ApplicationReturnStatus s) {
+  using namespace Ipopt;
+  switch (s) {
+    case Solve_Succeeded: return "Solve_Succeeded";
+    case Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Diverging_Iterates: return "Diverging_Iterates";
+    case User_Requested_Stop: return "User_Requested_Stop";
+    case Feasible_Point_Found: return "Feasible_Point_Found";
+    case Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Restoration_Failed: return "Restoration_Failed";
+    case Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Invalid_Option: return "Invalid_Option";
+    case Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Unrecoverable_Exception: return "Unrecoverable_Exception";
+    case NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
+    case Insufficient_Memory: return "Insufficient_Memory";
+    case Internal_Error: return "Internal_Error";
+  }
+  return "unknown";
+}
+
+// The scaled program shared by the main and the elastic (diagnosis) solves.
+struct Scaled {
+  std::size_t nc = 0;            // contacts
+  std::size_t n_bal_rows = 0;    // balance rows
+  std::size_t n_cone = 0;        // cone rows
+  std::vector<int> cone_row_of;  // per contact: cone row index (−1 if frictionless)
+  std::vector<double> mu, a, b;  // per contact: μ, normal coefficient, tangential coefficient
+  std::vector<bool> frictional;
+  std::vector<double> rhs;       // balance-row right-hand sides (= −external, scaled)
+  struct Entry { int row, col; double v; };
+  std::vector<Entry> bal_entries;  // constant Jacobian of the balance rows (force variables)
+  std::vector<Vec3> start;         // start (f̂_n, f̂_t1, f̂_t2) per contact
+  double eps = 1e-8;
+};
+
+double phi(double f, double eps) {  // smooth-safe f^{5/3}
+  return std::pow(f * f + eps * eps, 5.0 / 6.0) - std::pow(eps, 5.0 / 3.0);
+}
+double dphi(double f, double eps) { return (5.0 / 3.0) * f * std::pow(f * f + eps * eps, -1.0 / 6.0); }
+double d2phi(double f, double eps) {
+  const double q = f * f + eps * eps;
+  return (5.0 / 3.0) * std::pow(q, -7.0 / 6.0) * ((2.0 / 3.0) * f * f + eps * eps);
+}
+
+class FrictionNlp : public Ipopt::TNLP {
+ public:
+  FrictionNlp(const Scaled& s, bool elastic) : s_(s), elastic_(elastic) {}
+
+  std::vector<double> x_out, lambda_out;
+  Ipopt::SolverReturn solver_return = Ipopt::INTERNAL_ERROR;
+  double objective = 0;
+
+  int n_var() const { return static_cast<int>(3 * s_.nc + (elastic_ ? s_.n_bal_rows : 0)); }
+  int n_con() const { return static_cast<int>(s_.n_bal_rows + s_.n_cone); }
+
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
+                    IndexStyleEnum& style) override {
+    n = n_var();
+    m = n_con();
+    nnz_jac = static_cast<int>(s_.bal_entries.size() + 3 * s_.n_cone + (elastic_ ? s_.n_bal_rows : 0));
+    nnz_h = static_cast<int>(3 * s_.nc + (elastic_ ? s_.n_bal_rows : 0));
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index m,
+                       Ipopt::Number* gl, Ipopt::Number* gu) override {
+    constexpr double inf = 1e20;
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      xl[3 * c] = 0.0;
+      xu[3 * c] = inf;
+      for (int k = 1; k < 3; ++k) {
+        xl[3 * c + k] = s_.frictional[c] ? -inf : 0.0;
+        xu[3 * c + k] = s_.frictional[c] ? inf : 0.0;
+      }
+    }
+    for (int k = 3 * static_cast<int>(s_.nc); k < n; ++k) {
+      xl[k] = -inf;
+      xu[k] = inf;
+    }
+    for (std::size_t r = 0; r < s_.n_bal_rows; ++r) gl[r] = gu[r] = s_.rhs[r];
+    for (std::size_t r = s_.n_bal_rows; r < static_cast<std::size_t>(m); ++r) {
+      gl[r] = 0.0;
+      gu[r] = inf;
+    }
+    return true;
+  }
+
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool, Ipopt::Number*,
+                          Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
+    for (std::size_t c = 0; c < s_.nc; ++c)
+      for (int k = 0; k < 3; ++k) x[3 * c + k] = s_.start[c][k];
+    for (int k = 3 * static_cast<int>(s_.nc); k < n; ++k) x[k] = 0.0;
+    return init_x;
+  }
+
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
+    double e = 0;
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      const double* v = x + 3 * c;
+      e += 0.6 * s_.a[c] * phi(v[0], s_.eps) + 0.5 * s_.b[c] * (v[1] * v[1] + v[2] * v[2]);
+    }
+    if (elastic_) {
+      double r2 = 0;
+      for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r2 += x[k] * x[k];
+      e = 0.5 * r2 + kElasticEnergyWeight * e;
+    }
+    f = e;
+    return true;
+  }
+
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
+    const double w = elastic_ ? kElasticEnergyWeight : 1.0;
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      const double* v = x + 3 * c;
+      g[3 * c] = w * 0.6 * s_.a[c] * dphi(v[0], s_.eps);
+      g[3 * c + 1] = w * s_.b[c] * v[1];
+      g[3 * c + 2] = w * s_.b[c] * v[2];
+    }
+    for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) g[k] = x[k];
+    return true;
+  }
+
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m, Ipopt::Number* g) override {
+    std::fill(g, g + m, 0.0);
+    for (const auto& e : s_.bal_entries) g[e.row] += e.v * x[e.col];
+    if (elastic_)
+      for (std::size_t r = 0; r < s_.n_bal_rows; ++r) g[r] += x[3 * s_.nc + r];
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      if (s_.cone_row_of[c] < 0) continue;
+      const double* v = x + 3 * c;
+      g[s_.cone_row_of[c]] = s_.mu[c] * s_.mu[c] * v[0] * v[0] - v[1] * v[1] - v[2] * v[2];
+    }
+    return true;
+  }
+
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index* r,
+                  Ipopt::Index* col, Ipopt::Number* v) override {
+    std::size_t k = 0;
+    if (v == nullptr) {
+      for (const auto& e : s_.bal_entries) {
+        r[k] = e.row;
+        col[k] = e.col;
+        ++k;
+      }
+      if (elastic_)
+        for (std::size_t q = 0; q < s_.n_bal_rows; ++q) {
+          r[k] = static_cast<int>(q);
+          col[k] = static_cast<int>(3 * s_.nc + q);
+          ++k;
+        }
+      for (std::size_t c = 0; c < s_.nc; ++c) {
+        if (s_.cone_row_of[c] < 0) continue;
+        for (int q = 0; q < 3; ++q) {
+          r[k] = s_.cone_row_of[c];
+          col[k] = static_cast<int>(3 * c + q);
+          ++k;
+        }
+      }
+      return true;
+    }
+    for (const auto& e : s_.bal_entries) v[k++] = e.v;
+    if (elastic_)
+      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[k++] = 1.0;
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      if (s_.cone_row_of[c] < 0) continue;
+      const double* f = x + 3 * c;
+      v[k++] = 2.0 * s_.mu[c] * s_.mu[c] * f[0];
+      v[k++] = -2.0 * f[1];
+      v[k++] = -2.0 * f[2];
+    }
+    return true;
+  }
+
+  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number sigma, Ipopt::Index,
+              const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* r, Ipopt::Index* col,
+              Ipopt::Number* v) override {
+    const int nf = 3 * static_cast<int>(s_.nc);
+    const int ns = elastic_ ? static_cast<int>(s_.n_bal_rows) : 0;
+    if (v == nullptr) {
+      for (int k = 0; k < nf + ns; ++k) r[k] = col[k] = k;
+      return true;
+    }
+    const double w = elastic_ ? kElasticEnergyWeight : 1.0;
+    for (std::size_t c = 0; c < s_.nc; ++c) {
+      const double* f = x + 3 * c;
+      const double lam = s_.cone_row_of[c] >= 0 ? lambda[s_.cone_row_of[c]] : 0.0;
+      v[3 * c] = sigma * w * 0.6 * s_.a[c] * d2phi(f[0], s_.eps) + lam * 2.0 * s_.mu[c] * s_.mu[c];
+      v[3 * c + 1] = sigma * w * s_.b[c] - 2.0 * lam;
+      v[3 * c + 2] = sigma * w * s_.b[c] - 2.0 * lam;
+    }
+    for (int k = nf; k < nf + ns; ++k) v[k] = sigma;
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*,
+                         const Ipopt::Number* lambda, Ipopt::Number obj, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    solver_return = status;
+    x_out.assign(x, x + n);
+    lambda_out.assign(lambda, lambda + m);
+    objective = obj;
+  }
+
+  static constexpr double kElasticEnergyWeight = 1e-10;
+
+ private:
+  const Scaled& s_;
+  bool elastic_;
+};
+
+struct IpoptRun {
+  Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
+  int iterations = 0;
+};
+
+IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm) {
+  std::lock_guard<std::mutex> lock(ipopt_mutex());
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  auto opts = app->Options();
+  opts->SetIntegerValue("print_level", o.print_level);
+  opts->SetStringValue("sb", "yes");
+  opts->SetNumericValue("tol", o.tolerance);
+  opts->SetNumericValue("constr_viol_tol", o.constraint_tolerance);
+  opts->SetNumericValue("acceptable_tol", std::max(1e3 * o.tolerance, 1e-8));
+  opts->SetNumericValue("acceptable_constr_viol_tol", o.feasibility_threshold);
+  opts->SetIntegerValue("max_iter", o.max_iterations);
+  opts->SetStringValue("hessian_approximation", "exact");
+  opts->SetStringValue("jac_c_constant", "no");  // the cone rows are nonlinear
+  opts->SetStringValue("nlp_scaling_method", "none");  // the program is scaled by construction
+  opts->SetStringValue("mu_strategy", "adaptive");
+  // Ipopt relaxes every bound by 1e-8 by default: that alone lets |f_t| exceed μ f_n by ~1e-6.
+  opts->SetNumericValue("bound_relax_factor", 0.0);
+  if (warm) {
+    opts->SetNumericValue("mu_init", o.warm_start_mu_init);
+    opts->SetNumericValue("bound_push", 1e-8);
+    opts->SetNumericValue("bound_frac", 1e-8);
+  }
+  IpoptRun run;
+  if (app->Initialize("") != Ipopt::Solve_Succeeded) {  // "" : never read a stray ./ipopt.opt
+    run.status = Ipopt::Invalid_Option;
+    return run;
+  }
+  run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
+  return run;
+}
+
+bool finite(const Vec3& v) { return v.allFinite(); }
+
+}  // namespace
+
+void FrictionProblem::validate() const {
+  const std::size_t n = centres.size();
+  auto fail = [](const std::string& m) { throw InputError("friction problem: " + m); };
+  if (balance.size() != n) fail("balance has " + std::to_string(balance.size()) + " entries for " + std::to_string(n) + " spheres");
+  if (external_force.size() != n) fail("external_force must have one entry per sphere");
+  if (!external_torque.empty() && external_torque.size() != n) fail("external_torque must be empty or one per sphere");
+  if (!initial_forces.empty() && initial_forces.size() != contacts.size())
+    fail("initial_forces must be empty or one per contact");
+  if (!(std::isfinite(length_scale) && length_scale >= 0)) fail("length_scale must be >= 0 and finite");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!finite(centres[i])) fail("centre " + std::to_string(i) + " is not finite");
+    if (!finite(external_force[i])) fail("external force of sphere " + std::to_string(i) + " is not finite");
+  }
+  for (std::size_t c = 0; c < contacts.size(); ++c) {
+    const auto& k = contacts[c];
+    const std::string id = "contact " + std::to_string(c) + ": ";
+    if (k.i < 0 || k.j < 0 || static_cast<std::size_t>(k.i) >= n || static_cast<std::size_t>(k.j) >= n || k.i == k.j)
+      fail(id + "sphere indices out of range or equal");
+    if (!finite(k.normal) || std::abs(k.normal.norm() - 1.0) > 1e-9) fail(id + "normal is not a unit vector");
+    if (!finite(k.point)) fail(id + "contact point is not finite");
+    if (!(std::isfinite(k.normal_stiffness) && k.normal_stiffness > 0)) fail(id + "normal stiffness must be > 0");
+    if (!(std::isfinite(k.tangential_stiffness) && k.tangential_stiffness >= 0))
+      fail(id + "tangential stiffness must be >= 0");
+    if (!(std::isfinite(k.friction) && k.friction >= 0)) fail(id + "friction must be >= 0");
+    if (!initial_forces.empty() && !finite(initial_forces[c])) fail(id + "initial force is not finite");
+  }
+}
+
+void FrictionOptions::validate() const {
+  auto fail = [](const std::string& m) { throw InputError("friction options: " + m); };
+  auto pos = [&](double v, const char* name) {
+    if (!(std::isfinite(v) && v > 0)) fail(std::string(name) + " must be > 0 and finite");
+  };
+  pos(tolerance, "tolerance");
+  pos(constraint_tolerance, "constraint_tolerance");
+  pos(feasibility_threshold, "feasibility_threshold");
+  pos(normal_smoothing, "normal_smoothing");
+  pos(warm_start_mu_init, "warm_start_mu_init");
+  if (normal_smoothing > 1e-2) fail("normal_smoothing must be <= 1e-2 (it biases small normal forces)");
+  if (constraint_tolerance > feasibility_threshold) fail("constraint_tolerance must not exceed feasibility_threshold");
+  if (max_iterations < 1) fail("max_iterations must be >= 1");
+  for (double t : mobilisation_tolerances)
+    if (!(t > 0 && t < 1)) fail("mobilisation_tolerances must lie in (0, 1)");
+  for (double t : slip_ratio_thresholds) pos(t, "slip_ratio_thresholds");
+  if (!(mobilisation_tolerance > 0 && mobilisation_tolerance < 1)) fail("mobilisation_tolerance must lie in (0, 1)");
+  pos(slip_ratio_threshold, "slip_ratio_threshold");
+  if (print_level < 0 || print_level > 12) fail("print_level must lie in [0, 12]");
+}
+
+FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const std::vector<double>& radii,
+                                       const std::vector<BalanceMode>& balance,
+                                       const std::vector<std::pair<Index, Index>>& pairs,
+                                       const Material& material, const Vec3& gravity) {
+  material.validate();
+  if (radii.size() != centres.size()) throw InputError("friction problem: radii must have one entry per sphere");
+  FrictionProblem p;
+  p.centres = centres;
+  p.balance = balance;
+  p.external_force.assign(centres.size(), Vec3::Zero());
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    const double r = radii[i];
+    const double m = material.density * (4.0 / 3.0) * std::numbers::pi * r * r * r;
+    if (i < balance.size() && balance[i] != BalanceMode::Fixed) p.external_force[i] = m * gravity;
+  }
+  for (auto [i, j] : pairs) {
+    const Vec3 dx = centres[i] - centres[j];
+    const double r = dx.norm();
+    const double xi = radii[i] + radii[j] - r;
+    if (!(xi > 0) || r == 0) continue;
+    FrictionContact c;
+    c.i = i;
+    c.j = j;
+    c.normal = dx / r;
+    c.point = centres[i] - (radii[i] - 0.5 * xi) * c.normal;
+    // The one contact law (src/contact): k_n = (4/3) E* √R*, k_t = 8 G* √R*.
+    const double mi = material.density * (4.0 / 3.0) * std::numbers::pi * radii[i] * radii[i] * radii[i];
+    const auto pp = contact::pair_properties(material, radii[i], radii[j], mi, 0.0, contact::DampingOptions::none());
+    c.normal_stiffness = pp.kn;
+    c.tangential_stiffness = pp.kt * std::sqrt(xi);
+    c.friction = pp.mu;
+    p.contacts.push_back(c);
+  }
+  return p;
+}
+
+FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions& opt) {
+  prob.validate();
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t n = prob.centres.size();
+  const std::size_t nc = prob.contacts.size();
+
+  FrictionResult res;
+  FrictionSummary& sum = res.summary;
+  sum.n_contacts = nc;
+
+  // --- scales ---
+  double f0 = 0;
+  std::size_t nb = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (prob.balance[i] != BalanceMode::Fixed) {
+      f0 += prob.external_force[i].norm();
+      ++nb;
+    }
+  sum.n_balanced_spheres = nb;
+  f0 = (nb > 0 && f0 > 0) ? f0 / static_cast<double>(nb) : 1.0;
+  double l0 = prob.length_scale;
+  if (l0 == 0) {
+    double s = 0;
+    for (const auto& c : prob.contacts) s += (c.point - prob.centres[c.i]).norm() + (c.point - prob.centres[c.j]).norm();
+    l0 = nc > 0 && s > 0 ? s / static_cast<double>(nc) : 1.0;  // 2 × mean lever arm ≈ d
+  }
+  sum.force_scale = f0;
+  sum.length_scale = l0;
+  double kref = 0;
+  for (const auto& c : prob.contacts) kref += c.normal_stiffness;
+  kref = nc > 0 ? kref / static_cast<double>(nc) : 1.0;
+  const double xi0 = std::pow(f0 / kref, 2.0 / 3.0);  // overlap carrying F0
+  const double e0 = f0 * xi0;                         // energy unit
+
+  // --- scaled program ---
+  Scaled s;
+  s.nc = nc;
+  s.eps = opt.normal_smoothing;
+  std::vector<int> row_of(n, -1);
+  std::vector<int> rows_of(n, 0);
+  int nrow = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (prob.balance[i] == BalanceMode::Fixed) continue;
+    row_of[i] = nrow;
+    rows_of[i] = prob.balance[i] == BalanceMode::ForceAndTorque ? 6 : 3;
+    nrow += rows_of[i];
+  }
+  s.n_bal_rows = static_cast<std::size_t>(nrow);
+  s.rhs.assign(s.n_bal_rows, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (row_of[i] < 0) continue;
+    for (int a = 0; a < 3; ++a) s.rhs[row_of[i] + a] = -prob.external_force[i][a] / f0;
+    if (rows_of[i] == 6 && !prob.external_torque.empty())
+      for (int a = 0; a < 3; ++a) s.rhs[row_of[i] + 3 + a] = -prob.external_torque[i][a] / (f0 * l0);
+  }
+  std::vector<std::array<Vec3, 3>> frame(nc);
+  s.mu.resize(nc);
+  s.a.resize(nc);
+  s.b.resize(nc);
+  s.frictional.resize(nc);
+  s.cone_row_of.assign(nc, -1);
+  s.start.resize(nc);
+  int cone_row = nrow;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const auto& k = prob.contacts[c];
+    auto [t1, t2] = tangent_frame(k.normal);
+    frame[c] = {k.normal, t1, t2};
+    s.mu[c] = k.friction;
+    s.frictional[c] = k.friction > 0 && k.tangential_stiffness > 0;
+    s.a[c] = std::pow(kref / k.normal_stiffness, 2.0 / 3.0);
+    s.b[c] = s.frictional[c] ? f0 / (k.tangential_stiffness * xi0) : 0.0;
+    if (s.frictional[c]) s.cone_row_of[c] = cone_row++;
+    const std::array<std::pair<Index, double>, 2> sides{{{k.i, 1.0}, {k.j, -1.0}}};
+    for (auto [sph, sign] : sides) {
+      if (row_of[sph] < 0) continue;
+      const Vec3 lever = (k.point - prob.centres[sph]) / l0;
+      for (int q = 0; q < 3; ++q) {
+        if (q > 0 && !s.frictional[c]) continue;
+        const Vec3 e = sign * frame[c][q];
+        const Vec3 t = lever.cross(e);
+        for (int a = 0; a < 3; ++a) {
+          if (e[a] != 0.0) s.bal_entries.push_back({row_of[sph] + a, static_cast<int>(3 * c + q), e[a]});
+          if (rows_of[sph] == 6 && t[a] != 0.0)
+            s.bal_entries.push_back({row_of[sph] + 3 + a, static_cast<int>(3 * c + q), t[a]});
+        }
+      }
+    }
+  }
+  s.n_cone = static_cast<std::size_t>(cone_row - nrow);
+  sum.n_rows = s.n_bal_rows + s.n_cone;
+  sum.n_variables = 3 * nc;
+
+  const bool warm = opt.warm_start == WarmStart::Primal && !prob.initial_forces.empty();
+  sum.warm_started = warm;
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (warm) {
+      const Vec3 F = prob.initial_forces[c] / f0;
+      double fn = std::max(F.dot(frame[c][0]), 1e-6);
+      double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
+      double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
+      const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
+      if (ft > cap && ft > 0) {
+        ft1 *= cap / ft;
+        ft2 *= cap / ft;
+      }
+      s.start[c] = Vec3(fn, ft1, ft2);
+    } else {
+      s.start[c] = Vec3(0.5, 0.0, 0.0);
+    }
+  }
+
+  // Physical forces and per-sphere imbalance from a scaled solution vector.
+  auto extract = [&](const std::vector<double>& x, const std::vector<double>& lambda, std::vector<ContactForceResult>& out) {
+    out.assign(nc, {});
+    for (std::size_t c = 0; c < nc; ++c) {
+      auto& r = out[c];
+      r.normal = std::max(0.0, x[3 * c]) * f0;
+      r.t1 = s.frictional[c] ? x[3 * c + 1] * f0 : 0.0;
+      r.t2 = s.frictional[c] ? x[3 * c + 2] * f0 : 0.0;
+      r.tangential = r.t1 * frame[c][1] + r.t2 * frame[c][2];
+      const double cap = s.mu[c] * r.normal;
+      r.mobilisation = cap > 0 ? std::hypot(r.t1, r.t2) / cap : 0.0;
+      if (s.cone_row_of[c] >= 0 && !lambda.empty()) {
+        r.cone_multiplier = std::abs(lambda[s.cone_row_of[c]]);
+        r.slip_ratio = 2.0 * r.cone_multiplier / s.b[c];
+      }
+      r.sliding = s.frictional[c] && r.mobilisation >= 1.0 - opt.mobilisation_tolerance &&
+                  r.slip_ratio > opt.slip_ratio_threshold;
+    }
+  };
+  struct Imbalance { double ratio = 0, force = 0, torque = 0; Index worst = -1; Vec3 wf = Vec3::Zero(), wt = Vec3::Zero(); };
+  auto imbalance = [&](const std::vector<ContactForceResult>& f) {
+    std::vector<Vec3> F(n, Vec3::Zero()), T(n, Vec3::Zero());
+    for (std::size_t i = 0; i < n; ++i) {
+      F[i] = prob.external_force[i];
+      if (!prob.external_torque.empty()) T[i] = prob.external_torque[i];
+    }
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& k = prob.contacts[c];
+      const Vec3 v = f[c].normal * k.normal + f[c].tangential;
+      F[k.i] += v;
+      F[k.j] -= v;
+      T[k.i] += (k.point - prob.centres[k.i]).cross(v);
+      T[k.j] += (k.point - prob.centres[k.j]).cross(-v);
+    }
+    Imbalance im;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (prob.balance[i] == BalanceMode::Fixed) continue;
+      const double tf = prob.balance[i] == BalanceMode::ForceAndTorque ? T[i].norm() : 0.0;
+      const double r = std::max(F[i].norm() / f0, tf / (f0 * l0));
+      im.force = std::max(im.force, F[i].norm());
+      im.torque = std::max(im.torque, tf);
+      if (r > im.ratio || im.worst < 0) {
+        im.ratio = std::max(r, im.ratio);
+        im.worst = static_cast<Index>(i);
+        im.wf = F[i];
+        im.wt = prob.balance[i] == BalanceMode::ForceAndTorque ? T[i] : Vec3::Zero();
+      }
+    }
+    return im;
+  };
+  auto energy = [&](const std::vector<ContactForceResult>& f) {
+    double e = 0;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& k = prob.contacts[c];
+      e += 0.6 * std::pow(k.normal_stiffness, -2.0 / 3.0) * std::pow(f[c].normal, 5.0 / 3.0);
+      if (s.frictional[c]) e += (f[c].t1 * f[c].t1 + f[c].t2 * f[c].t2) / (2.0 * k.tangential_stiffness);
+    }
+    return e;
+  };
+
+  // --- main solve ---
+  IpoptRun run;
+  Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, false);
+  if (nb == 0 && nc == 0) {
+    run.status = Ipopt::Solve_Succeeded;  // nothing to balance, nothing to solve
+  } else if (static_cast<std::size_t>(3 * nc) == 0) {
+    run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
+  } else {
+    run = run_ipopt(nlp, opt, warm);
+  }
+  sum.ipopt_status = static_cast<int>(run.status);
+  sum.ipopt_status_name = ipopt_status_name(run.status);
+  sum.iterations = run.iterations;
+  const bool have_x = !nlp->x_out.empty();
+  if (have_x) {
+    extract(nlp->x_out, nlp->lambda_out, res.forces);
+  } else {
+    res.forces.assign(nc, {});
+  }
+  Imbalance im = imbalance(res.forces);
+  const bool ipopt_ok = run.status == Ipopt::Solve_Succeeded || run.status == Ipopt::Solved_To_Acceptable_Level;
+  std::ostringstream msg;
+  if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
+    sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
+    msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
+        << " iterations, max imbalance " << im.ratio << " of the mean load)";
+  } else {
+    sum.status = FrictionStatus::Failed;
+    msg << "Ipopt ended with " << sum.ipopt_status_name;
+    if (ipopt_ok) msg << " but the balance residual " << im.ratio << " exceeds " << opt.feasibility_threshold;
+    if (opt.diagnose_infeasibility && nb > 0) {
+      Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, true);
+      IpoptRun er = run_ipopt(el, opt, false);
+      sum.diagnosed = true;
+      if (!el->x_out.empty() &&
+          (er.status == Ipopt::Solve_Succeeded || er.status == Ipopt::Solved_To_Acceptable_Level)) {
+        std::vector<ContactForceResult> ef;
+        extract(el->x_out, {}, ef);
+        const Imbalance eim = imbalance(ef);
+        sum.least_imbalance_ratio = eim.ratio;
+        if (eim.ratio > opt.feasibility_threshold) {
+          sum.status = FrictionStatus::Infeasible;
+          res.forces = ef;  // the least-imbalance network
+          im = eim;
+          sum.worst_sphere = eim.worst;
+          sum.worst_unbalanced_force = eim.wf;
+          sum.worst_unbalanced_torque = eim.wt;
+          msg.str("");
+          msg << "infeasible: no admissible static force network exists within the Coulomb cones; the least "
+                 "possible imbalance is "
+              << eim.ratio << " of the mean load, worst on sphere " << eim.worst << " (unbalanced force "
+              << eim.wf.norm() << " N, torque " << eim.wt.norm() << " N m)";
+        } else {
+          msg << "; the least-imbalance problem finds an imbalance of only " << eim.ratio
+              << " (not certified infeasible: numerical failure)";
+        }
+      } else {
+        msg << "; the infeasibility diagnosis also failed (" << ipopt_status_name(er.status) << ")";
+      }
+    }
+  }
+  sum.max_force_imbalance = im.force;
+  sum.max_torque_imbalance = im.torque;
+  sum.max_imbalance_ratio = im.ratio;
+  sum.complementary_energy = energy(res.forces);
+  (void)e0;
+  for (double t : opt.mobilisation_tolerances) {
+    std::size_t k = 0;
+    for (std::size_t c = 0; c < nc; ++c) k += s.frictional[c] && res.forces[c].mobilisation >= 1.0 - t;
+    sum.sliding_by_mobilisation.push_back({t, k});
+  }
+  for (double t : opt.slip_ratio_thresholds) {
+    std::size_t k = 0;
+    for (std::size_t c = 0; c < nc; ++c) k += res.forces[c].slip_ratio > t;
+    sum.sliding_by_slip_ratio.push_back({t, k});
+  }
+  for (const auto& f : res.forces) sum.n_sliding += f.sliding;
+  sum.message = msg.str();
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace packrelax::friction

@@ -1,0 +1,171 @@
+// write_analysis: analysis.json, one CSV per curve, tables.md and tables.csv (paper's Tables I–III).
+// Every file goes through io's write_file_atomically (temporary file + rename).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+
+#include "analysis/analysis.hpp"
+#include "io/atomic_file.hpp"
+
+namespace packrelax::analysis {
+namespace {
+
+using nlohmann::json;
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string fmt(double v, const char* f) {
+  if (!std::isfinite(v)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+const char* kind_name(CellKind k) {
+  switch (k) {
+    case CellKind::Auto: return "auto";
+    case CellKind::Voronoi: return "voronoi";
+    case CellKind::Power: return "power";
+  }
+  return "?";
+}
+
+json pz_json(const PzFit& f) {
+  json j = {{"form", f.form}, {"status", to_string(f.status)}, {"chi2", num(f.chi2)}, {"dof", f.dof},
+            {"z_star", num(f.z_star)}};
+  if (f.form == "lambda") {
+    j["lambda"] = num(f.lambda);
+    j["lambda_se"] = num(f.lambda_se);
+    j["z_star_fixed"] = true;
+  } else {
+    j["z_star_se"] = num(f.z_star_se);
+  }
+  if (!f.message.empty()) j["message"] = f.message;
+  return j;
+}
+
+json to_json(const AnalysisResult& r) {
+  const auto& o = r.options;
+  json j;
+  j["n"] = r.n;
+  j["n_total"] = r.n_total;
+  j["n_mobile"] = r.n_mobile;
+  j["n_fixed"] = r.n_fixed;
+  j["route"] = r.route;
+  j["has_forces"] = r.has_forces;
+  j["diameter_m"] = num(r.diameter);
+  j["units"] = "lengths in d, volumes in d^3, forces rescaled by <F_n>";
+  j["selection"] = {{"rule", to_string(r.selection_used)}, {"margin_d", o.margin}, {"mobile_margin_d", o.mobile_margin}};
+  j["phi"] = num(r.phi);
+  j["voronoi"] = {{"cell_kind", kind_name(r.cell_kind_used)}, {"cells_bounded", r.n_cells_bounded},
+                  {"mean_cell_volume_d3", num(r.mean_cell_volume)}};
+  j["contact_source"] = to_string(r.contact_source_used);
+  j["z_c"] = num(r.z_c);
+  j["z_c_std"] = num(r.z_c_std);
+  j["rattler_fraction"] = num(r.rattler_fraction);
+  j["q"] = num(r.q);
+  j["q_epsilon"] = o.q_epsilon;
+  j["q_definition"] = "fraction of contacts touching analysed spheres with |F_t| >= mu F_n (1 - eps), F_n > 0";
+  json scan = json::array();
+  for (const auto& [e, q] : r.q_scan) scan.push_back({{"epsilon", e}, {"q", num(q)}});
+  j["q_scan"] = scan;
+  j["q_sliding_flag"] = num(r.q_sliding_flag);
+  j["z_iso"] = num(r.z_iso);
+  j["l_star"] = num(r.l_star.value);
+  j["l_star_status"] = to_string(r.l_star.status);
+  j["alpha"] = {{"value", num(r.alpha.alpha)},
+                {"ci_low", num(r.alpha.ci_low)},
+                {"ci_high", num(r.alpha.ci_high)},
+                {"confidence", o.power_law.confidence},
+                {"z1", num(r.alpha.z1)},
+                {"points", r.alpha.points},
+                {"fit_range_r_minus_d", {o.power_law.x_min, o.power_law.x_max}},
+                {"status", to_string(r.alpha.status)}};
+  j["z_de"] = num(r.erf.amplitude);
+  j["z_de_fit"] = {{"amplitude", num(r.erf.amplitude)},
+                   {"amplitude_se", num(r.erf.amplitude_se)},
+                   {"centre_d", num(r.erf.centre)},
+                   {"width_d", num(r.erf.width)},
+                   {"centre_mode", o.erf_centre == ErfCentre::Free ? "free" : "at_contact"},
+                   {"fit_range_d", {o.erf_r_min, 1.0}},
+                   {"status", to_string(r.erf.status)}};
+  j["gz_at_0004"] = num(r.gz.at_probe);
+  j["gz_probe_x_d"] = o.gz_x_probe;
+  j["gz_max"] = num(r.gz.max);
+  j["gz_x_at_max_d"] = num(r.gz.x_at_max);
+  j["zr_references"] = r.zr_n_ref;
+  j["pz_fit"] = {{"grand_canonical", pz_json(r.pz_grand_canonical)}, {"lambda", pz_json(r.pz_lambda)},
+                 {"method", "minimum Pearson chi^2 (Levenberg-Marquardt), c from normalisation"}};
+  j["gr"] = {{"normalisation", o.gr_normalisation == GrNormalisation::LargeR ? "large_r" : "density"},
+             {"norm_factor", num(r.gr.norm_factor)},
+             {"density_per_d3", num(r.gr.density)},
+             {"edge_correction", "reference contributes to bin only if its hull depth >= bin upper edge"}};
+  j["mean_normal_force_N"] = num(r.mean_normal_force);
+  json un = json::array();
+  for (const auto& [q, why] : r.unavailable) un.push_back({{"quantity", q}, {"reason", why}});
+  j["unavailable"] = un;
+  j["warnings"] = r.warnings;
+  json t = json::object();
+  for (const auto& s : r.timings) t[s.stage] = s.seconds;
+  j["timings_s"] = t;
+  json files = json::array();
+  for (const Table* tab : r.tables()) files.push_back({{"file", tab->name + ".csv"}, {"description", tab->description}});
+  j["curves"] = files;
+  return j;
+}
+
+void write_csv(std::ostream& os, const Table& t) {
+  for (std::size_t c = 0; c < t.columns.size(); ++c) os << (c ? "," : "") << t.columns[c];
+  os << '\n';
+  for (const auto& row : t.rows) {
+    for (std::size_t c = 0; c < row.size(); ++c) os << (c ? "," : "") << fmt(row[c], "%.10g");
+    os << '\n';
+  }
+}
+
+std::string md(double v, const char* f) {
+  const std::string s = fmt(v, f);
+  return s.empty() ? "—" : s;
+}
+
+}  // namespace
+
+void write_analysis(const std::string& dir, const AnalysisResult& r) {
+  namespace fs = std::filesystem;
+  const fs::path out(dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw InputError("write_analysis: cannot create " + dir + ": " + ec.message());
+  const json j = to_json(r);
+  write_file_atomically(out / "analysis.json", [&](std::ostream& os) { os << j.dump(2) << '\n'; });
+  for (const Table* t : r.tables())
+    write_file_atomically(out / (t->name + ".csv"), [&](std::ostream& os) { write_csv(os, *t); });
+
+  const double lstar = r.l_star.value;
+  write_file_atomically(out / "tables.md", [&](std::ostream& os) {
+    os << "# Analysis tables (paper form)\n\n"
+       << "Lengths in units of d. q at eps = " << r.options.q_epsilon << "; route: " << r.route
+       << "; contacts: " << to_string(r.contact_source_used) << ".\n\n"
+       << "| N | φ | z_c | q | z_iso | l* |\n|---|---|---|---|---|---|\n"
+       << "| " << r.n << " | " << md(r.phi, "%.4f") << " | " << md(r.z_c, "%.2f") << " | " << md(r.q, "%.3f") << " | "
+       << md(r.z_iso, "%.2f") << " | " << md(lstar, "%.1f") << " |\n\n"
+       << "| z_DE | g_z(0.004d + d/2) | max g_z | z_c |\n|---|---|---|---|\n"
+       << "| " << md(r.erf.amplitude, "%.2f") << " | " << md(r.gz.at_probe, "%.2f") << " | " << md(r.gz.max, "%.2f")
+       << " | " << md(r.z_c, "%.2f") << " |\n";
+    if (!r.unavailable.empty()) {
+      os << "\nUnavailable:\n";
+      for (const auto& [q, why] : r.unavailable) os << "- " << q << ": " << why << "\n";
+    }
+  });
+  write_file_atomically(out / "tables.csv", [&](std::ostream& os) {
+    os << "N_mobile,phi,z_c,q,z_iso,l_star_d,z_DE,gz_at_0.004d,max_gz\n"
+       << r.n << "," << fmt(r.phi, "%.6f") << "," << fmt(r.z_c, "%.6f") << "," << fmt(r.q, "%.6f") << ","
+       << fmt(r.z_iso, "%.6f") << "," << fmt(lstar, "%.4f") << "," << fmt(r.erf.amplitude, "%.6f") << ","
+       << fmt(r.gz.at_probe, "%.6f") << "," << fmt(r.gz.max, "%.6f") << "\n";
+  });
+}
+
+}  // namespace packrelax::analysis

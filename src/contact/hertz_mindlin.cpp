@@ -1,0 +1,63 @@
+#include "contact/hertz_mindlin.hpp"
+
+#include <numbers>
+#include <string>
+
+namespace packrelax::contact {
+
+void DampingOptions::validate() const {
+  auto bad = [](const std::string& what, double v) {
+    throw InputError("damping: " + what + " = " + std::to_string(v) + " is not valid");
+  };
+  if (!(std::isfinite(normal_ratio) && normal_ratio >= 0)) bad("normal damping ratio beta_n (must be >= 0)", normal_ratio);
+  if (!(std::isfinite(tangential_ratio) && tangential_ratio >= 0))
+    bad("tangential damping ratio beta_t (must be >= 0)", tangential_ratio);
+  if (!(std::isfinite(reference_load) && reference_load > 0))
+    bad("reference load L in bead weights (must be > 0)", reference_load);
+}
+
+double effective_youngs_modulus(const Material& a, const Material& b) {
+  return 1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus +
+                (1.0 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus);
+}
+
+double effective_shear_modulus(const Material& a, const Material& b) {
+  return 1.0 / ((2.0 - a.poisson_ratio) / a.shear_modulus() + (2.0 - b.poisson_ratio) / b.shear_modulus());
+}
+
+PairProperties pair_properties(const Material& m, double ri, double rj, double mi, double mj,
+                               const DampingOptions& damping, double reference_mass) {
+  if (!(ri > 0) || !(rj > 0)) throw InputError("pair_properties: radii must be > 0");
+  if (!(mi > 0)) throw InputError("pair_properties: mass of sphere i must be > 0");
+  PairProperties p;
+  p.radius_i = ri;
+  p.radius_j = rj;
+  p.effective_radius = ri * rj / (ri + rj);
+  const bool j_fixed = !(mj > 0) || std::isinf(mj);
+  p.effective_mass = j_fixed ? mi : mi * mj / (mi + mj);
+  const double sr = std::sqrt(p.effective_radius);
+  p.kn = 4.0 / 3.0 * effective_youngs_modulus(m, m) * sr;
+  p.kt = 8.0 * effective_shear_modulus(m, m) * sr;
+  p.mu = m.friction;
+  const double mref = reference_mass > 0 ? reference_mass : mi;
+  const double fref = damping.reference_load * mref * kStandardGravity;
+  p.reference_overlap = std::cbrt((fref / p.kn) * (fref / p.kn));
+  p.gamma_n = 2.0 * damping.normal_ratio * std::sqrt(1.5 * p.effective_mass * p.kn) /
+              std::sqrt(std::sqrt(p.reference_overlap));
+  p.gamma_t = 2.0 * damping.tangential_ratio * std::sqrt(p.effective_mass * p.kt * std::sqrt(p.reference_overlap));
+  return p;
+}
+
+double rayleigh_time(const Material& m, double radius) {
+  return std::numbers::pi * radius * std::sqrt(m.density / m.shear_modulus()) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+double hertz_contact_duration(double mstar, double rstar, double estar, double v) {
+  // ∫₀¹ (1 − x^a)^{−1/2} dx = Γ(1/a) Γ(1/2) / (a Γ(1/a + 1/2)), a = 5/2.
+  const double a = 2.5;
+  const double integral = std::tgamma(1.0 / a) * std::sqrt(std::numbers::pi) / (a * std::tgamma(1.0 / a + 0.5));
+  const double xi_max = std::pow(15.0 * mstar * v * v / (16.0 * estar * std::sqrt(rstar)), 0.4);
+  return 2.0 * integral * xi_max / v;
+}
+
+}  // namespace packrelax::contact

@@ -1,0 +1,197 @@
+#pragma once
+// The Hertz–Mindlin contact law of packrelax — the only place it is written (DESIGN.md, paper §III).
+// The explicit route (src/explicit) calls the force kernel `hertz_mindlin_step`; the implicit route
+// (solvers/newton) calls the energy terms in contact/energy.hpp. tests/contact checks one against
+// the other and every gradient/Hessian against finite differences.
+//
+// Conventions (SI units). Spheres i, j with radii R_i, R_j, centres x_i, x_j, r = |x_i − x_j|,
+// overlap ξ = R_i + R_j − r (contact iff ξ > 0), unit normal n = (x_i − x_j)/r (from j to i).
+//
+//   Effective properties   R* = R_iR_j/(R_i+R_j),  m* = m_im_j/(m_i+m_j)  (m* = m_i when j is fixed)
+//                          E* = [(1−ν_i²)/E_i + (1−ν_j²)/E_j]⁻¹,  G* = [(2−ν_i)/G_i + (2−ν_j)/G_j]⁻¹
+//   Stiffnesses            k_n = (4/3) E* √R*   (equal spheres of diameter d: √d E / (3(1−ν²)), paper)
+//                          k_t = 8 G* √R*       (Mindlin; the tangential spring is k_t ξ^{1/2})
+//   Lever arms             a_i = R_i − ξ/2,  a_j = R_j − ξ/2  (centre to the contact point)
+//   Contact-point velocity v_rel = (v_i − v_j) − a_i ω_i × n − a_j ω_j × n   (point of i minus point of j)
+//                          v_n = n·v_rel = n·(v_i − v_j) = −ξ̇ (separation rate),  v_t = v_rel − v_n n
+//   Normal force on i      F_n = k_n ξ^{3/2} − min(γ_n ξ^{1/2}, c_max) v_n   (= k_n ξ^{3/2} + γ_n ξ^{1/2} ξ̇, paper eq. 5:
+//                          the dashpot opposes the normal relative motion), clamped at F_n ≥ 0 so that
+//                          a separating contact never attracts. c_max = +inf unless the explicit
+//                          integrator sets its stability limiter (PairProperties::max_normal_dashpot).
+//   Tangential spring      ξ_t = ∫ v_t dt since the contact formed. At every step the stored ξ_t is first
+//                          brought into the current tangent plane (projected on I − nnᵀ and rescaled to
+//                          its previous length, so that a rigid rotation of the pair neither creates nor
+//                          destroys spring), then incremented by v_t dt.
+//                          F_s = −k_t ξ^{1/2} ξ_t.
+//   Coulomb cap            |F_s| ≤ μ F_n^el with F_n^el = k_n ξ^{3/2} (elastic part only). Beyond it the
+//                          spring is rescaled to the cap, ξ_t ← ξ_t μF_n^el/|F_s|, and the contact is
+//                          flagged `sliding` (paper eq. 3: F_t = −min(|k_tξ^{1/2}ξ_t|, μF_n) sign(v_t)).
+//   Tangential viscous     F_v = −γ_t v_t (paper eq. 6), added to the capped spring: F_t = F_s + F_v.
+//   Totals                 force on i  F = F_n n + F_t;  force on j  −F;
+//                          torque on i τ_i = (−a_i n) × F_t = −a_i n × F_t;  torque on j τ_j = −a_j n × F_t.
+//   When the contact opens (ξ ≤ 0) the history ξ_t is reset to zero.
+//
+// Damping, relative to critical damping (DampingOptions). A contact behaves locally like an oscillator
+// of mass m*. Linearised about an overlap ξ the normal stiffness is dF_n/dξ = (3/2) k_n ξ^{1/2} and the
+// dashpot coefficient is γ_n ξ^{1/2}, so the normal damping ratio is
+//        ζ_n(ξ) = γ_n ξ^{1/2} / (2 √(m* (3/2) k_n ξ^{1/2})) = γ_n ξ^{1/4} / (2 √((3/2) m* k_n)).
+// It grows only as ξ^{1/4} (as F_n^{1/6}). We fix γ_n by asking ζ_n = β_n at a reference overlap
+// ξ_ref = (F_ref/k_n)^{2/3}, the overlap under a reference load F_ref = L·m g₀ (L bead weights, g₀ =
+// 9.80665 m/s², independent of the gravity used in a run):
+//        γ_n = 2 β_n √((3/2) m* k_n) ξ_ref^{−1/4}.
+// The tangential spring k_t ξ^{1/2} with the constant dashpot γ_t gives ζ_t(ξ) = γ_t/(2√(m* k_t ξ^{1/2}))
+// (translational mass; with the rotational inertia of solid spheres the tangential effective mass is
+// (2/7) m*, which only increases ζ_t by √(7/2)); we ask ζ_t = β_t at ξ_ref:
+//        γ_t = 2 β_t √(m* k_t ξ_ref^{1/2}).
+// Defaults β_n = 1, β_t = 0.5, L = 10 (a typical contact force ~10 bead weights deep in a 20 d bed).
+// Then ζ_n = (F_n/F_ref)^{1/6} ≥ 1 for every contact carrying more than F_ref: the load-bearing
+// contacts are critically to over-damped (the initial, unphysical overlaps of tomography data even
+// more so, ζ_n ~ 2–3), contacts relax without ringing, and the relaxation is quasi-static as in the
+// paper (§IV "large values of γ_n and γ_t"). The tangential dashpot acts on the tangential mode whose
+// effective mass is (2/7) m* (rotations included), so β_t = 0.5 gives it a true damping ratio
+// 0.5·√(7/2) ≈ 0.94. Much larger β would slow the approach to equilibrium (over-damped creep, time
+// ∝ β) and, in an explicit scheme, make the dashpots unstable (explicit/dem.hpp caps them).
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#include "model/material.hpp"
+#include "model/types.hpp"
+
+namespace packrelax::contact {
+
+// Standard gravity used to define the reference load of the damping defaults (not the run's gravity).
+inline constexpr double kStandardGravity = 9.80665;
+
+// Damping expressed relative to critical damping at a reference overlap (see the header comment).
+struct DampingOptions {
+  double normal_ratio = 1.0;      // β_n: normal damping ratio at ξ_ref
+  double tangential_ratio = 0.5;  // β_t: tangential damping ratio at ξ_ref
+  double reference_load = 10.0;   // L: F_ref = L · m_bead · g₀ defines ξ_ref = (F_ref/k_n)^{2/3}
+  // Throws InputError for negative or non-finite ratios, or L ≤ 0.
+  void validate() const;
+  // β_n = β_t = 0: no dissipation at all (energy-conservation tests).
+  static DampingOptions none() { return {0.0, 0.0, 10.0}; }
+};
+
+// Everything the force kernel needs for one pair (computed once per pair type, not per step).
+struct PairProperties {
+  double radius_i = 0, radius_j = 0;  // R_i, R_j [m]
+  double effective_radius = 0;        // R* [m]
+  double effective_mass = 0;          // m* [kg]
+  double kn = 0;                      // (4/3) E* √R* [N/m^{3/2}]
+  double kt = 0;                      // 8 G* √R* [N/m^{3/2}]
+  double gamma_n = 0;                 // normal dashpot [N s/m^{3/2}] (force γ_n ξ^{1/2} v_n)
+  double gamma_t = 0;                 // tangential dashpot [N s/m]
+  double mu = 0;                      // Coulomb coefficient
+  double reference_overlap = 0;       // ξ_ref used for the damping [m]
+  // Stability limiter of the explicit integrator (set by it; +inf = none): the normal dashpot
+  // coefficient γ_n ξ^{1/2} is capped at this value [N s/m]. See explicit/dem.hpp.
+  double max_normal_dashpot = std::numeric_limits<double>::infinity();
+};
+
+// E* and G* for two (possibly different) materials.
+double effective_youngs_modulus(const Material& a, const Material& b);
+double effective_shear_modulus(const Material& a, const Material& b);
+
+// Pair properties for spheres of one material. mass_j = +inf (or 0 meaning "fixed") gives m* = m_i.
+// `reference_mass` is the bead mass used for F_ref (the mass of a sphere of the nominal diameter);
+// pass 0 to use m_i. Throws InputError for non-positive radii/masses.
+PairProperties pair_properties(const Material& material, double radius_i, double radius_j, double mass_i,
+                               double mass_j, const DampingOptions& damping, double reference_mass = 0.0);
+
+// Rayleigh time T_R = π R √(ρ/G) / (0.1631 ν + 0.8766) [s].
+double rayleigh_time(const Material& material, double radius);
+
+// Duration of an undamped head-on Hertz impact at relative speed v:
+// t_c = 2 (ξ_max/v) ∫₀¹ (1 − x^{5/2})^{−1/2} dx with ξ_max = (15 m* v² / (16 E* √R*))^{2/5},
+// i.e. t_c = 2.868 (m*² / (R* E*² v))^{1/5}.
+double hertz_contact_duration(double effective_mass, double effective_radius, double effective_youngs,
+                              double impact_speed);
+
+// Per-pair tangential history (the Mindlin spring ξ_t) and its Coulomb state.
+struct ContactHistory {
+  Vec3 spring = Vec3::Zero();  // ξ_t [m], in the tangent plane
+  bool sliding = false;        // the spring was at the Coulomb cap in the last step
+};
+
+// Output of one kernel evaluation.
+struct ContactForce {
+  bool in_contact = false;
+  double overlap = 0;           // ξ [m]
+  Vec3 normal = Vec3::Zero();   // n, from j to i
+  double normal_force_elastic = 0;  // k_n ξ^{3/2}
+  double normal_force = 0;      // F_n (elastic + viscous, ≥ 0)
+  Vec3 tangential_force = Vec3::Zero();  // F_t = F_s + F_v, force on i
+  Vec3 spring_force = Vec3::Zero();      // F_s (capped spring part), force on i
+  Vec3 force_on_i = Vec3::Zero();        // F_n n + F_t (force on j is −force_on_i)
+  Vec3 torque_on_i = Vec3::Zero();
+  Vec3 torque_on_j = Vec3::Zero();
+};
+
+// One evaluation of the law, updating the history by one step dt (dt = 0 evaluates the force of the
+// stored spring without advancing it: used for the final static state). See the header comment.
+inline ContactForce hertz_mindlin_step(const PairProperties& p, const Vec3& xi, const Vec3& xj, const Vec3& vi,
+                                       const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt,
+                                       ContactHistory& history) {
+  ContactForce out;
+  const Vec3 d = xi - xj;
+  const double r2 = d.squaredNorm();
+  const double rsum = p.radius_i + p.radius_j;
+  if (r2 >= rsum * rsum) {
+    history.spring.setZero();
+    history.sliding = false;
+    return out;
+  }
+  const double r = std::sqrt(r2);
+  const double xi_n = rsum - r;
+  const Vec3 n = d / r;
+  const double ai = p.radius_i - 0.5 * xi_n, aj = p.radius_j - 0.5 * xi_n;
+  const Vec3 vrel = (vi - vj) + n.cross(ai * wi + aj * wj);  // = − a_i ω_i×n − a_j ω_j×n
+  const double vn = n.dot(vrel);
+  const Vec3 vt = vrel - vn * n;
+  // Bring the stored spring into the current tangent plane, keeping its length.
+  Vec3 s = history.spring;
+  const double s2_old = s.squaredNorm();
+  if (s2_old > 0) {
+    s -= n.dot(s) * n;
+    const double s2_new = s.squaredNorm();
+    if (s2_new > 0) s *= std::sqrt(s2_old / s2_new);
+  }
+  s += vt * dt;
+  const double sq = std::sqrt(xi_n);
+  const double fn_el = p.kn * xi_n * sq;
+  double cn = p.gamma_n * sq;
+  if (cn > p.max_normal_dashpot) cn = p.max_normal_dashpot;
+  double fn = fn_el - cn * vn;
+  if (fn < 0) fn = 0;
+  const double kt_eff = p.kt * sq;
+  Vec3 fs = -kt_eff * s;
+  const double cap = p.mu * fn_el;
+  const double fs2 = fs.squaredNorm();
+  bool sliding = false;
+  if (fs2 > cap * cap) {
+    const double scale = cap / std::sqrt(fs2);
+    s *= scale;
+    fs *= scale;
+    sliding = true;
+  }
+  history.spring = s;
+  history.sliding = sliding;
+  const Vec3 ft = fs - p.gamma_t * vt;
+  const Vec3 nxft = n.cross(ft);
+  out.in_contact = true;
+  out.overlap = xi_n;
+  out.normal = n;
+  out.normal_force_elastic = fn_el;
+  out.normal_force = fn;
+  out.spring_force = fs;
+  out.tangential_force = ft;
+  out.force_on_i = fn * n + ft;
+  out.torque_on_i = -ai * nxft;
+  out.torque_on_j = -aj * nxft;
+  return out;
+}
+
+}  // namespace packrelax::contact

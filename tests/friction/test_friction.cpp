@@ -1,0 +1,269 @@
+// Stage 2 (Ipopt friction-constrained forces): closed-form statics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <cstdlib>
+#include <iostream>
+#include <thread>
+
+#include <Eigen/Geometry>
+
+#include "friction/friction.hpp"
+
+using namespace packrelax;
+using namespace packrelax::friction;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A mobile sphere (index 0) resting on three fixed spheres (1..3) whose centres form an
+// equilateral triangle of circumradius `a` in the plane z = 0; the mobile centre is on the axis
+// at the height that gives overlap `xi` with each. β = angle between each normal and vertical.
+struct Nest {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::vector<BalanceMode> bal;
+  std::vector<std::pair<Index, Index>> pairs;
+  double cos_beta, sin_beta;
+};
+
+Nest make_nest(double R, double a, double xi) {
+  Nest n;
+  const double dist = 2 * R - xi;
+  const double h = std::sqrt(dist * dist - a * a);
+  n.x = {Vec3(0, 0, h)};
+  for (int k = 0; k < 3; ++k) {
+    const double ph = 2 * kPi * k / 3 + 0.3;  // arbitrary azimuth: nothing aligned with the axes
+    n.x.emplace_back(a * std::cos(ph), a * std::sin(ph), 0.0);
+  }
+  n.r.assign(4, R);
+  n.bal = {BalanceMode::ForceAndTorque, BalanceMode::Fixed, BalanceMode::Fixed, BalanceMode::Fixed};
+  n.pairs = {{0, 1}, {0, 2}, {0, 3}};
+  n.cos_beta = h / dist;
+  n.sin_beta = a / dist;
+  return n;
+}
+
+Material acrylic(double mu) {
+  Material m;
+  m.friction = mu;
+  return m;
+}
+
+const Vec3 g(0, 0, -9.81);
+
+// The upward meridional unit tangent at contact k of the nest (in the vertical plane of n).
+Vec3 meridional(const Vec3& n) {
+  const Vec3 ez(0, 0, 1);
+  return (ez - n.dot(ez) * n).normalized();
+}
+
+double weight(const FrictionProblem& p) { return p.external_force[0].norm(); }
+
+}  // namespace
+
+TEST(FrictionNest, FrictionlessGivesWeightOverThreeCosBeta) {
+  const double R = 0.795e-3;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(0.0), g);
+  ASSERT_EQ(p.contacts.size(), 3u);
+  auto res = solve_friction(p);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  const double expected = weight(p) / (3 * n.cos_beta);
+  for (const auto& f : res.forces) {
+    EXPECT_NEAR(f.normal / expected, 1.0, 1e-8);
+    EXPECT_EQ(f.tangential.norm(), 0.0);
+  }
+  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-10);
+  EXPECT_EQ(res.summary.n_sliding, 0u);
+}
+
+// Stick: the minimiser of the complementary energy is compatible with a rigid vertical
+// displacement λ of the sphere: (f_n/k)^{2/3} = λ cos β, f_t / K_t = λ sin β, and
+// 3 (f_n cos β + f_t sin β) = W. This is *not* the frictionless answer: f_n stays free and
+// friction carries part of the weight (the DESIGN.md trap: a min-norm f_t would give 0 here).
+TEST(FrictionNest, StickMatchesRigidDisplacementCompatibility) {
+  const double R = 0.795e-3;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 1e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(1.2), g);
+  const double k = p.contacts[0].normal_stiffness, Kt = p.contacts[0].tangential_stiffness;
+  const double W = weight(p), cb = n.cos_beta, sb = n.sin_beta;
+  auto load = [&](double lam) { return 3 * (k * std::pow(lam * cb, 1.5) * cb + Kt * lam * sb * sb) - W; };
+  double lo = 0, hi = 1e-3;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (load(mid) > 0 ? hi : lo) = mid;
+  }
+  const double lam = 0.5 * (lo + hi);
+  const double fn = k * std::pow(lam * cb, 1.5), ft = Kt * lam * sb;
+  ASSERT_LT(ft, 1.2 * fn) << "test set-up: must be inside the cone";
+  ASSERT_GT(ft, 0.3 * fn) << "test set-up: friction must matter";
+
+  auto res = solve_friction(p);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  for (std::size_t c = 0; c < 3; ++c) {
+    const auto& f = res.forces[c];
+    EXPECT_NEAR(f.normal / fn, 1.0, 1e-8);
+    EXPECT_LT((f.tangential - ft * meridional(p.contacts[c].normal)).norm() / ft, 1e-8);
+    EXPECT_FALSE(f.sliding);
+    EXPECT_LT(f.mobilisation, 0.99);
+  }
+  EXPECT_EQ(res.summary.n_sliding, 0u);
+  for (const auto& tc : res.summary.sliding_by_slip_ratio) EXPECT_EQ(tc.count, 0u);
+}
+
+// Slip: the unconstrained optimum lies outside the cone, so f_t = μ f_n on every contact and the
+// vertical balance alone fixes f_n = W / (3 (cos β + μ sin β)).
+TEST(FrictionNest, SlipSitsOnTheConeWithClosedFormForces) {
+  const double R = 0.795e-3, mu = 0.28;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
+  FrictionOptions o;
+  o.print_level = std::getenv("FRICTION_VERBOSE") ? 5 : 0;
+  auto res = solve_friction(p, o);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  std::cout << res.summary.message << "\n";
+  const double fn = weight(p) / (3 * (n.cos_beta + mu * n.sin_beta));
+  for (std::size_t c = 0; c < 3; ++c) {
+    const auto& f = res.forces[c];
+    EXPECT_NEAR(f.normal / fn, 1.0, 1e-8);
+    EXPECT_LT((f.tangential - mu * fn * meridional(p.contacts[c].normal)).norm() / (mu * fn), 1e-8);
+    EXPECT_NEAR(f.mobilisation, 1.0, 1e-8);
+    EXPECT_TRUE(f.sliding);
+    EXPECT_GT(f.slip_ratio, 1e-2);
+  }
+  EXPECT_EQ(res.summary.n_sliding, 3u);
+  for (const auto& tc : res.summary.sliding_by_mobilisation) EXPECT_EQ(tc.count, 3u);
+}
+
+TEST(FrictionNest, WarmStartGivesTheSameForces) {
+  const double R = 0.795e-3, mu = 0.28;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
+  auto cold = solve_friction(p);
+  ASSERT_TRUE(cold.ok());
+  for (const auto& f : cold.forces) p.initial_forces.push_back(1.1 * f.normal * Vec3(0, 0, 1));  // a rough guess
+  auto warm = solve_friction(p);
+  ASSERT_TRUE(warm.ok()) << warm.summary.message;
+  EXPECT_TRUE(warm.summary.warm_started);
+  for (std::size_t c = 0; c < 3; ++c) EXPECT_NEAR(warm.forces[c].normal / cold.forces[c].normal, 1.0, 1e-8);
+}
+
+// A non-rotating body (BalanceMode::ForceOnly, rotation held) on a single fixed sphere whose
+// contact normal is tilted by θ from the vertical: the tangent plane is a slope of angle θ.
+// Statics: f_n = W cos θ, f_t = W sin θ up the slope; admissible iff tan θ ≤ μ. Above the
+// friction angle φ = atan μ the least achievable imbalance is the distance from −W to the cone,
+// W sin(θ − φ).
+struct Slope {
+  FrictionProblem p;
+  Vec3 n, up_slope;
+};
+
+Slope make_slope(double theta, double mu, BalanceMode mode) {
+  const double R = 0.795e-3, xi = 1e-7;
+  const Vec3 n(std::sin(theta), 0.0, std::cos(theta));
+  Slope s;
+  s.n = n;
+  s.up_slope = Vec3(-std::cos(theta), 0, std::sin(theta));
+  std::vector<Vec3> x = {Vec3(0.1e-3, -0.2e-3, 0.3e-3), Vec3::Zero()};
+  x[1] = x[0] - (2 * R - xi) * n;
+  s.p = build_friction_problem(x, {R, R}, {mode, BalanceMode::Fixed}, {{0, 1}}, acrylic(mu), g);
+  return s;
+}
+
+TEST(FrictionSlope, BelowFrictionAngleGivesClosedFormForces) {
+  const double mu = 0.28, theta = 0.8 * std::atan(mu);
+  Slope s = make_slope(theta, mu, BalanceMode::ForceOnly);
+  auto res = solve_friction(s.p);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  const double W = weight(s.p);
+  EXPECT_NEAR(res.forces[0].normal / (W * std::cos(theta)), 1.0, 1e-8);
+  EXPECT_LT((res.forces[0].tangential - W * std::sin(theta) * s.up_slope).norm() / (W * std::sin(theta)), 1e-8);
+  EXPECT_NEAR(res.forces[0].mobilisation, std::tan(theta) / mu, 1e-8);
+  EXPECT_FALSE(res.forces[0].sliding);
+}
+
+TEST(FrictionSlope, AboveFrictionAngleIsReportedInfeasibleWithTheLeastImbalance) {
+  const double mu = 0.28, theta = 1.3 * std::atan(mu);
+  Slope s = make_slope(theta, mu, BalanceMode::ForceOnly);
+  FrictionResult res;
+  ASSERT_NO_THROW(res = solve_friction(s.p));
+  EXPECT_EQ(res.summary.status, FrictionStatus::Infeasible) << res.summary.message;
+  EXPECT_FALSE(res.ok());
+  EXPECT_TRUE(res.summary.diagnosed);
+  EXPECT_EQ(res.summary.worst_sphere, 0);
+  EXPECT_NEAR(res.summary.least_imbalance_ratio, std::sin(theta - std::atan(mu)), 1e-6);
+  EXPECT_NE(res.summary.message.find("infeasible"), std::string::npos);
+  // The least-imbalance network sits on the cone.
+  EXPECT_NEAR(res.forces[0].mobilisation, 1.0, 1e-6);
+}
+
+// A *free* sphere on one tilted contact cannot be balanced for any μ: the tangential force it
+// needs exerts a torque about the centre (it rolls). Reported, not thrown.
+TEST(FrictionSlope, FreeSphereOnOneContactRollsWhateverTheFriction) {
+  Slope s = make_slope(0.1, 5.0, BalanceMode::ForceAndTorque);
+  auto res = solve_friction(s.p);
+  EXPECT_EQ(res.summary.status, FrictionStatus::Infeasible) << res.summary.message;
+  EXPECT_GT(res.summary.least_imbalance_ratio, 1e-3);
+  // The same contact with the rotation held is admissible.
+  Slope held = make_slope(0.1, 5.0, BalanceMode::ForceOnly);
+  EXPECT_TRUE(solve_friction(held.p).ok());
+}
+
+TEST(FrictionSlope, NoContactAtAllIsInfeasible) {
+  FrictionProblem p;
+  p.centres = {Vec3::Zero()};
+  p.balance = {BalanceMode::ForceAndTorque};
+  p.external_force = {Vec3(0, 0, -1e-5)};
+  auto res = solve_friction(p);
+  EXPECT_EQ(res.summary.status, FrictionStatus::Infeasible) << res.summary.message;
+  EXPECT_NEAR(res.summary.least_imbalance_ratio, 1.0, 1e-9);
+}
+
+TEST(FrictionApi, OptionsAndProblemAreValidated) {
+  FrictionOptions o;
+  o.tolerance = -1;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.mobilisation_tolerances = {1.5};
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  EXPECT_NO_THROW(o.validate());
+  Slope s = make_slope(0.1, 0.3, BalanceMode::ForceOnly);
+  auto p = s.p;
+  p.contacts[0].normal *= 2.0;
+  EXPECT_THROW(solve_friction(p), InputError);
+  p = s.p;
+  p.contacts[0].j = 7;
+  EXPECT_THROW(solve_friction(p), InputError);
+  p = s.p;
+  p.balance.pop_back();
+  EXPECT_THROW(solve_friction(p), InputError);
+}
+
+TEST(FrictionApi, ConcurrentSolvesAreSerialisedAndAgree) {
+  const double R = 0.795e-3;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(0.28), g);
+  FrictionResult a, b;
+  std::thread ta([&] { a = solve_friction(p); });
+  std::thread tb([&] { b = solve_friction(p); });
+  ta.join();
+  tb.join();
+  ASSERT_TRUE(a.ok());
+  ASSERT_TRUE(b.ok());
+  for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(a.forces[c].normal, b.forces[c].normal);
+}
+
+TEST(FrictionApi, TangentFrameIsOrthonormal) {
+  for (const Vec3& n : {Vec3(0, 0, 1), Vec3(1, 2, 3).normalized(), Vec3(-1, 0, 0), Vec3(0.3, -0.9, 0.1).normalized()}) {
+    auto [t1, t2] = tangent_frame(n);
+    EXPECT_NEAR(t1.norm(), 1.0, 1e-15);
+    EXPECT_NEAR(t2.norm(), 1.0, 1e-15);
+    EXPECT_NEAR(t1.dot(n), 0.0, 1e-15);
+    EXPECT_NEAR(t2.dot(n), 0.0, 1e-15);
+    EXPECT_NEAR(t1.cross(t2).dot(n), 1.0, 1e-15);
+  }
+}

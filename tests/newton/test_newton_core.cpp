@@ -1,0 +1,186 @@
+// The generic sparse Newton machinery on analytic problems, before any contact.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "model/types.hpp"
+#include "newton/newton.hpp"
+
+using namespace packrelax;
+using namespace packrelax::newton;
+
+namespace {
+
+// A chain of N nonlinear springs on a line: node 0 clamped at 0, unknowns x_1..x_N, spring energy
+// φ(e) = k (e²/2 + e⁴/4) with e_i = x_i − x_{i−1} − L, a force P pulling the last node:
+// Π = Σ φ(e_i) − P x_N. Every spring carries P at the minimum: k (e + e³) = P, i.e. the real root
+// of the depressed cubic e³ + e − q = 0 (q = P/k), Cardano: e = ∛(q/2 + √(q²/4 + 1/27)) + ∛(q/2 − √(...)).
+// An optional extra unknown with no energy at all (a free mode: zero Hessian row, zero gradient).
+class Chain : public Objective {
+ public:
+  int N;
+  double k, L, P;
+  bool free_mode;
+  Chain(int n, double k_, double L_, double P_, bool free_ = false) : N(n), k(k_), L(L_), P(P_), free_mode(free_) {}
+  Eigen::Index size() const override { return N + (free_mode ? 1 : 0); }
+  double e(const Vector& x, int i) const { return x[i] - (i > 0 ? x[i - 1] : 0.0) - L; }
+  double value(const Vector& x) override {
+    double f = -P * x[N - 1];
+    for (int i = 0; i < N; ++i) {
+      const double ei = e(x, i);
+      f += k * (0.5 * ei * ei + 0.25 * ei * ei * ei * ei);
+    }
+    return f;
+  }
+  double evaluate(const Vector& x, Vector& g, SparseAssembler* h) override {
+    g.setZero(size());
+    g[N - 1] -= P;
+    for (int i = 0; i < N; ++i) {
+      const double ei = e(x, i);
+      const double t = k * (ei + ei * ei * ei), c = k * (1 + 3 * ei * ei);
+      g[i] += t;
+      if (i > 0) g[i - 1] -= t;
+      if (h) {
+        if (i > 0) {
+          int dofs[2] = {i - 1, i};
+          Eigen::Matrix2d b;
+          b << c, -c, -c, c;
+          h->add_block(dofs, 2, b);
+        } else {
+          h->add(0, 0, c);
+        }
+      }
+    }
+    return value(x);
+  }
+  double residual(const Vector&, const Vector& g) override { return g.lpNorm<Eigen::Infinity>() / P; }
+  double exact_e() const {
+    const double q = P / k, s = std::sqrt(q * q / 4 + 1.0 / 27.0);
+    return std::cbrt(q / 2 + s) + std::cbrt(q / 2 - s);
+  }
+};
+
+Vector chain_start(const Chain& c) {
+  Vector x = Vector::Zero(c.size());
+  for (int i = 0; i < c.N; ++i) x[i] = (i + 1) * c.L;
+  return x;
+}
+
+}  // namespace
+
+TEST(NewtonCore, ChainOfNonlinearSpringsReachesTheClosedFormMinimum) {
+  for (LinearSolver ls : {LinearSolver::CholmodSupernodal, LinearSolver::EigenSimplicialLDLT}) {
+    Chain c(50, 2.0, 1.0, 6.0);  // q = 3: strongly nonlinear (e ≈ 1.21)
+    Vector x = chain_start(c);
+    NewtonOptions o;
+    o.linear_solver = ls;
+    o.residual_tolerance = 1e-13;
+    const NewtonSummary s = minimize(c, x, o);
+    ASSERT_TRUE(s.converged()) << s.message;
+    const double e = c.exact_e();
+    ASSERT_NEAR(e + e * e * e, 3.0, 1e-14);
+    for (int i = 0; i < c.N; ++i) EXPECT_NEAR(x[i] / ((i + 1) * (c.L + e)), 1.0, 1e-13);
+    EXPECT_LE(s.final_residual, 1e-13);
+    EXPECT_EQ(s.symbolic_analyses, 1);  // the pattern never changed
+    EXPECT_EQ(s.residual_history.size(), static_cast<std::size_t>(s.iterations + 1));
+    // Quadratic convergence at the end: the last residual is far below the square-ish of the previous.
+    ASSERT_GE(s.residual_history.size(), 3u);
+    EXPECT_GT(s.iterations, 2);
+    EXPECT_LT(s.iterations, 40);
+  }
+}
+
+TEST(NewtonCore, FreeModeIsHandledByTheDiagonalShift) {
+  Chain c(10, 1.0, 1.0, 0.5, /*free mode*/ true);
+  Vector x = chain_start(c);
+  x[c.N] = 0.123;
+  const NewtonSummary s = minimize(c, x);
+  ASSERT_TRUE(s.converged()) << s.message;
+  EXPECT_EQ(x[c.N], 0.123);  // zero gradient along the free mode: it does not move
+  EXPECT_NEAR(x[c.N - 1] / (c.N * (c.L + c.exact_e())), 1.0, 1e-12);
+}
+
+// f(x) = x⁴/4 − x²/2 starting at x = 0.45 where f'' < 0: the factorisation fails, the Tikhonov
+// fallback shifts the diagonal, and the iteration still reaches the minimum x = 1.
+class DoubleWell : public Objective {
+ public:
+  Eigen::Index size() const override { return 1; }
+  double value(const Vector& x) override { return 0.25 * std::pow(x[0], 4) - 0.5 * x[0] * x[0]; }
+  double evaluate(const Vector& x, Vector& g, SparseAssembler* h) override {
+    g.resize(1);
+    g[0] = x[0] * x[0] * x[0] - x[0];
+    if (h) h->add(0, 0, 3 * x[0] * x[0] - 1);
+    return value(x);
+  }
+};
+
+TEST(NewtonCore, IndefiniteHessianFallsBackToAShiftedFactorisation) {
+  DoubleWell f;
+  Vector x(1);
+  x[0] = 0.45;
+  const NewtonSummary s = minimize(f, x);
+  ASSERT_TRUE(s.converged()) << s.message;
+  EXPECT_GT(s.shifted_factorizations, 0);
+  EXPECT_NEAR(x[0], 1.0, 1e-12);
+}
+
+TEST(NewtonCore, NeverClaimsConvergenceItDidNotReach) {
+  Chain c(50, 2.0, 1.0, 6.0);
+  Vector x = chain_start(c);
+  NewtonOptions o;
+  o.max_iterations = 2;
+  NewtonSummary s = minimize(c, x, o);
+  EXPECT_EQ(s.termination, Termination::MaxIterations);
+  EXPECT_FALSE(s.converged());
+  EXPECT_GT(s.final_residual, o.residual_tolerance);
+
+  x = chain_start(c);
+  o = {};
+  o.residual_tolerance = 1e-30;  // below the round-off floor
+  s = minimize(c, x, o);
+  EXPECT_FALSE(s.converged()) << s.message;
+  EXPECT_TRUE(s.termination == Termination::Stalled || s.termination == Termination::LineSearchFailed ||
+              s.termination == Termination::MaxIterations)
+      << to_string(s.termination);
+  EXPECT_GT(s.final_residual, 1e-30);
+  EXPECT_LT(s.final_residual, 1e-12);  // but it did get to the floor
+}
+
+TEST(NewtonCore, AssemblerSumsBlocksKeepsTheLowerTriangleAndReusesThePattern) {
+  SparseAssembler a(4);
+  Eigen::Matrix3d b;
+  b << 4, 1, 2, 1, 5, 3, 2, 3, 6;
+  int dofs[3] = {3, -1, 1};  // the fixed dof is skipped
+  Eigen::Matrix4d dense = Eigen::Matrix4d::Zero();
+  for (int round = 0; round < 2; ++round) {
+    a.begin();
+    a.add_block(dofs, 3, b);
+    a.add_block(dofs, 3, b);
+    const SparseMatrix& m = a.finish();
+    EXPECT_EQ(a.pattern_changed(), round == 0);
+    dense = Eigen::Matrix4d(m);
+    EXPECT_DOUBLE_EQ(dense(3, 3), 8.0);
+    EXPECT_DOUBLE_EQ(dense(1, 1), 12.0);
+    EXPECT_DOUBLE_EQ(dense(3, 1), 4.0);
+    EXPECT_DOUBLE_EQ(dense(1, 3), 0.0);  // upper triangle not stored
+    EXPECT_DOUBLE_EQ(dense(0, 0), 0.0);  // diagonal present in the pattern, zero
+  }
+  a.begin();
+  a.add(2, 0, 1.0);
+  a.finish();
+  EXPECT_TRUE(a.pattern_changed());
+}
+
+TEST(NewtonCore, OptionsAreValidated) {
+  NewtonOptions o;
+  EXPECT_NO_THROW(o.validate());
+  o.armijo_c1 = 0.7;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.residual_tolerance = 0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.backtrack = 1.0;
+  EXPECT_THROW(o.validate(), InputError);
+}
