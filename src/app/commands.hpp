@@ -10,5 +10,6 @@ using Command = std::function<int()>;
 
 Command add_info_command(CLI::App& app);
 Command add_perturb_command(CLI::App& app);
+Command add_analyze_command(CLI::App& app);
 
 }  // namespace packrelax::cli

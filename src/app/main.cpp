@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   std::map<std::string, packrelax::cli::Command> commands;
   commands["info"] = packrelax::cli::add_info_command(app);
   commands["perturb"] = packrelax::cli::add_perturb_command(app);
+  commands["analyze"] = packrelax::cli::add_analyze_command(app);
 
   try {
     app.parse(argc, argv);

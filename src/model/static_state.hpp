@@ -45,3 +45,12 @@ struct StaticState {
 };
 
 }  // namespace packrelax
+
+namespace packrelax {
+
+// The state of an unrelaxed packing under the virtual-packing protocol: every sphere gets the
+// nominal diameter, no contacts or forces are known (route "raw", has_forces = false). Mobility
+// is copied (empty mobility means every sphere is mobile).
+StaticState raw_state(const Packing& packing, const Material& material);
+
+}  // namespace packrelax
