@@ -1,5 +1,6 @@
 // packrelax command-line interface. Exit codes: 0 success, 2 bad input or bad usage (with a
-// message naming what is wrong), 1 an internal failure (a bug: please report it).
+// message naming what is wrong), 3 a relaxation that did not converge (its run directory says
+// why), 1 an internal failure (a bug: please report it).
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <map>
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   commands["info"] = packrelax::cli::add_info_command(app);
   commands["perturb"] = packrelax::cli::add_perturb_command(app);
   commands["analyze"] = packrelax::cli::add_analyze_command(app);
+  commands["relax"] = packrelax::cli::add_relax_command(app);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,196 @@
+#pragma once
+// DEM integrator of the explicit route: velocity Verlet for the translations and rotations of the
+// mobile spheres, contact forces from contact/hertz_mindlin.hpp (the only place the law is written).
+//
+// Scheme (per step of length dt; F, T are the net force and torque, gravity included):
+//   v ← v + (dt/2) F/m,  ω ← ω + (dt/2) T/I,  x ← x + dt v          (mobile spheres only)
+//   rebuild the Verlet list if the largest displacement since the last build exceeds skin/2
+//   F, T ← Σ_pairs hertz_mindlin_step(…, dt) + m g   (dashpots and history see the half-step v, ω)
+//   v ← v + (dt/2) F/m,  ω ← ω + (dt/2) T/I
+// Fixed spheres never move (v = ω = 0) but push on the mobile ones; fixed–fixed pairs are never
+// listed. Orientation is not tracked (spheres): only ω enters, through the contact-point velocity.
+//
+// Verlet list: every pair (i, j), not both fixed, with |x_i − x_j| < R_i + R_j + skin at the build.
+// Valid while no sphere has moved by more than skin/2. Contact histories are keyed by the pair and
+// carried across rebuilds (sorted-merge of the old and new lists); the kernel drops a history when
+// the contact opens.
+//
+// Time step: dt = dt_fraction · T_R with the Rayleigh time T_R = πR√(ρ/G)/(0.1631ν + 0.8766) of the
+// smallest sphere (default fraction 0.15, as commonly used for Hertz–Mindlin DEM), unless dt is
+// given explicitly. Mass scaling (off by default): every mass and moment of inertia is multiplied by
+// `mass_scaling`; it slows the dynamics without changing the static equilibrium (forces are
+// unchanged; gravity forces m g are computed with the *unscaled* mass so that the static loads
+// are the physical ones). It is reported in the summary when ≠ 1.
+//
+// Parallelism and reproducibility: per-pair forces are computed in parallel into a pair array;
+// each sphere then sums its pairs in a fixed (pair-index) order. No floating-point reduction depends
+// on the thread schedule, so results are bit-for-bit identical for any number of threads.
+// Systems with fewer than `min_parallel_pairs` listed pairs run the loops serially (a parallel region
+// costs more than the work there, and much more on an oversubscribed machine).
+#include <cstdint>
+#include <iosfwd>
+#include <map>
+#include <tuple>
+#include <string>
+#include <vector>
+
+#include "contact/hertz_mindlin.hpp"
+#include "model/material.hpp"
+#include "model/packing.hpp"
+#include "model/static_state.hpp"
+#include "model/types.hpp"
+
+namespace packrelax::dem {
+
+enum class RotationMode : std::uint8_t { Free = 0, Frozen = 1 };  // Frozen: ω ≡ 0 (spheres cannot roll)
+enum class RadiusPolicy : std::uint8_t { Nominal = 0, Measured = 1 };
+
+struct IntegratorOptions {
+  double dt = 0.0;                // [s]; 0 → dt_fraction · T_R
+  double dt_fraction = 0.15;      // fraction of the Rayleigh time when dt = 0
+  double skin = 0.05;             // Verlet skin, in units of the nominal diameter d
+  Vec3 gravity = Vec3(0, 0, -9.81);  // [m/s²]
+  contact::DampingOptions damping;   // relative to critical damping (contact/hertz_mindlin.hpp)
+  double mass_scaling = 1.0;      // 1 = off
+  RotationMode rotations = RotationMode::Free;
+  RadiusPolicy radii = RadiusPolicy::Nominal;  // Nominal: every sphere gets d/2 (paper §IV)
+  // Dashpot stability limiter κ: per contact, the normal dashpot coefficient γ_n ξ^{1/2} is capped at
+  // κ m*/dt and the tangential γ_t at κ (2/7) m*/dt ((2/7) m* is the tangential effective mass of two
+  // solid spheres with their rotations). An explicit scheme is unstable once Σ_contacts c dt/m_eff ≳ 2;
+  // with up to ~12 contacts per sphere κ = 0.15 keeps the sum below 2. The cap only bites at large
+  // overlaps (the damping ratio grows as ξ^{1/4}) or for β far above 1; it changes the transient, never
+  // the static state (the dashpots vanish at rest). Reported in the summary. 0 = no limiter.
+  double dashpot_stability = 0.15;
+  int threads = 1;                // OpenMP threads for the force loop; 0 = OpenMP default (omp_get_max_threads)
+  std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the loops run serially
+  // Throws InputError naming the bad field.
+  void validate() const;
+};
+
+// Per-step event counts (summed over pairs) and contact statistics.
+struct StepEvents {
+  std::int64_t contacts_made = 0;
+  std::int64_t contacts_lost = 0;
+  std::int64_t stick_to_slip = 0;
+  std::int64_t slip_to_stick = 0;
+  StepEvents& operator+=(const StepEvents& o) {
+    contacts_made += o.contacts_made;
+    contacts_lost += o.contacts_lost;
+    stick_to_slip += o.stick_to_slip;
+    slip_to_stick += o.slip_to_stick;
+    return *this;
+  }
+};
+
+// Equilibrium measures of the current state (mobile spheres only).
+struct Residuals {
+  double max_force_ratio = 0;   // max_i |F_i + m_i g| / ⟨|F_c|⟩
+  double mean_force_ratio = 0;  // ⟨|F_i + m_i g|⟩ / ⟨|F_c|⟩
+  double max_torque_ratio = 0;  // max_i |T_i| / (⟨|F_c|⟩ R_i)
+  double mean_contact_force = 0;  // ⟨|F_c|⟩ over contacts touching a mobile sphere [N]
+  std::int64_t n_contacts = 0;  // contacts with at least one mobile partner
+  std::int64_t n_with_fixed = 0;  // of which with a fixed partner
+  std::int64_t n_sliding = 0;
+  // Mean contacts per mobile sphere (contacts with fixed spheres included): (2 n_mm + n_mf) / n_mobile.
+  double z_mean = 0;
+};
+
+class DemSystem {
+ public:
+  // The packing must have its mobility selected (empty mobility = every sphere mobile).
+  // Throws InputError for an empty packing, no mobile sphere, non-finite data, missing radii for
+  // RadiusPolicy::Measured, or a non-positive diameter.
+  DemSystem(const Packing& packing, const Material& material, const IntegratorOptions& options);
+
+  // Advance n steps.
+  void step(std::int64_t n = 1);
+
+  // ---- state, in the packing's indexing --------------------------------------------------------------
+  std::size_t size() const { return n_; }
+  std::size_t n_mobile() const { return nm_; }
+  std::size_t n_fixed() const { return n_ - nm_; }
+  bool is_fixed(std::size_t i) const { return internal_of_[i] >= nm_; }
+  Vec3 position(std::size_t i) const { return x_[internal_of_[i]]; }
+  Vec3 initial_position(std::size_t i) const { return x0_[internal_of_[i]]; }
+  Vec3 velocity(std::size_t i) const { return v_[internal_of_[i]]; }
+  Vec3 spin(std::size_t i) const { return w_[internal_of_[i]]; }
+  Vec3 net_force(std::size_t i) const { return f_[internal_of_[i]]; }   // contacts + m g (mobile)
+  Vec3 net_torque(std::size_t i) const { return t_[internal_of_[i]]; }
+  double radius(std::size_t i) const { return rad_[internal_of_[i]]; }
+  double mass(std::size_t i) const;  // physical mass (unscaled)
+  // Velocities may be set (mobile spheres only) before or between steps; call before the first
+  // step or accept that the next half-kick uses the stored forces.
+  void set_velocity(std::size_t i, const Vec3& v);
+  void set_spin(std::size_t i, const Vec3& w);
+
+  std::int64_t steps() const { return steps_; }
+  double time() const { return time_; }
+  double dt() const { return dt_; }
+  double rayleigh_time() const { return rayleigh_; }
+  double nominal_diameter() const { return diameter_; }
+  const IntegratorOptions& options() const { return opt_; }
+  const Material& material() const { return material_; }
+  const contact::PairProperties& mobile_pair_properties() const { return params_.front(); }
+  std::int64_t rebuilds() const { return rebuilds_; }
+  std::size_t n_listed_pairs() const { return pi_.size(); }
+
+  // Events of the last step() call (summed over its steps).
+  const StepEvents& last_events() const { return events_; }
+  double last_max_overlap() const { return max_overlap_; }  // over the last step's pairs [m]
+
+  // ---- measures -----------------------------------------------------------------------------------------
+  double kinetic_energy() const;        // Σ ½ m v² + ½ I ω² over mobile spheres (scaled masses) [J]
+  double elastic_energy() const;        // Σ (2/5) k_n ξ^{5/2} + ½ k_t ξ^{1/2} |ξ_t|² over listed pairs [J]
+  double gravitational_energy() const;  // −Σ m g·x over mobile spheres (unscaled mass) [J]
+  Residuals residuals() const;
+  std::vector<ContactRecord> contacts() const;  // packing indices, i < j
+  // Tangential histories of the open-or-closed contacts (for the hybrid route's hand-over): spring
+  // ξ_t in the convention of the pair (i, j) given (n from j to i; packing indices, i < j).
+  struct HistoryRecord {
+    Index i = 0, j = 0;
+    Vec3 spring = Vec3::Zero();
+    bool sliding = false;
+  };
+  std::vector<HistoryRecord> contact_histories() const;
+  // The current state as a StaticState (route "explicit"); net forces of fixed spheres included.
+  StaticState static_state() const;
+
+  // ---- checkpoint -------------------------------------------------------------------------------------
+  // Binary dump of the dynamic state (positions, velocities, spins, forces, Verlet list, histories,
+  // counters). load() requires a DemSystem built from the same packing, material and options
+  // (checked: sizes, dt, radii) and then continues bit-for-bit. Throws InputError on mismatch.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+
+ private:
+  void rebuild();
+  void build_gather();
+  void compute_forces(double dt_history);
+  std::uint32_t param_index(std::uint32_t i, std::uint32_t j);
+
+  IntegratorOptions opt_;
+  Material material_;
+  std::size_t n_ = 0, nm_ = 0;   // internal order: mobile spheres 0..nm-1, then fixed
+  std::vector<std::uint32_t> internal_of_, packing_of_;
+  std::vector<std::int64_t> ids_;
+  std::vector<Vec3> x_, x0_, xbuild_, v_, w_, f_, t_;
+  std::vector<double> rad_, inv_m_, inv_i_, mass_phys_;
+  double diameter_ = 0, dt_ = 0, rayleigh_ = 0, skin_ = 0, time_ = 0;
+  std::int64_t steps_ = 0, rebuilds_ = 0;
+  // pair list (sorted by (i, j), internal indices)
+  std::vector<std::uint32_t> pi_, pj_, pparam_;
+  std::vector<Vec3> spring_;
+  std::vector<std::uint8_t> state_;  // 0 open, 1 stick, 2 slip
+  struct PairOut {
+    Vec3 f, ti, tj;
+  };
+  std::vector<PairOut> out_;
+  // gather lists for the mobile spheres: entries 2p (sphere is i of pair p) or 2p+1 (sphere is j)
+  std::vector<std::uint32_t> goff_, gent_;
+  std::vector<contact::PairProperties> params_;
+  std::map<std::tuple<double, double, bool>, std::uint32_t> param_keys_;
+  StepEvents events_;
+  double max_overlap_ = 0;
+};
+
+}  // namespace packrelax::dem

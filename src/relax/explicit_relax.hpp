@@ -1,0 +1,160 @@
+#pragma once
+// Event-driven driver of the explicit (DEM) route: runs dem::DemSystem until a static state, and
+// produces the StaticState, a Summary, traces, checkpoints and progress lines.
+//
+// The loop advances the DEM in chunks of `check_every` steps. After every chunk the driver collects
+// the events of the chunk — contact made, contact lost, stick→slip, slip→stick (counted per pair by
+// the integrator) — evaluates the residuals, and emits the driver events: equilibrium reached,
+// diverged (NaN/inf state, runaway kinetic energy, an overlap beyond the bound), limit reached,
+// interrupted (SIGINT/SIGTERM). From these it decides to stop, to sample a trace row, to write a
+// checkpoint, and to print progress.
+//
+// Equilibrium (all of them, at a check):
+//   max_i |F_i + m_i g| / ⟨|F_c|⟩ ≤ stop.max_force_ratio      (net force incl. gravity, mobile spheres)
+//   ⟨|F_i + m_i g|⟩ / ⟨|F_c|⟩     ≤ stop.mean_force_ratio
+//   max_i |T_i| / (⟨|F_c|⟩ R_i)   ≤ stop.max_force_ratio      (torque balance, same tolerance)
+//   E_kin / E_el                  ≤ stop.kinetic_energy_ratio (E_el: elastic energy stored in contacts)
+// ⟨|F_c|⟩ is the mean magnitude of the contact forces touching a mobile sphere. A step or simulated-
+// time limit ends the run with converged = false, never true (even if the criteria were met at the
+// very last step they are checked first: a run that met them stops as converged before the limit).
+//
+// Divergence: any non-finite position/velocity/energy; E_kin > divergence.runaway_factor · E_avail
+// with E_avail = E_el(start) + n_mobile m |g| d + E_kin(start) (the energy the system can draw on when
+// every sphere falls one diameter); a contact overlap > divergence.max_overlap · d.
+//
+// Checkpoints: binary file (DemSystem::save + driver counters + traces) written atomically every
+// `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall time, on SIGINT/SIGTERM
+// (the run then stops with stop_reason "interrupted"), and at the end. `resume_from` continues a
+// run bit-for-bit: same packing, material and options are required (checked: sizes, dt, radii).
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "explicit/dem.hpp"
+#include "model/material.hpp"
+#include "model/packing.hpp"
+#include "model/static_state.hpp"
+
+namespace packrelax::relax {
+
+struct StopCriteria {
+  double max_force_ratio = 1e-4;       // also the torque tolerance
+  double mean_force_ratio = 1e-5;
+  double kinetic_energy_ratio = 1e-10; // E_kin / E_el
+  std::int64_t max_steps = 20'000'000; // limit ⇒ converged = false
+  double max_simulated_time = 0.0;     // [s]; 0 = none; limit ⇒ converged = false
+  std::int64_t check_every = 100;      // steps between residual checks
+};
+
+struct DivergenceCriteria {
+  double max_overlap = 0.05;      // in units of d
+  double runaway_factor = 100.0;  // E_kin > factor · E_avail ⇒ diverged
+};
+
+struct ExplicitOptions {
+  dem::IntegratorOptions integrator;
+  StopCriteria stop;
+  DivergenceCriteria divergence;
+  std::int64_t trace_every = 1000;        // steps between trace rows (a row is also taken at the start and end)
+  double progress_every_seconds = 2.0;    // wall seconds between progress lines; ≤ 0 = never
+  std::filesystem::path checkpoint_path;  // empty = no checkpoints
+  std::int64_t checkpoint_every_steps = 0;     // 0 = off
+  double checkpoint_every_seconds = 600.0;     // wall clock; ≤ 0 = off
+  bool handle_signals = true;                  // SIGINT/SIGTERM ⇒ checkpoint and stop
+  std::filesystem::path resume_from;           // a checkpoint written by a previous run; empty = fresh
+  // Throws InputError naming the bad field (integrator options included).
+  void validate() const;
+};
+
+enum class StopReason : std::uint8_t { Equilibrium, StepLimit, TimeLimit, Diverged, Interrupted };
+const char* to_string(StopReason r);
+
+struct TraceRow {
+  std::int64_t step = 0;
+  double time = 0;                   // [s]
+  double barycentre_height = 0;      // mean z of the mobile spheres, in d
+  double barycentre_change = 0;      // its change since the start, in d
+  double mean_displacement = 0;      // mean |x − x0| of the mobile spheres, in d
+  double max_displacement = 0;       // in d
+  double mean_contacts = 0;          // z: contacts per mobile sphere (fixed partners included)
+  double kinetic_energy = 0;         // [J]
+  double max_force_ratio = 0;
+  double mean_force_ratio = 0;
+  double sliding_fraction = 0;       // sliding contacts / contacts
+};
+
+struct EventCounts {
+  std::int64_t contacts_made = 0, contacts_lost = 0, stick_to_slip = 0, slip_to_stick = 0;
+  std::int64_t equilibrium_reached = 0, diverged = 0, checkpoints = 0, interrupts = 0, rebuilds = 0;
+};
+
+struct ExplicitSummary {
+  std::string route = "explicit";
+  bool converged = false;
+  StopReason stop_reason = StopReason::StepLimit;
+  std::string message;               // why it stopped, in words
+  std::int64_t steps = 0;
+  std::int64_t resumed_from_step = -1;  // -1: fresh run
+  double simulated_time = 0, dt = 0, rayleigh_time = 0, dt_over_rayleigh = 0;
+  double mass_scaling = 1.0;
+  dem::Residuals residual;
+  double kinetic_energy_ratio = 0;
+  std::size_t n_mobile = 0, n_fixed = 0;
+  std::int64_t n_contacts = 0;
+  double z_mean = 0, sliding_fraction = 0;
+  Material material;
+  contact::DampingOptions damping;
+  double dashpot_stability = 0;      // κ of the integrator's dashpot limiter (0 = none)
+  contact::PairProperties pair;      // mobile–mobile pair properties used (k_n, k_t, γ_n, γ_t, ξ_ref)
+  EventCounts events;
+  double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
+  int threads = 1;
+  // Every field above, with the names required by issue 3 (route, converged, stop_reason, steps,
+  // simulated_time_s, dt_s, dt_over_rayleigh, residual{max_force_ratio, mean_force_ratio}, n_mobile,
+  // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events).
+  nlohmann::json to_json() const;
+};
+
+struct RelaxResult {
+  StaticState state;
+  ExplicitSummary summary;
+  std::vector<TraceRow> traces;
+};
+
+// What the driver reports while running. The default implementation prints a progress line on
+// stderr; override to silence it or route it elsewhere.
+struct ProgressLine {
+  std::int64_t step = 0;
+  double simulated_time = 0, max_force_ratio = 0, target_force_ratio = 0;
+  double steps_per_second = 0;  // wall-clock rate
+  double eta_seconds = -1;      // estimated wall time to reach the target (log-linear fit); < 0 unknown
+};
+class ProgressSink {
+ public:
+  virtual ~ProgressSink() = default;
+  virtual void progress(const ProgressLine& line);                  // default: one line on stderr
+  virtual void event(const std::string& what, std::int64_t step) {}  // driver events (equilibrium, …)
+  virtual void message(const std::string& text);                    // default: stderr
+};
+
+// Runs the explicit route. The packing must have its mobility selected. `sink` may be null (silent).
+// Throws InputError for bad input/options or an unreadable/mismatched checkpoint.
+RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& options,
+                           ProgressSink* sink = nullptr);
+
+// Writes DIR/summary.json, spheres.csv, contacts.csv (io/state_io.hpp), traces.csv and state.vtp
+// (every file atomically). Creates DIR if needed.
+void write_explicit_run(const std::filesystem::path& dir, const RelaxResult& result);
+
+// Writes traces.csv (header: step,time_s,barycentre_height_d,barycentre_change_d,mean_displacement_d,
+// max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction).
+void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows);
+
+// Set by the driver's SIGINT/SIGTERM handler while a run is active (exposed for tests).
+std::atomic<int>& interrupt_flag();
+
+}  // namespace packrelax::relax

@@ -1,0 +1,20 @@
+#pragma once
+// The run directory every relaxation route writes, whatever the route (the analysis and the
+// `analyze` command read it back with io/state_io.hpp):
+//   summary.json   route summary + the StaticState fields (route, material, diameter_m, gravity)
+//   spheres.csv    per sphere (io/state_io.hpp)
+//   contacts.csv   per contact (io/state_io.hpp)
+//   state.vtp      spheres for ParaView: radius, fixed, displacement, contacts, net force/torque
+//   contacts.vtp   the contact network: a line per contact with normal force, |F_t|, mobilisation,
+//                  sliding flag, fixed partner
+// Every file is written atomically (io/atomic_file.hpp).
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "model/static_state.hpp"
+
+namespace packrelax::relax {
+
+void write_run_directory(const std::filesystem::path& dir, const StaticState& state, nlohmann::json summary);
+
+}  // namespace packrelax::relax

@@ -1,0 +1,83 @@
+// End-to-end `packrelax relax` as a user runs it: perturb the shipped cylinder, relax, read back.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "io/state_io.hpp"
+#include "run_cli.hpp"
+#include "testing.hpp"
+
+using packrelax::testing::run_cli;
+using packrelax::testing::scratch_dir;
+using packrelax::testing::source_dir;
+
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// A tomography-like copy of the shipped cylinder (2 % polydispersity, 0.1 % d noise), made once.
+std::string perturbed_cylinder() {
+  static const std::string path = [] {
+    const auto p = scratch_dir("relax_input") / "cylinder_perturbed.csv";
+    auto r = run_cli("perturb " + (source_dir() / "data/voropp_pack_cylinder.txt").string() +
+                     " --polydispersity 0.02 --position-noise 0.001 --seed 3 -o " + p.string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return p.string();
+  }();
+  return path;
+}
+
+}  // namespace
+
+TEST(CliRelax, ExplicitRunReachesEquilibriumAndWritesTheRunDirectory) {
+  const auto out = scratch_dir("relax_explicit");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode explicit --progress-every 0.05 -o " +
+                   out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"summary.json", "spheres.csv", "contacts.csv", "traces.csv", "state.vtp", "contacts.vtp"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  auto s = read_json(out / "summary.json");
+  EXPECT_EQ(s["route"], "explicit");
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_EQ(s["stop_reason"], "equilibrium");
+  EXPECT_LE(s["residual"]["max_force_ratio"].get<double>(), 1e-4);
+  EXPECT_NEAR(s["dt_over_rayleigh"].get<double>(), 0.15, 1e-12);
+  for (const char* k : {"steps", "simulated_time_s", "dt_s", "n_mobile", "n_fixed", "n_contacts", "z_mean",
+                        "sliding_fraction", "material", "damping", "events"})
+    EXPECT_TRUE(s.contains(k)) << k;
+  EXPECT_NE(r.err.find("steps/s"), std::string::npos) << "a progress line is expected on stderr";
+
+  // The state reads back and agrees with the summary.
+  const auto st = packrelax::read_state(out);
+  EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
+  EXPECT_TRUE(st.has_forces);
+  // The analysis runs on it.
+  auto a = run_cli("analyze " + out.string() + " -o " + (out / "analysis").string());
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  auto j = read_json(out / "analysis" / "analysis.json");
+  EXPECT_EQ(j["route"], "explicit");
+  EXPECT_FALSE(j["q"].is_null());
+  EXPECT_NEAR(j["z_iso"].get<double>(), 12.0 / (3.0 - j["q"].get<double>()), 1e-12);
+}
+
+TEST(CliRelax, StepLimitIsReportedAsNotConverged) {
+  const auto out = scratch_dir("relax_limit");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --max-steps 200 -o " +
+                   out.string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  auto s = read_json(out / "summary.json");
+  EXPECT_FALSE(s["converged"].get<bool>());
+  EXPECT_EQ(s["stop_reason"], "step_limit");
+}
+
+TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {
+  const auto out = scratch_dir("relax_nomobile");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --shell 20 -o " + out.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("error"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));
+}

@@ -1,0 +1,348 @@
+// Physics of the explicit integrator: impact, energy conservation, slope (stick/slide), rolling,
+// the nest of three spheres, reproducibility across threads and rebuilds, checkpoint/resume.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+#include "contact/hertz_mindlin.hpp"
+#include "explicit/dem.hpp"
+
+using namespace packrelax;
+using namespace packrelax::dem;
+
+namespace {
+
+constexpr double kD = 1.59e-3;
+constexpr double kR = 0.5 * kD;
+
+Packing make_packing(const std::vector<Vec3>& c, const std::vector<bool>& fixed, const std::vector<double>& radii = {}) {
+  Packing p;
+  p.centres = c;
+  p.radii = radii;
+  p.nominal_diameter = kD;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    p.ids.push_back(static_cast<std::int64_t>(i + 1));
+    p.mobility.push_back(fixed[i] ? Mobility::Fixed : Mobility::Mobile);
+  }
+  p.source = "test";
+  return p;
+}
+
+// FCC block of nx×ny×nz cubic cells, spacing a·(1+gap) with Gaussian noise σ (in d); spheres within
+// `shell` diameters of the block's bounding box are fixed.
+Packing fcc_block(int nc, double gap, double noise, double shell, unsigned seed) {
+  const double a = std::sqrt(2.0) * kD * (1 + gap);
+  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  std::vector<Vec3> c;
+  for (int i = 0; i < nc; ++i)
+    for (int j = 0; j < nc; ++j)
+      for (int k = 0; k < nc; ++k)
+        for (const Vec3& b : basis) c.push_back(a * (Vec3(i, j, k) + b));
+  Vec3 lo = c[0], hi = c[0];
+  for (const Vec3& x : c) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> nd(0.0, noise * kD);
+  std::vector<bool> fixed;
+  for (Vec3& x : c) {
+    const double inner = std::min((x - lo).minCoeff(), (hi - x).minCoeff());
+    fixed.push_back(inner < shell * kD);
+    if (!fixed.back()) x += Vec3(nd(rng), nd(rng), nd(rng));
+  }
+  return make_packing(c, fixed);
+}
+
+}  // namespace
+
+TEST(DemPhysics, HeadOnImpactThroughTheIntegrator) {
+  const Material m = Material::preset("acrylic");
+  const double v = 0.1;
+  const double mass = m.bead_mass(kD);
+  const double estar = contact::effective_youngs_modulus(m, m);
+  const double tc = 2.87 * std::pow((mass / 2) * (mass / 2) / ((kR / 2) * estar * estar * v), 0.2);
+  IntegratorOptions o;
+  o.gravity = Vec3::Zero();
+  o.damping = contact::DampingOptions::none();
+  o.dt = tc / 2000;
+  o.skin = 0.1;
+  DemSystem s(make_packing({Vec3(0, 0, 0), Vec3(kD + 1e-9, 0, 0)}, {false, false}), m, o);
+  s.set_velocity(0, Vec3(0.5 * v, 0, 0));
+  s.set_velocity(1, Vec3(-0.5 * v, 0, 0));
+  std::int64_t first = -1, last = -1;
+  for (int k = 0; k < 20000 && (first < 0 || s.last_events().contacts_lost == 0); ++k) {
+    s.step();
+    if (s.last_events().contacts_made) first = s.steps();
+    if (s.last_events().contacts_lost) last = s.steps();
+  }
+  ASSERT_GT(first, 0);
+  ASSERT_GT(last, first);
+  const double duration = static_cast<double>(last - first) * s.dt();
+  EXPECT_NEAR(duration / tc, 1.0, 0.01);
+  EXPECT_NEAR((s.velocity(1) - s.velocity(0)).x() / v, 1.0, 1e-6);
+  EXPECT_GT(s.dt() / s.rayleigh_time(), 0.0);
+}
+
+TEST(DemPhysics, UndampedFrictionlessPackingConservesEnergy) {
+  // ~200 mobile spheres caged by fixed spheres, random velocities, no damping, no friction, no
+  // gravity: E = kinetic + Hertz elastic must be conserved by velocity Verlet.
+  Material m = Material::preset("acrylic");
+  m.friction = 0.0;
+  Packing p = fcc_block(5, 0.001, 0.0002, 0.6, 3);
+  IntegratorOptions o;
+  o.gravity = Vec3::Zero();
+  o.damping = contact::DampingOptions::none();
+  o.skin = 0.02;
+  DemSystem s(p, m, o);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd(0.0, 0.005);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!s.is_fixed(i)) s.set_velocity(i, Vec3(nd(rng), nd(rng), nd(rng)));
+  ASSERT_GT(s.n_mobile(), 150u);
+  ASSERT_LT(s.n_mobile(), 400u);
+  const double e0 = s.kinetic_energy() + s.elastic_energy();
+  double worst = 0;
+  std::int64_t events = 0;
+  for (int block = 0; block < 100; ++block) {
+    s.step(1000);
+    events += s.last_events().contacts_made;
+    const double e = s.kinetic_energy() + s.elastic_energy();
+    worst = std::max(worst, std::abs(e - e0) / e0);
+  }
+  std::printf("mobile %zu, energy drift max %.3e over %lld steps, %lld contacts made, %lld rebuilds\n", s.n_mobile(),
+              worst, static_cast<long long>(s.steps()), static_cast<long long>(events),
+              static_cast<long long>(s.rebuilds()));
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_GT(events, 100);  // the test really exercises collisions
+  EXPECT_GT(s.elastic_energy(), 0.01 * e0);
+}
+
+namespace {
+
+// One mobile sphere resting on top of a large fixed sphere (a locally flat slope), gravity tilted
+// by θ in the x–z plane. Returns the system after `time` seconds.
+struct SlopeRun {
+  double travelled = 0;     // along x [m]
+  double acceleration = 0;  // mean, along x [m/s²]
+  double spin_y = 0;
+  double contact_slip_speed = 0;  // |v + ω × (−R n)| at the contact
+  bool sliding = false;
+};
+
+SlopeRun slope(double theta, double mu, RotationMode rot, double time) {
+  Material m = Material::preset("acrylic");
+  m.friction = mu;
+  const double big = 200 * kR;
+  // Start at the static overlap under the normal load (no impact).
+  const double mass = m.bead_mass(kD);
+  const double g = 9.81;
+  const auto pp = contact::pair_properties(m, kR, big, mass, 0.0, contact::DampingOptions{});
+  const double xi = std::pow(mass * g * std::cos(theta) / pp.kn, 2.0 / 3.0);
+  IntegratorOptions o;
+  // The tangential dashpot −γ_t v_t would act as an extra viscous friction on the sliding sphere:
+  // switch it off to test the Coulomb law alone (normal damping kept).
+  o.damping = contact::DampingOptions{1.0, 0.0, 10.0};
+  o.gravity = g * Vec3(std::sin(theta), 0, -std::cos(theta));
+  o.rotations = rot;
+  o.radii = RadiusPolicy::Measured;
+  o.skin = 0.2;
+  DemSystem s(make_packing({Vec3(0, 0, kR + big - xi), Vec3(0, 0, 0)}, {false, true}, {kR, big}), m, o);
+  // The acceleration is measured from the velocity over the second half of the run, after the
+  // initial loading of the tangential spring (which leaves an undamped velocity offset).
+  const auto n = static_cast<std::int64_t>(time / s.dt());
+  s.step(n / 2);
+  const double v_half = s.velocity(0).x(), t_half = s.time();
+  s.step(n - n / 2);
+  SlopeRun r;
+  r.travelled = s.position(0).x();
+  r.acceleration = (s.velocity(0).x() - v_half) / (s.time() - t_half);
+  r.spin_y = s.spin(0).y();
+  const Vec3 nrm = (s.position(0) - s.position(1)).normalized();
+  r.contact_slip_speed = (s.velocity(0) + s.spin(0).cross(-kR * nrm)).norm();
+  const auto c = s.contacts();
+  r.sliding = !c.empty() && c[0].sliding;
+  return r;
+}
+
+}  // namespace
+
+TEST(DemPhysics, NonRotatingSphereOnASlopeSticksBelowAndSlidesAboveTheFrictionAngle) {
+  const double mu = 0.28, g = 9.81, T = 3e-3;
+  for (double tan_theta : {0.8 * mu, 0.95 * mu}) {
+    const SlopeRun r = slope(std::atan(tan_theta), mu, RotationMode::Frozen, T);
+    // Sticking: only the elastic tangential deflection, nanometres.
+    EXPECT_LT(std::abs(r.travelled), 1e-7) << tan_theta;
+    EXPECT_FALSE(r.sliding) << tan_theta;
+  }
+  for (double tan_theta : {1.05 * mu, 1.5 * mu}) {
+    const double th = std::atan(tan_theta);
+    const SlopeRun r = slope(th, mu, RotationMode::Frozen, T);
+    const double expected = g * (std::sin(th) - mu * std::cos(th));
+    EXPECT_NEAR(r.acceleration / expected, 1.0, 0.05) << tan_theta;
+    EXPECT_TRUE(r.sliding) << tan_theta;
+  }
+}
+
+TEST(DemPhysics, RotatingSphereRollsWithoutSlipBelowTanThetaOf3Point5MuAndSlipsAbove) {
+  // A free sphere on an incline rolls; rolling without slip needs f = (2/7) m g sinθ ≤ μ m g cosθ.
+  const double mu = 0.1, g = 9.81, T = 3e-3;
+  {
+    const double th = std::atan(0.8 * 3.5 * mu);
+    const SlopeRun r = slope(th, mu, RotationMode::Free, T);
+    EXPECT_NEAR(r.acceleration / (5.0 / 7.0 * g * std::sin(th)), 1.0, 0.03);
+    EXPECT_GT(r.spin_y, 0);  // rolling down +x on a floor below: ω along +y
+    EXPECT_LT(r.contact_slip_speed, 1e-3 * std::abs(r.spin_y) * kR);
+    EXPECT_FALSE(r.sliding);
+  }
+  {
+    const double th = std::atan(1.5 * 3.5 * mu);
+    const SlopeRun r = slope(th, mu, RotationMode::Free, T);
+    EXPECT_NEAR(r.acceleration / (g * (std::sin(th) - mu * std::cos(th))), 1.0, 0.03);
+    EXPECT_GT(r.spin_y, 0);
+    // Spin-up from the friction torque μ m g cosθ R: α = (5/2) μ g cosθ / R.
+    EXPECT_NEAR(r.spin_y / (2.5 * mu * g * std::cos(th) / kR * T), 1.0, 0.05);
+    EXPECT_TRUE(r.sliding);
+  }
+}
+
+TEST(DemPhysics, SlidingSphereWithoutSpinEndsRollingAtFiveSeventhsTheSpeed) {
+  // Sphere on a (locally flat) huge fixed sphere, launched along +x without spin: friction
+  // decelerates it and spins it up (torque sign) until it rolls at v = (5/7) v0, ω = v/R about +y.
+  Material m = Material::preset("acrylic");
+  m.friction = 0.5;
+  const double big = 1000 * kR, mass = m.bead_mass(kD), g = 9.81;
+  const auto pp = contact::pair_properties(m, kR, big, mass, 0.0, contact::DampingOptions{});
+  const double xi = std::pow(mass * g / pp.kn, 2.0 / 3.0);
+  IntegratorOptions o;
+  o.radii = RadiusPolicy::Measured;
+  DemSystem s(make_packing({Vec3(0, 0, kR + big - xi), Vec3(0, 0, 0)}, {false, true}, {kR, big}), m, o);
+  const double v0 = 2e-3;
+  s.set_velocity(0, Vec3(v0, 0, 0));
+  s.step(20);
+  // Early: friction opposes the sliding (force −x) and its torque spins the sphere up about +y.
+  EXPECT_LT(s.net_force(0).x(), 0);
+  EXPECT_GT(s.net_torque(0).y(), 0);
+  EXPECT_GT(s.spin(0).y(), 0);
+  EXPECT_LT(s.velocity(0).x(), v0);
+  s.step(static_cast<std::int64_t>(2e-3 / s.dt()));  // ≫ the rolling time 2v0/(7μg) = 0.12 ms
+  EXPECT_NEAR(s.velocity(0).x() / v0, 5.0 / 7.0, 0.01);
+  EXPECT_NEAR(s.spin(0).y() * kR / s.velocity(0).x(), 1.0, 0.01);
+}
+
+namespace {
+
+struct NestRun {
+  std::vector<ContactRecord> contacts;
+  double cos_beta = 0;
+  double weight = 0;
+  Residuals res;
+};
+
+NestRun nest(double mu) {
+  Material m = Material::preset("acrylic");
+  m.friction = mu;
+  // Three fixed spheres at the vertices of a horizontal triangle, circumradius ρ; the mobile sphere
+  // placed at the touching height above the centre.
+  const double rho = 1.2 * kR;
+  std::vector<Vec3> c;
+  for (int k = 0; k < 3; ++k) {
+    const double a = 2 * std::numbers::pi * k / 3 + 0.3;
+    c.emplace_back(rho * std::cos(a), rho * std::sin(a), 0.0);
+  }
+  const double h = std::sqrt(kD * kD - rho * rho);
+  c.emplace_back(0, 0, h);
+  IntegratorOptions o;
+  o.skin = 0.1;
+  DemSystem s(make_packing(c, {true, true, true, false}), m, o);
+  NestRun r;
+  for (int k = 0; k < 200; ++k) {
+    s.step(1000);
+    r.res = s.residuals();
+    if (r.res.max_force_ratio < 1e-7) break;
+  }
+  r.contacts = s.contacts();
+  const Vec3 top = s.position(3);
+  r.cos_beta = (top - s.position(0)).normalized().z();
+  r.weight = s.mass(3) * 9.81;
+  return r;
+}
+
+}  // namespace
+
+TEST(DemPhysics, FrictionlessNestOfThreeSettlesToTheClosedFormForces) {
+  const NestRun r = nest(0.0);
+  ASSERT_EQ(r.contacts.size(), 3u);
+  EXPECT_LT(r.res.max_force_ratio, 1e-6);
+  const double expected = r.weight / (3 * r.cos_beta);
+  for (const ContactRecord& c : r.contacts) EXPECT_NEAR(c.normal_force / expected, 1.0, 1e-4);
+}
+
+TEST(DemPhysics, FrictionalNestBalancesWithTangentialForcesInsideTheCone) {
+  const NestRun r = nest(0.5);
+  ASSERT_EQ(r.contacts.size(), 3u);
+  EXPECT_LT(r.res.max_force_ratio, 1e-6);
+  // Vertical balance with the tangential forces: Σ (F_n n + F_t)·ẑ = m g (n from the lower sphere j
+  // to the top sphere i, i.e. records with i = the mobile sphere).
+  double vertical = 0;
+  for (const ContactRecord& c : r.contacts) {
+    const double sign = c.i == 3 ? 1.0 : -1.0;  // force on the mobile sphere
+    vertical += sign * (c.normal_force * c.normal + c.tangential_force).z();
+    EXPECT_LE(c.mobilisation, 1.0);
+    EXPECT_LE(c.tangential_force.norm(), 0.5 * c.normal_force * (1 + 1e-4));
+  }
+  EXPECT_NEAR(vertical / r.weight, 1.0, 1e-6);
+}
+
+TEST(DemParallel, ResultsAreBitIdenticalForOneAndTwoThreadsAndAcrossRebuilds) {
+  Packing p = fcc_block(4, 0.0, 0.003, 0.6, 9);
+  const Material m = Material::preset("acrylic");
+  auto run = [&](int threads, double skin) {
+    IntegratorOptions o;
+    o.threads = threads;
+    o.min_parallel_pairs = 0;  // really run the loops in parallel on this small system
+    o.skin = skin;
+    DemSystem s(p, m, o);
+    s.step(3000);
+    std::vector<double> out;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int k = 0; k < 3; ++k) out.push_back(s.position(i)[k]), out.push_back(s.spin(i)[k]);
+    return std::make_pair(out, s.rebuilds());
+  };
+  const auto a = run(1, 0.05), b = run(2, 0.05), c = run(2, 0.0005);
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_GT(c.second, a.second + 2);  // the tiny skin really rebuilt, with histories carried
+  EXPECT_EQ(a.first, c.first);
+}
+
+TEST(DemCheckpoint, SaveLoadContinuesBitForBit) {
+  Packing p = fcc_block(4, 0.0, 0.003, 0.6, 11);
+  const Material m = Material::preset("acrylic");
+  IntegratorOptions o;
+  DemSystem ref(p, m, o);
+  ref.step(2000);
+  DemSystem first(p, m, o);
+  first.step(1000);
+  std::stringstream buf;
+  first.save(buf);
+  DemSystem resumed(p, m, o);
+  resumed.load(buf);
+  EXPECT_EQ(resumed.steps(), 1000);
+  resumed.step(1000);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(resumed.position(i), ref.position(i));
+    EXPECT_EQ(resumed.velocity(i), ref.velocity(i));
+    EXPECT_EQ(resumed.spin(i), ref.spin(i));
+  }
+  // A checkpoint of another system is refused.
+  std::stringstream buf2;
+  first.save(buf2);
+  IntegratorOptions other = o;
+  other.dt_fraction = 0.1;
+  DemSystem wrong(p, m, other);
+  EXPECT_THROW(wrong.load(buf2), InputError);
+}

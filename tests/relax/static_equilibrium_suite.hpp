@@ -1,0 +1,46 @@
+#pragma once
+// Static-equilibrium regression suite, shared by every relaxation route (one suite, several back
+// ends). A route plugs in by adding an enumerator to `Route`, a case to `relax_with` (in
+// static_equilibrium_suite.cpp) and its value to the INSTANTIATE_TEST_SUITE_P list in
+// test_static_equilibrium.cpp; the assertions in `expect_static_equilibrium` are the same for all.
+//
+// The case: the shipped Voro++ poured cylinder (data/voropp_pack_cylinder.txt, d = 1) cut to
+// z < 8.5 d, perturbed like tomography data (geometry/perturb: 2 % polydispersity, 0.1 % d position
+// noise per axis), acrylic beads of d = 1.59 mm; mobile = centres with r ≤ 4 d and 1.5 d ≤ z ≤ 7 d
+// (~300 spheres), every other sphere fixed (a shell ≥ 1.5 d thick).
+#include <string>
+
+#include "model/material.hpp"
+#include "model/packing.hpp"
+#include "model/static_state.hpp"
+
+namespace packrelax::suite {
+
+enum class Route { Explicit /* , Implicit, Hybrid: added by the implicit route */ };
+std::string route_name(Route r);
+
+struct SuiteCase {
+  Packing packing;
+  Material material;
+  double tolerance = 1e-4;  // force and torque ratio every mobile sphere must reach
+};
+
+// The perturbed poured-cylinder case described above (deterministic).
+SuiteCase perturbed_cylinder_case();
+
+struct RouteOutcome {
+  StaticState state;
+  bool converged = false;
+  double reported_max_force_ratio = 0;  // as the route's summary states it
+  std::string description;              // summary line for the test log
+};
+
+// Runs `route` on the case to the case's tolerance.
+RouteOutcome relax_with(Route route, const SuiteCase& c);
+
+// The shared assertions (GoogleTest EXPECTs): converged; every mobile sphere's |F_i + m g| and
+// |T_i|/R below tolerance·⟨|F_c|⟩; the reported residual agrees with the recomputed one; fixed spheres
+// did not move; forces repulsive and inside the Coulomb cone; contacts exist, mean displacement < 5 % d.
+void expect_static_equilibrium(const RouteOutcome& out, const SuiteCase& c);
+
+}  // namespace packrelax::suite

@@ -1,0 +1,197 @@
+// The explicit-route driver: stop criteria, divergence, events, checkpoint/resume (also through a
+// signal), outputs of the run directory.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <fstream>
+#include <numbers>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "relax/explicit_relax.hpp"
+#include "testing.hpp"
+
+using namespace packrelax;
+using namespace packrelax::relax;
+
+namespace {
+
+constexpr double kD = 1.59e-3;
+
+// A small perturbed FCC block (4×4×4 cells) with a fixed outer layer: ~50 mobile spheres.
+Packing small_block(unsigned seed) {
+  const double a = std::sqrt(2.0) * kD;
+  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  Packing p;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> nd(0.0, 0.001 * kD);
+  const int nc = 4;
+  for (int i = 0; i < nc; ++i)
+    for (int j = 0; j < nc; ++j)
+      for (int k = 0; k < nc; ++k)
+        for (const Vec3& b : basis) {
+          Vec3 x = a * (Vec3(i, j, k) + b);
+          const Vec3 c = x / a;
+          const bool fixed = c.minCoeff() < 0.6 || c.maxCoeff() > nc - 1.0;
+          if (!fixed) x += Vec3(nd(rng), nd(rng), nd(rng));
+          p.centres.push_back(x);
+          p.mobility.push_back(fixed ? Mobility::Fixed : Mobility::Mobile);
+          p.ids.push_back(static_cast<std::int64_t>(p.ids.size() + 1));
+        }
+  p.nominal_diameter = kD;
+  p.source = "small_block";
+  return p;
+}
+
+ExplicitOptions quiet() {
+  ExplicitOptions o;
+  o.progress_every_seconds = 0;
+  o.handle_signals = false;
+  o.trace_every = 500;
+  return o;
+}
+
+}  // namespace
+
+TEST(ExplicitDriver, ReachesEquilibriumAndReportsIt) {
+  const Packing p = small_block(1);
+  const Material m = Material::preset("acrylic");
+  const RelaxResult r = relax_explicit(p, m, quiet());
+  EXPECT_TRUE(r.summary.converged) << r.summary.message;
+  EXPECT_EQ(r.summary.stop_reason, StopReason::Equilibrium);
+  EXPECT_LE(r.summary.residual.max_force_ratio, 1e-4);
+  EXPECT_EQ(r.summary.events.equilibrium_reached, 1);
+  EXPECT_GT(r.summary.events.contacts_made + r.summary.events.contacts_lost, 0);
+  EXPECT_GE(r.traces.size(), 2u);
+  EXPECT_EQ(r.traces.back().step, r.summary.steps);
+  EXPECT_NEAR(r.summary.dt_over_rayleigh, 0.15, 1e-12);
+  EXPECT_EQ(r.state.route, "explicit");
+  EXPECT_GT(r.summary.n_mobile, 30u);
+}
+
+TEST(ExplicitDriver, StepLimitIsNeverConverged) {
+  const Packing p = small_block(2);
+  ExplicitOptions o = quiet();
+  o.stop.max_steps = 300;
+  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), o);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit);
+  EXPECT_EQ(r.summary.steps, 300);
+  o.stop.max_steps = 1'000'000;
+  o.stop.max_simulated_time = 50 * r.summary.dt;
+  const RelaxResult t = relax_explicit(p, Material::preset("acrylic"), o);
+  EXPECT_FALSE(t.summary.converged);
+  EXPECT_EQ(t.summary.stop_reason, StopReason::TimeLimit);
+}
+
+TEST(ExplicitDriver, DivergenceIsDetected) {
+  // A time step far beyond the stability limit of the stiffest contact: the state blows up.
+  const Packing p = small_block(3);
+  ExplicitOptions o = quiet();
+  o.integrator.dt = 2e-4;
+  o.integrator.damping = contact::DampingOptions::none();
+  o.stop.max_steps = 100000;
+  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), o);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::Diverged) << r.summary.message;
+  EXPECT_EQ(r.summary.events.diverged, 1);
+}
+
+TEST(ExplicitDriver, InvalidOptionsAreRejected) {
+  const Packing p = small_block(4);
+  ExplicitOptions o = quiet();
+  o.stop.max_force_ratio = -1;
+  EXPECT_THROW(relax_explicit(p, Material::preset("acrylic"), o), InputError);
+  o = quiet();
+  o.integrator.skin = 0;
+  EXPECT_THROW(relax_explicit(p, Material::preset("acrylic"), o), InputError);
+  o = quiet();
+  o.resume_from = "/nonexistent/checkpoint.bin";
+  EXPECT_THROW(relax_explicit(p, Material::preset("acrylic"), o), InputError);
+}
+
+namespace {
+// Raises SIGINT once the run has passed a given step (as a user pressing Ctrl-C would).
+struct InterruptAt : ProgressSink {
+  std::int64_t at;
+  explicit InterruptAt(std::int64_t s) : at(s) {}
+  void progress(const ProgressLine& l) override {
+    if (l.step >= at) std::raise(SIGINT);
+  }
+  void message(const std::string&) override {}
+};
+}  // namespace
+
+TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
+  const Packing p = small_block(5);
+  const Material m = Material::preset("acrylic");
+  const auto dir = packrelax::testing::scratch_dir("explicit_resume");
+  ExplicitOptions o = quiet();
+  const RelaxResult ref = relax_explicit(p, m, o);
+  ASSERT_TRUE(ref.summary.converged);
+  ASSERT_GT(ref.summary.steps, 2000);
+
+  ExplicitOptions first = o;
+  first.handle_signals = true;
+  first.checkpoint_path = dir / "checkpoint.bin";
+  first.progress_every_seconds = 1e-9;  // a progress call after every check
+  InterruptAt sink(ref.summary.steps / 2);
+  const RelaxResult part = relax_explicit(p, m, first, &sink);
+  EXPECT_EQ(part.summary.stop_reason, StopReason::Interrupted);
+  EXPECT_FALSE(part.summary.converged);
+  EXPECT_EQ(part.summary.events.interrupts, 1);
+  EXPECT_LT(part.summary.steps, ref.summary.steps);
+  ASSERT_TRUE(std::filesystem::exists(first.checkpoint_path));
+  EXPECT_EQ(packrelax::relax::interrupt_flag().load(), SIGINT);
+
+  ExplicitOptions second = o;
+  second.resume_from = first.checkpoint_path;
+  const RelaxResult rest = relax_explicit(p, m, second);
+  EXPECT_EQ(rest.summary.resumed_from_step, part.summary.steps);
+  EXPECT_TRUE(rest.summary.converged);
+  EXPECT_EQ(rest.summary.steps, ref.summary.steps);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(rest.state.positions[i], ref.state.positions[i]);
+    EXPECT_EQ(rest.state.net_force[i], ref.state.net_force[i]);
+  }
+  EXPECT_EQ(rest.summary.events.contacts_made, ref.summary.events.contacts_made);
+  EXPECT_EQ(rest.traces.size(), ref.traces.size());
+  // Periodic checkpoints by step count also resume bit-for-bit.
+  ExplicitOptions periodic = o;
+  periodic.checkpoint_path = dir / "periodic.bin";
+  periodic.checkpoint_every_steps = 1000;
+  periodic.stop.max_steps = 1500;
+  const RelaxResult cut = relax_explicit(p, m, periodic);
+  EXPECT_GE(cut.summary.events.checkpoints, 2);
+  ExplicitOptions cont = o;
+  cont.resume_from = periodic.checkpoint_path;  // the final checkpoint, at step 1500
+  const RelaxResult done = relax_explicit(p, m, cont);
+  EXPECT_EQ(done.state.positions, ref.state.positions);
+}
+
+TEST(ExplicitDriver, RunDirectoryHasTheRequiredFiles) {
+  const Packing p = small_block(6);
+  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), quiet());
+  const auto dir = packrelax::testing::scratch_dir("explicit_run");
+  write_explicit_run(dir, r);
+  for (const char* f : {"summary.json", "spheres.csv", "contacts.csv", "traces.csv", "state.vtp"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  std::ifstream js(dir / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  for (const char* k : {"route", "converged", "stop_reason", "steps", "simulated_time_s", "dt_s", "dt_over_rayleigh",
+                        "residual", "n_mobile", "n_fixed", "n_contacts", "z_mean", "sliding_fraction", "material",
+                        "damping", "events"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["route"], "explicit");
+  EXPECT_EQ(j["converged"].get<bool>(), r.summary.converged);
+  EXPECT_TRUE(j["residual"].contains("max_force_ratio"));
+  EXPECT_TRUE(j["residual"].contains("mean_force_ratio"));
+  std::ifstream tr(dir / "traces.csv");
+  std::string header;
+  std::getline(tr, header);
+  EXPECT_NE(header.find("barycentre_height_d"), std::string::npos);
+  std::size_t rows = 0;
+  for (std::string l; std::getline(tr, l);) ++rows;
+  EXPECT_EQ(rows, r.traces.size());
+}
