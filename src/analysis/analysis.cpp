@@ -329,6 +329,10 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
       ez.push_back(nd.z_at(r));
     }
     R.erf = fit_erf_step(er, ez, options.erf_centre);
+    if (R.erf.status != FitStatus::Converged)
+      R.warnings.push_back(std::string("z_DE unavailable: the error-function fit of z(r < d) did not converge (") +
+                           to_string(R.erf.status) +
+                           "); a relaxed state has almost no centre pairs closer than d, so there is nothing to fit");
     R.erf_curve.name = "zr_erf";
     R.erf_curve.description = "z(r) below contact with the error-function (deconvolution) fit";
     R.erf_curve.columns = {"r", "z", "erf_model"};

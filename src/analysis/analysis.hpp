@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 // The analysis of a static state (paper §V–XI; DESIGN.md "Analysis"). One entry point:
 //
 //   AnalysisResult analyze(const StaticState&, const AnalysisOptions&);
@@ -143,7 +144,11 @@ struct AnalysisResult {
   std::vector<StageTime> timings;
   AnalysisOptions options;
 
-  double z_de() const { return erf.amplitude; }
+  // z_DE only when its fit converged: an unconverged erf fit (e.g. a relaxed state, where no
+  // centre pair is closer than d and z(r < d) is empty) is no estimate at all.
+  double z_de() const {
+    return erf.status == FitStatus::Converged ? erf.amplitude : std::numeric_limits<double>::quiet_NaN();
+  }
   // Every curve, for output: one CSV each.
   std::vector<const Table*> tables() const;
 };

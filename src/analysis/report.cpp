@@ -84,7 +84,7 @@ json to_json(const AnalysisResult& r) {
                 {"points", r.alpha.points},
                 {"fit_range_r_minus_d", {o.power_law.x_min, o.power_law.x_max}},
                 {"status", to_string(r.alpha.status)}};
-  j["z_de"] = num(r.erf.amplitude);
+  j["z_de"] = num(r.z_de());
   j["z_de_fit"] = {{"amplitude", num(r.erf.amplitude)},
                    {"amplitude_se", num(r.erf.amplitude_se)},
                    {"centre_d", num(r.erf.centre)},
@@ -153,7 +153,7 @@ void write_analysis(const std::string& dir, const AnalysisResult& r) {
        << "| " << r.n << " | " << md(r.phi, "%.4f") << " | " << md(r.z_c, "%.2f") << " | " << md(r.q, "%.3f") << " | "
        << md(r.z_iso, "%.2f") << " | " << md(lstar, "%.1f") << " |\n\n"
        << "| z_DE | g_z(0.004d + d/2) | max g_z | z_c |\n|---|---|---|---|\n"
-       << "| " << md(r.erf.amplitude, "%.2f") << " | " << md(r.gz.at_probe, "%.2f") << " | " << md(r.gz.max, "%.2f")
+       << "| " << md(r.z_de(), "%.2f") << " | " << md(r.gz.at_probe, "%.2f") << " | " << md(r.gz.max, "%.2f")
        << " | " << md(r.z_c, "%.2f") << " |\n";
     if (!r.unavailable.empty()) {
       os << "\nUnavailable:\n";
@@ -163,7 +163,7 @@ void write_analysis(const std::string& dir, const AnalysisResult& r) {
   write_file_atomically(out / "tables.csv", [&](std::ostream& os) {
     os << "N_mobile,phi,z_c,q,z_iso,l_star_d,z_DE,gz_at_0.004d,max_gz\n"
        << r.n << "," << fmt(r.phi, "%.6f") << "," << fmt(r.z_c, "%.6f") << "," << fmt(r.q, "%.6f") << ","
-       << fmt(r.z_iso, "%.6f") << "," << fmt(lstar, "%.4f") << "," << fmt(r.erf.amplitude, "%.6f") << ","
+       << fmt(r.z_iso, "%.6f") << "," << fmt(lstar, "%.4f") << "," << fmt(r.z_de(), "%.6f") << ","
        << fmt(r.gz.at_probe, "%.6f") << "," << fmt(r.gz.max, "%.6f") << "\n";
   });
 }

@@ -57,7 +57,7 @@ void PerturbOptions::validate() const {
 std::string PerturbSummary::describe() const {
   std::ostringstream os;
   os.precision(4);
-  os << "perturbed: mean radius " << mean_radius << " m, radius spread " << radius_spread
+  os << "perturbed: mean radius " << mean_radius << " (packing length units), radius spread " << radius_spread
      << ", displacement mean " << mean_displacement << " d, rms " << rms_displacement << " d, max "
      << max_displacement << " d";
   return os.str();
