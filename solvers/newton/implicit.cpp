@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <ostream>
 #include <sstream>
 
 #include "contact/energy.hpp"
@@ -26,13 +28,60 @@ void ImplicitOptions::validate() const {
   pos(max_rotation, "max_rotation");
   pos(inner_relative_tolerance, "inner_relative_tolerance");
   pos(sliding_tolerance, "sliding_tolerance");
+  if (!(step_damping >= 0 && std::isfinite(step_damping))) fail("step_damping must be >= 0");
+  if (!(lag_relaxation > 0 && lag_relaxation <= 1)) fail("lag_relaxation must lie in (0, 1]");
+  if (!(lag_relaxation_min > 0 && lag_relaxation_min <= lag_relaxation)) fail("lag_relaxation_min must lie in (0, lag_relaxation]");
   if (skin > 1.0) fail("skin must be <= 1 (in units of d)");
   if (max_outer_iterations < 0) fail("max_outer_iterations must be >= 0");
   if (max_newton_iterations < 1) fail("max_newton_iterations must be >= 1");
   if (stall_outer_iterations < 1) fail("stall_outer_iterations must be >= 1");
+  if (load_steps < 1) fail("load_steps must be >= 1");
+  if (!(load_step_tolerance >= 0 && std::isfinite(load_step_tolerance))) fail("load_step_tolerance must be >= 0 (0 = target)");
+  if (rattler_patience < 1) fail("rattler_patience must be >= 1");
+  if (rattlers != RattlerPolicy::FreezeIsolated && rattlers != RattlerPolicy::Error &&
+      rattlers != RattlerPolicy::FreezeUnderconstrained)
+    fail("unknown rattler policy");
   if (!gravity.allFinite()) fail("gravity must be finite");
   newton.validate();
   friction.validate();
+}
+
+const char* to_string(RattlerPolicy p) {
+  switch (p) {
+    case RattlerPolicy::FreezeIsolated: return "freeze_isolated";
+    case RattlerPolicy::Error: return "error";
+    case RattlerPolicy::FreezeUnderconstrained: return "freeze_underconstrained";
+  }
+  return "?";
+}
+
+nlohmann::json ImplicitOptions::to_json() const {
+  nlohmann::json j;
+  j["target_force_ratio"] = target_force_ratio;
+  j["load_steps"] = load_steps;
+  j["load_step_tolerance"] = load_step_tolerance;
+  j["max_outer_iterations"] = max_outer_iterations;
+  j["max_newton_iterations"] = max_newton_iterations;
+  j["inner_relative_tolerance"] = inner_relative_tolerance;
+  j["skin_d"] = skin;
+  j["max_step_d"] = max_step;
+  j["max_rotation_rad"] = max_rotation;
+  j["step_damping"] = step_damping;
+  j["lag_relaxation_mode"] = lag_relaxation_mode == LagRelaxation::None ? "none" : lag_relaxation_mode == LagRelaxation::Fixed ? "fixed" : "aitken";
+  j["lag_relaxation"] = lag_relaxation;
+  j["lag_relaxation_min"] = lag_relaxation_min;
+  j["stall_outer_iterations"] = stall_outer_iterations;
+  j["gravity_m_s2"] = {gravity.x(), gravity.y(), gravity.z()};
+  j["rattlers"] = to_string(rattlers);
+  j["rattler_patience"] = rattler_patience;
+  j["friction_stage"] = friction_stage == FrictionStage::Off ? "off" : friction_stage == FrictionStage::On ? "on" : "always";
+  j["sliding_tolerance"] = sliding_tolerance;
+  j["linear_solver"] = newton.linear_solver == newton::LinearSolver::CholmodSupernodal ? "cholmod_supernodal_llt" : "eigen_simplicial_ldlt";
+  j["friction"] = {{"tolerance", friction.tolerance}, {"constraint_tolerance", friction.constraint_tolerance},
+                   {"feasibility_threshold", friction.feasibility_threshold}, {"max_iterations", friction.max_iterations},
+                   {"mobilisation_tolerance", friction.mobilisation_tolerance},
+                   {"slip_ratio_threshold", friction.slip_ratio_threshold}};
+  return j;
 }
 
 namespace {
@@ -50,6 +99,7 @@ struct StateForces {
     Key key;
     contact::ContactForce force;
     bool sliding = false;
+    Vec3 spring = Vec3::Zero();  // capped spring at this state (the history if committed)
   };
   std::vector<Pair> contacts;
   std::vector<Vec3> net_force, net_torque;
@@ -68,11 +118,14 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["stop_reason"] = s.stop_reason;
   j["message"] = s.message;
   j["iterations"] = {{"outer", s.outer_iterations}, {"newton", s.newton_iterations},
+                     {"load_steps", s.load_steps}, {"outer_per_load_step", s.outer_iterations_per_load_step},
                      {"factorizations", s.factorizations}, {"symbolic_analyses", s.symbolic_analyses},
                      {"shifted_factorizations", s.shifted_factorizations}, {"neighbor_rebuilds", s.neighbor_rebuilds}};
   j["residual"] = {{"max_force_ratio", s.max_force_ratio}, {"mean_force_ratio", s.mean_force_ratio},
-                   {"max_torque_ratio", s.max_torque_ratio}};
+                   {"max_torque_ratio", s.max_torque_ratio}, {"target_force_ratio", options.target_force_ratio}};
   j["residual_history"] = s.residual_history;
+  j["residual_seconds"] = s.residual_seconds;
+  j["lag_relaxation_history"] = s.lag_relaxation_history;
   j["newton_residual_history"] = s.newton_residual_history;
   j["newton_terminations"] = s.newton_terminations;
   j["n_mobile"] = s.n_mobile;
@@ -81,10 +134,22 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["z_mean"] = s.z_mean;
   j["sliding_fraction"] = s.sliding_fraction;  // Newton: |F_t| at the cap
   j["n_sliding"] = s.n_sliding;
-  j["rattlers"] = {{"frozen", s.frozen_rattlers}, {"fewer_than_two_contacts", s.underconstrained}};
-  j["seconds"] = {{"stage1", s.seconds_stage1}, {"stage2", s.seconds_stage2}, {"newton", s.seconds_newton},
+  j["q"] = {{"newton", s.sliding_fraction}, {"ipopt", nullptr}};
+  if (friction && friction->ok() && friction->summary.n_contacts)
+    j["q"]["ipopt"] = static_cast<double>(friction->summary.n_sliding) / static_cast<double>(friction->summary.n_contacts);
+  j["rattlers"] = {{"policy", to_string(options.rattlers)},
+                   {"frozen", s.frozen_rattlers},
+                   {"frozen_few_contacts", s.frozen_few_contacts},
+                   {"fewer_than_two_contacts", s.underconstrained}};
+  j["seconds"] = {{"total", s.seconds_total}, {"stage1", s.seconds_stage1}, {"stage2", s.seconds_stage2},
+                  {"newton", s.seconds_newton}, {"factorize", s.seconds_factorize}, {"residual", s.seconds_residual},
                   {"neighbors", s.seconds_neighbors}};
   j["scales"] = {{"force_N", s.force_scale}, {"length_m", s.length_scale}};
+  j["options"] = options.to_json();
+  const Material& m = state.material;
+  j["material"] = {{"name", m.name}, {"youngs_modulus_Pa", m.youngs_modulus}, {"poisson_ratio", m.poisson_ratio},
+                   {"density_kg_m3", m.density}, {"friction", m.friction}, {"bead_diameter_m", state.diameter}};
+  if (!friction) j["friction_stage"] = {{"status", s.friction_stage}};
   if (friction) {
     const auto& f = friction->summary;
     nlohmann::json fj;
@@ -119,58 +184,86 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   const double mass = material.bead_mass(d);
   const Vec3 mg = mass * opt.gravity;
   const auto pp = contact::pair_properties(material, R, R, mass, 0.0, contact::DampingOptions::none());
+  contact::PairProperties pp_trial = pp;  // no Coulomb cap: the kernel returns the trial spring
+  pp_trial.mu = std::numeric_limits<double>::infinity();
   const double F0 = mg.norm() > 0 ? mg.norm() : pp.kn * std::pow(d, 1.5) * 1e-9;
   const auto t_start = Clock::now();
+  const int K = opt.load_steps;
 
   ImplicitResult res;
+  res.options = opt;
+  res.options.progress = nullptr;
+  res.options.on_progress = nullptr;
   ImplicitSummary& S = res.summary;
   S.force_scale = F0;
   S.length_scale = d;
+  S.load_steps = K;
   std::vector<bool> fixed(n);
   for (std::size_t i = 0; i < n; ++i) {
     fixed[i] = packing.mobility[i] == Mobility::Fixed;
     (fixed[i] ? S.n_fixed : S.n_mobile)++;
   }
+  auto id_of = [&](std::size_t i) {
+    return packing.ids.size() == n ? packing.ids[i] : static_cast<std::int64_t>(i);
+  };
   // Centroid-relative SI positions (halves the round-off of overlaps, see the header).
   Vec3 centroid = Vec3::Zero();
   for (const auto& x : packing.centres) centroid += x;
   if (n > 0) centroid /= static_cast<double>(n);
   std::vector<Vec3> X(n);
   for (std::size_t i = 0; i < n; ++i) X[i] = packing.centres[i] - centroid;
-
-  std::map<Key, Vec3> springs;
-  if (carry_over) springs = carry_over->springs;
-  std::vector<bool> frozen(n, false);
+  // Load-step start: geometry, committed springs; rotations since the step start.
+  std::vector<Vec3> Xn = X, theta(n, Vec3::Zero());
+  std::map<Key, Vec3> springs_n;
+  if (carry_over) springs_n = carry_over->springs;
+  std::vector<bool> isolated(n, false), frozen_few(n, false);
+  auto frozen = [&](std::size_t i) { return isolated[i] || frozen_few[i]; };
   std::vector<NeighborPair> pairs;
 
-  auto state_forces = [&](bool update_springs) {
+  // The DEM kernel for one pair at the current geometry X, with the history of the step start and
+  // the displacements since (fraction `frac` of them for a pair that closed during the step).
+  auto pair_force = [&](const NeighborPair& p, const contact::PairProperties& props, Vec3& spring) {
+    const Key key{p.i, p.j};
+    const auto it = springs_n.find(key);
+    double frac = 1.0;
+    if (it == springs_n.end()) {
+      const double g0 = (Xn[p.i] - Xn[p.j]).norm() - 2 * R;
+      if (g0 > 0) {
+        const double xi1 = 2 * R - (X[p.i] - X[p.j]).norm();
+        if (xi1 > 0) frac = xi1 / (g0 + xi1);
+      }
+    }
+    contact::ContactHistory h;
+    if (it != springs_n.end()) h.spring = it->second;
+    const Vec3 vi = fixed[p.i] ? Vec3::Zero() : Vec3(frac * (X[p.i] - Xn[p.i]));
+    const Vec3 vj = fixed[p.j] ? Vec3::Zero() : Vec3(frac * (X[p.j] - Xn[p.j]));
+    const auto cf = contact::hertz_mindlin_step(props, X[p.i], X[p.j], vi, vj, frac * theta[p.i], frac * theta[p.j], 1.0, h);
+    spring = h.spring;
+    return cf;
+  };
+
+  auto state_forces = [&](double lambda) {
     StateForces st;
     st.net_force.assign(n, Vec3::Zero());
     st.net_torque.assign(n, Vec3::Zero());
     for (std::size_t i = 0; i < n; ++i)
-      if (!fixed[i]) st.net_force[i] = mg;
-    std::map<Key, Vec3> kept;
+      if (!fixed[i]) st.net_force[i] = lambda * mg;
     for (const auto& p : pairs) {
-      const Key key{p.i, p.j};
-      contact::ContactHistory h;
-      if (auto it = springs.find(key); it != springs.end()) h.spring = it->second;
-      const auto cf = contact::hertz_mindlin_step(pp, X[p.i], X[p.j], Vec3::Zero(), Vec3::Zero(), Vec3::Zero(),
-                                                  Vec3::Zero(), 0.0, h);
+      Vec3 spring;
+      const auto cf = pair_force(p, pp, spring);
       if (!cf.in_contact) continue;
-      kept[key] = h.spring;
       const bool sl = pp.mu > 0 && cf.tangential_force.norm() >= pp.mu * cf.normal_force_elastic * (1.0 - opt.sliding_tolerance);
-      st.contacts.push_back({key, cf, sl});
+      st.contacts.push_back({{p.i, p.j}, cf, sl, spring});
       st.net_force[p.i] += cf.force_on_i;
       st.net_force[p.j] -= cf.force_on_i;
       st.net_torque[p.i] += cf.torque_on_i;
       st.net_torque[p.j] += cf.torque_on_j;
       st.mean_contact_force += cf.force_on_i.norm();
     }
-    if (update_springs) springs.swap(kept);
     st.mean_contact_force = st.contacts.empty() ? F0 : st.mean_contact_force / static_cast<double>(st.contacts.size());
     std::size_t na = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (fixed[i] || frozen[i]) continue;
+      if (fixed[i] || frozen(i)) continue;
       const double fr = st.net_force[i].norm() / st.mean_contact_force;
       st.max_force_ratio = std::max(st.max_force_ratio, fr);
       st.mean_force_ratio += fr;
@@ -181,13 +274,39 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     return st;
   };
 
+  // FreezeUnderconstrained: freeze the unbalanced spheres with ≤ 2 force-carrying contacts.
+  auto freeze_few = [&](const StateForces& st) {
+    std::vector<int> nc(n, 0);
+    for (const auto& c : st.contacts) {
+      ++nc[c.key.first];
+      ++nc[c.key.second];
+    }
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (fixed[i] || frozen(i) || nc[i] > 2) continue;
+      const double fr = std::max(st.net_force[i].norm(), st.net_torque[i].norm() / R) / st.mean_contact_force;
+      if (fr <= opt.target_force_ratio) continue;
+      frozen_few[i] = true;
+      ++count;
+    }
+    return count;
+  };
+
+  // Relaxation of the lagged overlap ξ̄ (→ N̄ = k_n ξ̄^{3/2}, k̄_t = k_t ξ̄^{1/2}) between outer
+  // iterations: ξ̄ ← ξ̄ + ω (ξ(X) − ξ̄), ω by Aitken's Δ² (Irons–Tuck) on the vector of residuals.
+  std::map<Key, double> xibar, lag_res_prev;
+  double omega = opt.lag_relaxation;
+  S.lag_relaxation_history.clear();
+
   StateForces st;
   double best = std::numeric_limits<double>::infinity();
-  int no_improve = 0;
+  int no_improve = 0, step = 1, outer_in_step = 0;
   std::ostringstream msg;
+  newton::Workspace workspace;
   S.stop_reason = "max_outer_iterations";
-  for (int outer = 0;; ++outer) {
-    // --- contact candidates and rattlers ---
+  for (int outer = 0;; ++outer, ++outer_in_step) {
+    const double lambda = static_cast<double>(step) / K;
+    // --- contact candidates and isolated rattlers ---
     auto t0 = Clock::now();
     pairs.clear();
     if (n >= 2) {
@@ -201,36 +320,96 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       ++partners[p.j];
     }
     for (std::size_t i = 0; i < n; ++i) {
-      frozen[i] = !fixed[i] && partners[i] == 0;
-      if (frozen[i] && opt.rattlers == RattlerPolicy::Error)
-        throw InputError("implicit: mobile sphere " + std::to_string(packing.ids.empty() ? static_cast<std::int64_t>(i) : packing.ids[i]) +
-                         " has no neighbour within reach (rattler)");
+      isolated[i] = !fixed[i] && partners[i] == 0;
+      if (isolated[i] && opt.rattlers == RattlerPolicy::Error)
+        throw InputError("implicit: mobile sphere " + std::to_string(id_of(i)) + " has no neighbour within reach (rattler)");
     }
     S.seconds_neighbors += since(t0);
 
-    // --- true residual at the reference ---
-    st = state_forces(true);
+    // --- true residual at the reference: the DEM kernel ---
+    t0 = Clock::now();
+    st = state_forces(lambda);
+    S.seconds_residual += since(t0);
     const double r_true = st.ratio();
     S.residual_history.push_back(r_true);
+    S.residual_seconds.push_back(since(t_start));
     S.outer_iterations = outer;
-    if (r_true <= opt.target_force_ratio) {
-      S.converged = true;
-      S.stop_reason = "converged";
-      msg << "force and torque ratios " << st.max_force_ratio << ", " << st.max_torque_ratio << " <= target "
-          << opt.target_force_ratio << " after " << outer << " outer iterations";
-      break;
+    if (opt.progress || opt.on_progress) {
+      ImplicitProgress pr;
+      pr.load_step = step;
+      pr.load_steps = K;
+      pr.outer_iteration = outer;
+      pr.newton_iterations = S.newton_iterations;
+      pr.max_force_ratio = st.max_force_ratio;
+      pr.max_torque_ratio = st.max_torque_ratio;
+      pr.mean_force_ratio = st.mean_force_ratio;
+      pr.target_force_ratio = opt.target_force_ratio;
+      pr.n_contacts = st.contacts.size();
+      for (std::size_t i = 0; i < n; ++i) pr.n_frozen += frozen(i);
+      pr.elapsed_seconds = since(t_start);
+      if (opt.on_progress) opt.on_progress(pr);
+      if (opt.progress) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "implicit: step %d/%d outer %4d newton %5d | force %.3e torque %.3e mean %.3e (target %.1e) | "
+                      "contacts %zu frozen %zu | %.2f s\n",
+                      step, K, outer, S.newton_iterations, pr.max_force_ratio, pr.max_torque_ratio, pr.mean_force_ratio,
+                      pr.target_force_ratio, pr.n_contacts, pr.n_frozen, pr.elapsed_seconds);
+        *opt.progress << line << std::flush;
+      }
+    }
+    const double step_target =
+        step < K && opt.load_step_tolerance > 0 ? opt.load_step_tolerance : opt.target_force_ratio;
+    if (r_true <= step_target) {
+      S.outer_iterations_per_load_step.push_back(outer_in_step);
+      if (step == K) {
+        S.converged = true;
+        S.stop_reason = "converged";
+        msg << "force and torque ratios " << st.max_force_ratio << ", " << st.max_torque_ratio << " <= target "
+            << opt.target_force_ratio << " after " << outer << " outer iterations (" << K << " load step"
+            << (K > 1 ? "s" : "") << ")";
+        break;
+      }
+      // Commit the load step: the capped springs become the history, the geometry the start.
+      springs_n.clear();
+      for (const auto& c : st.contacts) springs_n[c.key] = c.spring;
+      Xn = X;
+      std::fill(theta.begin(), theta.end(), Vec3::Zero());
+      xibar.clear();
+      lag_res_prev.clear();
+      omega = opt.lag_relaxation;
+      ++step;
+      outer_in_step = -1;
+      best = std::numeric_limits<double>::infinity();
+      no_improve = 0;
+      continue;
     }
     if (r_true < best * (1.0 - 1e-3)) {
       best = r_true;
       no_improve = 0;
-    } else if (++no_improve >= opt.stall_outer_iterations) {
+    } else {
+      ++no_improve;
+    }
+    const bool may_freeze = opt.rattlers == RattlerPolicy::FreezeUnderconstrained &&
+                            (no_improve >= std::max(2, opt.stall_outer_iterations / 2) ||
+                             (outer_in_step > 0 && outer_in_step % opt.rattler_patience == 0));
+    if (may_freeze && freeze_few(st) > 0) {
+      best = std::numeric_limits<double>::infinity();
+      no_improve = 0;
+      --outer;  // re-evaluate the residual without the frozen spheres (not an iteration)
+      S.residual_history.pop_back();
+      S.residual_seconds.pop_back();
+      continue;
+    }
+    if (no_improve >= opt.stall_outer_iterations) {
       S.stop_reason = "stalled";
       msg << "true residual stuck at " << best << " (target " << opt.target_force_ratio << ") for "
-          << opt.stall_outer_iterations << " outer iterations";
+          << opt.stall_outer_iterations << " outer iterations (load step " << step << "/" << K << ")";
       break;
     }
     if (outer >= opt.max_outer_iterations) {
-      msg << "reached max_outer_iterations = " << opt.max_outer_iterations << " with residual " << r_true;
+      msg << "reached max_outer_iterations = " << opt.max_outer_iterations << " with residual " << r_true
+          << " (load step " << step << "/" << K << ")";
       break;
     }
 
@@ -239,19 +418,49 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     std::vector<int> dof(n, -1);
     std::vector<Index> sphere_of;
     for (std::size_t i = 0; i < n; ++i) {
-      if (fixed[i] || frozen[i]) continue;
+      if (fixed[i] || frozen(i)) continue;
       dof[i] = 6 * static_cast<int>(sphere_of.size());
       sphere_of.push_back(static_cast<Index>(i));
-      obj.weight.push_back(mg / F0);
+      obj.weight.push_back(lambda * mg / F0);
     }
     obj.kn = pp.kn * std::pow(d, 1.5) / F0;
     obj.rsum = 1.0;
     obj.lever = R / d;
     obj.mean_force = st.mean_contact_force / F0;
-    obj.max_u = opt.max_step;
     obj.max_theta = opt.max_rotation;
     obj.rebuild_u = 0.25 * opt.skin;
-    obj.max_u = std::min(obj.max_u, obj.rebuild_u);
+    obj.max_u = std::min(opt.max_step, obj.rebuild_u);
+    obj.damping = opt.step_damping;
+    // A step may push an open pair to twice the overlap of a typical contact (F = ⟨|F_c|⟩).
+    obj.allowed_overlap = 2.0 * std::pow(obj.mean_force / obj.kn, 2.0 / 3.0);
+    // Lagged overlaps: relaxed towards the current ones (see above).
+    {
+      std::map<Key, double> res_now;
+      for (const auto& c : st.contacts) {
+        const auto it = xibar.find(c.key);
+        if (it != xibar.end()) res_now[c.key] = (c.force.overlap - it->second) / d;
+      }
+      if (opt.lag_relaxation_mode == LagRelaxation::Aitken && !lag_res_prev.empty()) {
+        double num = 0, den = 0;
+        for (const auto& [k, r1] : res_now) {
+          const auto it = lag_res_prev.find(k);
+          if (it == lag_res_prev.end()) continue;
+          const double dr = r1 - it->second;
+          num += it->second * dr;
+          den += dr * dr;
+        }
+        if (den > 0) omega = std::clamp(-omega * num / den, opt.lag_relaxation_min, 1.0);
+      }
+      std::map<Key, double> next;
+      for (const auto& c : st.contacts) {
+        const auto it = xibar.find(c.key);
+        const double w = opt.lag_relaxation_mode == LagRelaxation::None ? 1.0 : omega;
+        next[c.key] = it == xibar.end() ? c.force.overlap : it->second + w * (c.force.overlap - it->second);
+      }
+      xibar.swap(next);
+      lag_res_prev.swap(res_now);
+      S.lag_relaxation_history.push_back(opt.lag_relaxation_mode == LagRelaxation::None ? 1.0 : omega);
+    }
     for (const auto& p : pairs) {
       PairTerm t;
       t.i = p.i;
@@ -260,10 +469,15 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       t.dof_j = dof[p.j];
       if (t.dof_i < 0 && t.dof_j < 0) continue;
       t.D = (X[p.i] - X[p.j]) / d;
-      const Key key{p.i, p.j};
-      if (auto it = springs.find(key); it != springs.end()) {  // in contact at the reference
+      Vec3 trial;
+      if (pair_force(p, pp_trial, trial).in_contact) {  // lag at the reference, uncapped trial spring
         t.lagged = true;
-        t.lag = contact::lag_from_contact(pp, X[p.i], X[p.j], it->second);
+        t.lag = contact::lag_from_contact(pp, X[p.i], X[p.j], trial);
+        if (const auto it = xibar.find({p.i, p.j}); it != xibar.end() && it->second > 0) {
+          const double sq = std::sqrt(it->second);
+          t.lag.stiffness = pp.kt * sq;
+          t.lag.normal_force = pp.kn * it->second * sq;
+        }
         t.lag.lever_i /= d;
         t.lag.lever_j /= d;
         t.lag.stiffness *= d / F0;
@@ -273,14 +487,15 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       obj.terms.push_back(t);
     }
 
-    // --- inner Newton ---
+    // --- inner Newton (inexact) ---
     newton::NewtonOptions no = opt.newton;
     no.max_iterations = opt.max_newton_iterations;
     no.residual_tolerance = std::max(0.1 * opt.target_force_ratio, opt.inner_relative_tolerance * r_true);
     newton::Vector x = newton::Vector::Zero(obj.size());
     t0 = Clock::now();
-    const newton::NewtonSummary ns = newton::minimize(obj, x, no);
+    const newton::NewtonSummary ns = newton::minimize(obj, x, no, &workspace);
     S.seconds_newton += since(t0);
+    S.seconds_factorize += ns.seconds_factorize;
     S.newton_iterations += ns.iterations;
     S.factorizations += ns.factorizations;
     S.symbolic_analyses += ns.symbolic_analyses;
@@ -293,28 +508,15 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       msg << "inner Newton failed at outer iteration " << outer << ": " << ns.message;
       break;
     }
-    // --- move the reference; springs become s(u, θ) (projected and capped at the next reference) ---
-    for (const auto& t : obj.terms) {
-      const contact::Vec12 q = Stage1::q_of(x, t);
-      if (t.lagged) {
-        springs[{t.i, t.j}] = contact::tangential_displacement(t.lag, q) * d;
-        continue;
-      }
-      // A contact that formed during this inner solve: its history starts at first touch. Along the
-      // (linearised) straight path of the step, touch happens when the normal approach has closed
-      // the initial gap g0; the spring is the tangential relative displacement of the contact points
-      // after that, i.e. the fraction ξ1 / (g0 + ξ1) of the whole step's tangential displacement.
-      const Vec3 D1 = t.D + (q.segment<3>(0) - q.segment<3>(6));
-      const double xi1 = 1.0 - D1.norm(), g0 = t.D.norm() - 1.0;
-      if (!(xi1 > 0)) continue;
-      contact::TangentialLag lag;
-      lag.normal = t.D.normalized();
-      lag.lever_i = lag.lever_j = R / d;
-      const double frac = xi1 / (std::max(g0, 0.0) + xi1);
-      springs[{t.i, t.j}] = frac * contact::tangential_displacement(lag, q) * d;
+    // --- move the reference (the history stays that of the load-step start) ---
+    for (std::size_t b = 0; b < sphere_of.size(); ++b) {
+      X[sphere_of[b]] += d * Vec3(x.segment<3>(6 * b));
+      theta[sphere_of[b]] += Vec3(x.segment<3>(6 * b + 3));
     }
-    for (std::size_t b = 0; b < sphere_of.size(); ++b) X[sphere_of[b]] += d * Vec3(x.segment<3>(6 * b));
   }
+  S.load_steps = K;
+  std::map<Key, Vec3> springs;  // the history at the end: the kernel's capped springs
+  for (const auto& c : st.contacts) springs[c.key] = c.spring;
 
   // --- final state from the last evaluation (springs already projected and capped there) ---
   S.message = msg.str();
@@ -361,7 +563,8 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   for (std::size_t i = 0; i < n; ++i) {
     if (fixed[i]) continue;
     zsum += ncont[i];
-    if (frozen[i]) S.frozen_rattlers.push_back(static_cast<Index>(i));
+    if (isolated[i]) S.frozen_rattlers.push_back(static_cast<Index>(i));
+    else if (frozen_few[i]) S.frozen_few_contacts.push_back(static_cast<Index>(i));
     else if (ncont[i] < 2) S.underconstrained.push_back(static_cast<Index>(i));
   }
   S.z_mean = S.n_mobile ? zsum / static_cast<double>(S.n_mobile) : 0.0;
@@ -369,14 +572,17 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   S.seconds_stage1 = since(t_start);
 
   // --- stage 2: Ipopt at the stage-1 geometry, warm-started from the stage-1 forces ---
-  if (opt.friction_stage == FrictionStage::On) {
+  S.friction_stage = opt.friction_stage == FrictionStage::Off ? "off" : "run";
+  if (opt.friction_stage == FrictionStage::On && !S.converged)
+    S.friction_stage = "skipped: stage 1 did not converge (" + S.stop_reason + "); use FrictionStage::Always to force it";
+  if (S.friction_stage == "run") {
     const auto t2 = Clock::now();
     friction::FrictionProblem fp;
     fp.centres = X;  // centroid-relative: same lever arms, better round-off
     fp.balance.resize(n);
     fp.external_force.assign(n, Vec3::Zero());
     for (std::size_t i = 0; i < n; ++i) {
-      const bool bal = !fixed[i] && !frozen[i];
+      const bool bal = !fixed[i] && !frozen(i);
       fp.balance[i] = bal ? friction::BalanceMode::ForceAndTorque : friction::BalanceMode::Fixed;
       if (bal) fp.external_force[i] = mg;
     }
@@ -396,6 +602,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     res.friction = friction::solve_friction(fp, opt.friction);
     S.seconds_stage2 = since(t2);
   }
+  S.seconds_total = since(t_start);
   return res;
 }
 

@@ -2,34 +2,60 @@
 // The implicit route: stage 1 (lagged sparse Newton on the incremental potential) + stage 2 (Ipopt
 // friction-constrained forces at the stage-1 geometry).
 //
-// Stage 1. Unknowns per active mobile sphere: translation u and rotation vector θ from the current
-// *reference* configuration, scaled (u by d; energy by F0 d with F0 = m g; so gradients are forces
-// in units of m g and torques in units of m g d). The potential minimised in one outer iteration is
+// Stage 1 is a sequence of backward-Euler LOAD STEPS (ImplicitOptions::load_steps; gravity is
+// ramped linearly, g·k/K, k = 1..K; K = 1 by default: the whole load, including the unbalance of the
+// initial overlaps, in one step). Within load step k the tangential history is frozen at its
+// step-start value ξ_t^(k−1) (at the step-start geometry X^(k−1)); the force law at any trial
+// geometry X is the DEM kernel itself, contact::hertz_mindlin_step with dt = 1 and "velocities" =
+// the displacements and rotations since the step start (times the fraction of the step during
+// which the pair was in contact, for a pair that closes during the step: its history starts at
+// touch). That is exactly one implicit DEM step of the quasi-static loading path: the spring is
+// projected into the current tangent plane, incremented by the tangential relative displacement
+// of the contact points, and capped at μ k_n ξ^{3/2}. The history is COMMITTED only at the
+// converged end of the step. (The previous version committed capped springs at every unconverged
+// outer reference, which made the result depend on the lagging path: contacts slipped at a wrong
+// N̄, then unloaded into stick. Now the iteration path leaves no trace in the result.)
 //
-//   Π(u, θ) = Σ_c (2/5) k_n ξ_c^{5/2}  +  Σ_c ψ_c(s_c(u, θ))  −  Σ_i m g·u_i
+// Solving one load step. Unknowns per active mobile sphere: translation u and rotation vector θ
+// from the current outer reference X_ref, scaled (u by d; energy by F0 d with F0 = m g; gradients
+// are forces in units of m g and torques in units of m g d). One outer (lagging) iteration
+// minimises
+//
+//   Π(u, θ) = Σ_c (2/5) k_n ξ_c^{5/2}  +  Σ_c ψ_c(s_c(u, θ))  −  Σ_i λ_k m g·u_i
 //
 // with the exact (nonlinear) Hertz overlap, and the Coulomb-capped Mindlin spring as the lagged
-// Huber potential of src/contact (N̄, k̄_t = k_t ξ̄^{1/2}, n̄, lever arms and the accumulated spring
-// s̄₀ taken at the reference). Hertz blocks are PSD-projected (contact::hertz_energy_derivatives with
-// project_psd), Huber blocks are PSD by construction. After each inner Newton solve the reference
-// moves to the solution, the springs become s_c(u, θ) and are then rotated into the new tangent
-// plane and capped at μ k_n ξ^{3/2} by the DEM kernel itself (contact::hertz_mindlin_step, dt = 0),
-// i.e. exactly as the explicit route stores its history; the lagged quantities are re-taken and the
-// contact set is rebuilt (cell list with a skin). The outer loop ends when the TRUE residual — the
-// DEM force law evaluated at the reference with the stored springs — is below target:
+// Huber potential of src/contact: N̄ = k_n ξ̄^{3/2}, k̄_t = k_t ξ̄^{1/2}, n̄ and lever arms taken at
+// X_ref, and s̄₀ = the UNCAPPED trial spring of the kernel at X_ref (history of the step start plus
+// the tangential displacement since). ∇ψ at u = θ = 0 is then exactly the kernel's capped force, so
+// the outer iteration is a Picard–Newton fixed point on (N̄, k̄_t, n̄): each inner Newton solve is
+// inexact (tolerance inner_relative_tolerance × the true residual), the lag is refreshed after it,
+// and at the fixed point the kernel's forces are balanced. Hertz blocks are PSD-projected, Huber
+// blocks are PSD by construction; every pair of the candidate list contributes a (possibly zero)
+// block, so the sparsity pattern — and CHOLMOD's symbolic analysis (newton::Workspace) — is reused
+// until the candidate list changes. Convergence is decided on the TRUE residual, the kernel's
+// forces at X_ref:
 //
 //   max_i |Σ_c F_c + m g| / ⟨|F_c|⟩  ≤  target_force_ratio   and   max_i |Σ_c τ_c| / (R ⟨|F_c|⟩) ≤ target.
 //
 // Round-off floor: overlaps are differences of O(d) centre distances, so ξ carries an absolute error
 // ≈ ε · |x|; the relative force error is ≈ (3/2) ε |x| / ξ. Positions are therefore handled relative
-// to the centroid of the packing (and pair vectors as fixed reference differences plus small
-// displacements). For acrylic beads (ξ/d ~ 1e-5) the floor is ~1e-11·(|x|/d): 1e-10 is reachable,
-// the DESIGN.md "1e-12" is not, in general, representable in double precision.
+// to the centroid of the packing. For acrylic beads at 1 g (ξ/d ~ 1e-5) the floor is ~1e-11·(|x|/d):
+// 1e-10 is reachable, the DESIGN.md "1e-12" is not, in general, representable in double precision.
 //
-// Rattlers: a mobile sphere without any partner within 2R + skin is frozen for that outer iteration
-// (RattlerPolicy::FreezeIsolated; it would otherwise fall for ever), excluded from the residual, and
-// reported; spheres with fewer than two force-carrying contacts at the end are reported too.
+// Rattlers.
+//  * A mobile sphere without any partner within 2R + skin is frozen for that outer iteration (it
+//    would otherwise fall for ever), excluded from the residual, and reported (frozen_rattlers).
+//  * RattlerPolicy::FreezeUnderconstrained (default) additionally freezes, once the residual has
+//    stopped improving (or after rattler_patience outer iterations without convergence), every
+//    mobile sphere with at most two force-carrying contacts whose own imbalance is above target:
+//    a sphere on one or two contacts that cannot be balanced there (it rolls off, slowly, through
+//    a cage) would otherwise dominate the residual and the iteration count. Frozen spheres keep
+//    their position, are excluded from the residual (like the fixed spheres, they may carry a net
+//    force) and are listed in frozen_few_contacts. Nothing is frozen silently.
+//  * Spheres with fewer than two force-carrying contacts at the end are listed (underconstrained).
 #include <cstdint>
+#include <functional>
+#include <iosfwd>
 #include <map>
 #include <optional>
 #include <string>
@@ -54,30 +80,67 @@ struct TangentialHistory {
 };
 
 enum class RattlerPolicy : std::uint8_t {
-  FreezeIsolated = 0,  // freeze mobile spheres with no partner in reach; report them
-  Error = 1,           // throw InputError naming the first such sphere
+  FreezeIsolated = 0,          // freeze mobile spheres with no partner in reach; report them
+  Error = 1,                   // throw InputError naming the first such sphere
+  FreezeUnderconstrained = 2,  // FreezeIsolated + freeze unbalanced spheres on ≤ 2 contacts (header)
+};
+const char* to_string(RattlerPolicy p);
+
+// One progress report per outer iteration (after the true residual is evaluated).
+struct ImplicitProgress {
+  int load_step = 1, load_steps = 1;  // current step k of K
+  int outer_iteration = 0;            // total, over all load steps
+  int newton_iterations = 0;          // total so far
+  double max_force_ratio = 0, max_torque_ratio = 0, mean_force_ratio = 0;
+  double target_force_ratio = 0;
+  std::size_t n_contacts = 0, n_frozen = 0;
+  double elapsed_seconds = 0;
 };
 
-enum class FrictionStage : std::uint8_t { Off = 0, On = 1 };
+enum class FrictionStage : std::uint8_t {
+  Off = 0,
+  On = 1,      // run stage 2 when stage 1 converged (else skipped and reported: an unbalanced
+               // geometry gives Ipopt nothing to certify and can cost it its whole iteration budget)
+  Always = 2,  // run stage 2 whatever stage 1 did
+};
+
+// How the lagged overlap ξ̄ (hence N̄, k̄_t) follows the geometry between outer iterations.
+enum class LagRelaxation : std::uint8_t {
+  None = 0,    // ξ̄ = ξ(X_ref): plain Picard (oscillates on packings: Coulomb is non-associated)
+  Fixed = 1,   // ξ̄ ← ξ̄ + ω (ξ − ξ̄), ω = lag_relaxation
+  Aitken = 2,  // ω adapted by Aitken's Δ² (Irons–Tuck) on the residual vector ξ − ξ̄ (default)
+};
 
 struct ImplicitOptions {
   double target_force_ratio = 1e-10;  // on both force and torque ratios (see header)
-  int max_outer_iterations = 200;
+  int load_steps = 1;                 // K backward-Euler load steps, gravity ramped g·k/K (≥ 1)
+  double load_step_tolerance = 0;     // force ratio ending an intermediate load step (0 = target)
+  int max_outer_iterations = 300;     // total over all load steps
   int max_newton_iterations = 100;    // per outer iteration
   newton::NewtonOptions newton;       // residual_tolerance is set per outer iteration (inexact outer loop)
-  double inner_relative_tolerance = 1e-3;  // inner tol = max(0.1 target, this × current true residual)
-  double skin = 0.1;                  // [d] neighbour-search skin; references are rebuilt when any
-                                      // sphere moved skin/4 (pairs cannot form unseen)
+  double inner_relative_tolerance = 0.1;  // inner tol = max(0.1 target, this × current true residual)
+  double skin = 0.1;                  // [d] neighbour-search skin; the outer reference is moved when
+                                      // any sphere moved skin/4 (pairs cannot form unseen)
   double max_step = 0.02;             // [d] largest translation of a sphere per Newton step
   double max_rotation = 0.05;         // [rad] largest rotation of a sphere per Newton step
-  int stall_outer_iterations = 8;     // stop when the true residual has not improved for this many
+  LagRelaxation lag_relaxation_mode = LagRelaxation::Aitken;
+  double lag_relaxation = 0.5;        // ω (Fixed), and the starting ω (Aitken); in (0, 1]
+  double lag_relaxation_min = 0.02;   // Aitken: lower clamp of ω
+  double step_damping = 1.0;          // per-sphere Levenberg–Marquardt damping λ_b = c |g_b| / max_step
+                                      // (and |τ_b| / max_rotation) on the diagonal; 0 = pure Newton
+  int stall_outer_iterations = 12;    // stop when the true residual has not improved for this many
   Vec3 gravity = Vec3(0, 0, -9.81);   // [m/s²]
-  RattlerPolicy rattlers = RattlerPolicy::FreezeIsolated;
+  RattlerPolicy rattlers = RattlerPolicy::FreezeUnderconstrained;
+  int rattler_patience = 40;          // FreezeUnderconstrained: outer iterations before freezing
   FrictionStage friction_stage = FrictionStage::On;
   friction::FrictionOptions friction;
   double sliding_tolerance = 1e-6;    // Newton sliding flag: |F_t| ≥ μ F_n (1 − tol)
+  // Progress: one line per outer iteration on *progress (if set), and/or the callback.
+  std::ostream* progress = nullptr;
+  std::function<void(const ImplicitProgress&)> on_progress;
 
   void validate() const;  // throws InputError
+  nlohmann::json to_json() const;  // the numeric options (for summary.json)
 };
 
 struct ImplicitSummary {
@@ -85,17 +148,23 @@ struct ImplicitSummary {
   std::string stop_reason;  // "converged", "max_outer_iterations", "stalled", "newton_failed: ..."
   std::string message;
   int outer_iterations = 0, newton_iterations = 0, factorizations = 0, symbolic_analyses = 0;
-  int shifted_factorizations = 0, neighbor_rebuilds = 0;
+  int shifted_factorizations = 0, neighbor_rebuilds = 0, load_steps = 1;
+  std::vector<int> outer_iterations_per_load_step;
   std::vector<double> residual_history;         // true max force-or-torque ratio at every reference
   std::vector<double> newton_residual_history;  // all inner residuals, concatenated
   std::vector<std::string> newton_terminations; // per outer iteration
   double max_force_ratio = 0, mean_force_ratio = 0, max_torque_ratio = 0;
   std::size_t n_mobile = 0, n_fixed = 0, n_contacts = 0, n_sliding = 0;
   double z_mean = 0, sliding_fraction = 0;
-  std::vector<Index> frozen_rattlers;           // frozen at the end (isolated)
+  std::vector<Index> frozen_rattlers;           // frozen at the end (isolated: no partner in reach)
+  std::vector<Index> frozen_few_contacts;       // frozen: unbalanced on ≤ 2 contacts (FreezeUnderconstrained)
   std::vector<Index> underconstrained;          // active mobile spheres with < 2 contacts at the end
-  double seconds_stage1 = 0, seconds_stage2 = 0, seconds_newton = 0, seconds_neighbors = 0;
+  double seconds_stage1 = 0, seconds_stage2 = 0, seconds_newton = 0, seconds_neighbors = 0, seconds_total = 0;
+  double seconds_factorize = 0, seconds_residual = 0;
+  std::vector<double> residual_seconds;         // elapsed wall time at every residual_history entry
+  std::vector<double> lag_relaxation_history;   // ω used at every outer iteration
   double force_scale = 0, length_scale = 0;     // F0 = m g [N], d [m]
+  std::string friction_stage;                   // "off", "run", or "skipped: <why>"
 };
 
 struct ImplicitResult {
@@ -103,6 +172,11 @@ struct ImplicitResult {
   ImplicitSummary summary;
   TangentialHistory history;
   std::optional<friction::FrictionResult> friction;  // stage 2, when run
+  ImplicitOptions options;                            // as used (progress sinks not serialised)
+  // Everything above with the names of issues 3/4: route, converged, stop_reason, message,
+  // iterations{...}, residual{max_force_ratio, mean_force_ratio, max_torque_ratio}, residual_history,
+  // residual_seconds, n_mobile, n_fixed, n_contacts, z_mean, sliding_fraction (Newton, = q_newton),
+  // q {newton, ipopt}, rattlers{...}, seconds{...}, scales, options, material, friction_stage{...}.
   nlohmann::json summary_json() const;
 };
 

@@ -133,16 +133,33 @@ class Factorization {
 
 }  // namespace
 
-NewtonSummary minimize(Objective& prob, Vector& x, const NewtonOptions& o) {
+struct Workspace::Impl {
+  SparseAssembler asmb;
+  std::unique_ptr<Factorization> fact;
+  LinearSolver kind = LinearSolver::CholmodSupernodal;
+  bool analyzed = false;
+};
+Workspace::Workspace() : impl_(new Impl) {}
+Workspace::~Workspace() { delete impl_; }
+
+NewtonSummary minimize(Objective& prob, Vector& x, const NewtonOptions& o, Workspace* workspace) {
   o.validate();
   if (x.size() != prob.size()) throw InputError("newton: start vector has the wrong size");
   const auto t_start = Clock::now();
   NewtonSummary s;
   const Eigen::Index n = prob.size();
-  SparseAssembler asmb(n);
-  Factorization fact(o.linear_solver);
+  Workspace local;
+  Workspace::Impl& ws = (workspace ? workspace : &local)->impl();
+  if (!ws.fact || ws.kind != o.linear_solver || ws.asmb.size() != n) {
+    ws.asmb.reset(n);
+    ws.fact = std::make_unique<Factorization>(o.linear_solver);
+    ws.kind = o.linear_solver;
+    ws.analyzed = false;
+  }
+  SparseAssembler& asmb = ws.asmb;
+  Factorization& fact = *ws.fact;
   Vector g(n), gt(n);
-  bool analyzed = false;
+  bool& analyzed = ws.analyzed;
   double best_residual = std::numeric_limits<double>::infinity();
   int stall = 0;
   constexpr double eps = std::numeric_limits<double>::epsilon();
@@ -216,6 +233,12 @@ NewtonSummary minimize(Objective& prob, Vector& x, const NewtonOptions& o) {
     t0 = Clock::now();
     Vector d = fact.solve(-g);
     s.seconds_solve += since(t0);
+    if (d.allFinite()) {
+      Vector dc = d;
+      prob.clip_step(x, dc);
+      if (dc.allFinite() && g.dot(dc) < 0) d.swap(dc);
+      else ++s.clip_rejections;
+    }
     double gd = g.dot(d);
     if (!d.allFinite() || !(gd < 0)) {  // not a descent direction: scaled steepest descent
       d = -g / maxdiag;

@@ -10,7 +10,8 @@
 //     contacts have not formed yet) get a finite step along the gradient and a zero step where the
 //     gradient vanishes. When CHOLMOD reports a non-positive pivot the shift grows by
 //     `shift_growth` (Tikhonov fallback, counted in the summary).
-//   * Step limiter: the problem may cap the step (e.g. a maximal displacement per sphere).
+//   * Step limiter: the problem may clip parts of the direction (clip_step, e.g. per sphere) and
+//     cap the step length (max_step).
 //   * Line search: backtracking Armijo on the energy, f(x+αd) ≤ f(x) + c₁ α gᵀd. When the energy
 //     change is below the round-off of the energy (|Δf| ≤ roundoff_factor · ε · energy_magnitude),
 //     Armijo is meaningless and the step is accepted on the directional derivative instead
@@ -78,6 +79,11 @@ class Objective {
   // Magnitude of the round-off of the energy, in units of ε (default |f|). A problem whose energy is
   // computed through cancellations (Hertz: ξ = R_i + R_j − r) must include their condition number.
   virtual double energy_magnitude(const Vector& x, double f) { return std::abs(f); }
+  // May shorten parts of the Newton direction in place before the line search (e.g. clip each
+  // sphere's displacement to a trust radius, so that one nearly free body does not shrink every
+  // other body's step). Default: no change. The minimiser re-checks descent afterwards (falls back
+  // to the unclipped direction, then to scaled steepest descent).
+  virtual void clip_step(const Vector& x, Vector& dx) {}
   // Largest α ∈ (0, 1] allowed for the step x + α dx (default 1).
   virtual double max_step(const Vector& x, const Vector& dx) { return 1.0; }
   // Return true to end the iteration after an accepted step (e.g. the reference must be rebuilt).
@@ -127,6 +133,7 @@ struct NewtonSummary {
   int shifted_factorizations = 0;  // needed the Tikhonov fallback
   int line_search_evaluations = 0;
   int roundoff_acceptances = 0;    // steps accepted by the round-off rule rather than Armijo
+  int clip_rejections = 0;         // clipped directions that were not descent (unclipped one used)
   double seconds_evaluate = 0, seconds_factorize = 0, seconds_solve = 0, seconds_line_search = 0, seconds_total = 0;
   std::vector<double> residual_history;  // residual at every iterate (including the last)
   std::vector<double> energy_history;
@@ -135,8 +142,25 @@ struct NewtonSummary {
   bool converged() const { return termination == Termination::Converged; }
 };
 
-// Minimises from x (updated in place). Reuses `assembler` (pattern) and the factorisation's
-// symbolic analysis across iterations. Throws InputError for invalid options or size mismatch.
-NewtonSummary minimize(Objective& problem, Vector& x, const NewtonOptions& options = {});
+// Persistent state across calls of minimize() on problems of the same structure (the outer
+// iterations of the implicit route): the assembler's pattern and the factorisation's symbolic
+// analysis are reused while the size and the sparsity pattern are unchanged. Not thread-safe.
+class Workspace {
+ public:
+  Workspace();
+  ~Workspace();
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  Impl* impl_;
+};
+
+// Minimises from x (updated in place). Reuses the assembler's pattern and the factorisation's
+// symbolic analysis across iterations (and across calls when `workspace` is given). Throws
+// InputError for invalid options or size mismatch.
+NewtonSummary minimize(Objective& problem, Vector& x, const NewtonOptions& options = {}, Workspace* workspace = nullptr);
 
 }  // namespace packrelax::newton

@@ -28,6 +28,8 @@ class Stage1 final : public newton::Objective {
   double lever = 0.5;         // R / d
   double max_u = 0.02, max_theta = 0.05, rebuild_u = 0.025;
   bool project_psd = true;    // PSD-projected Hertz blocks (false only for finite-difference tests)
+  double allowed_overlap = 1e-4;  // [d] how far a step may push an open pair into overlap (clip_step)
+  double damping = 0.0;       // per-sphere Levenberg–Marquardt factor (0 = exact Hessian; see eval)
 
   Eigen::Index size() const override { return 6 * static_cast<Eigen::Index>(weight.size()); }
 
@@ -45,12 +47,50 @@ class Stage1 final : public newton::Objective {
     }
     return r;
   }
+  // Per sphere: translation clipped to max_u, rotation to max_theta (independently of the others);
+  // then, for every pair open at the reference (no Hessian term knows about it yet), the two
+  // spheres' translations are scaled so that the pair closes by at most its gap + allowed_overlap
+  // (a continuous-collision filter: otherwise one sphere crossing a gap into a neighbour makes a huge
+  // overlap and the line search shrinks everybody's step).
+  void clip_step(const newton::Vector&, newton::Vector& dx) override {
+    std::vector<double> c(weight.size(), 1.0);
+    for (std::size_t b = 0; b < weight.size(); ++b) {
+      const double du = dx.segment<3>(6 * b).norm(), dt = dx.segment<3>(6 * b + 3).norm();
+      if (du > max_u) c[b] = max_u / du;
+      if (dt > max_theta) dx.segment<3>(6 * b + 3) *= max_theta / dt;
+    }
+    for (const auto& t : terms) {
+      if (t.lagged) continue;
+      const double r = t.D.norm(), gap = r - rsum;
+      if (!(gap >= 0)) continue;
+      const Vec3 nrm = t.D / r;
+      const double ci = t.dof_i >= 0 ? c[t.dof_i / 6] : 0.0, cj = t.dof_j >= 0 ? c[t.dof_j / 6] : 0.0;
+      const double approach = -(ci * seg(dx, t.dof_i) - cj * seg(dx, t.dof_j)).dot(nrm);
+      const double allowed = gap + allowed_overlap;
+      if (approach > allowed) {
+        const double f = allowed / approach;
+        if (t.dof_i >= 0) c[t.dof_i / 6] *= f;
+        if (t.dof_j >= 0) c[t.dof_j / 6] *= f;
+      }
+    }
+    for (std::size_t b = 0; b < weight.size(); ++b)
+      if (c[b] < 1.0) dx.segment<3>(6 * b) *= c[b];
+  }
+  // Global fallback (used when the clipped direction is not a descent direction): the same limits
+  // as one step length α for everybody.
   double max_step(const newton::Vector&, const newton::Vector& dx) override {
     double a = 1.0;
     for (std::size_t b = 0; b < weight.size(); ++b) {
       const double du = dx.segment<3>(6 * b).norm(), dt = dx.segment<3>(6 * b + 3).norm();
       if (du > max_u) a = std::min(a, max_u / du);
       if (dt > max_theta) a = std::min(a, max_theta / dt);
+    }
+    for (const auto& t : terms) {
+      if (t.lagged) continue;
+      const double r = t.D.norm(), gap = r - rsum;
+      if (!(gap >= 0)) continue;
+      const double approach = -(seg(dx, t.dof_i) - seg(dx, t.dof_j)).dot(t.D / r);
+      if (approach * a > gap + allowed_overlap) a = (gap + allowed_overlap) / approach;
     }
     return a;
   }
@@ -91,7 +131,7 @@ class Stage1 final : public newton::Objective {
           if (t.dof_i >= 0) g->segment<3>(t.dof_i) += e.gradient.head<3>();
           if (t.dof_j >= 0) g->segment<3>(t.dof_j) += e.gradient.tail<3>();
         }
-        if (h && e.value > 0) {
+        if (h) {  // always (zeros when apart): the sparsity pattern depends only on the pair list
           int dofs[6];
           for (int k = 0; k < 3; ++k) {
             dofs[k] = t.dof_i >= 0 ? t.dof_i + k : -1;
@@ -105,7 +145,17 @@ class Stage1 final : public newton::Objective {
         const double r = xi.norm(), ov = rsum - r;
         if (ov > 0) mag += contact::hertz_energy(kn, rsum, xi, Vec3::Zero()) * 2.5 * r / ov;
       }
-      if (!t.lagged) continue;
+      if (!t.lagged) {
+        if (h) {  // zero block: same pattern whether or not the pair is lagged (symbolic reuse)
+          int dofs[12];
+          for (int k = 0; k < 6; ++k) {
+            dofs[k] = t.dof_i >= 0 ? t.dof_i + k : -1;
+            dofs[6 + k] = t.dof_j >= 0 ? t.dof_j + k : -1;
+          }
+          h->add_block(dofs, 12, contact::Mat12::Zero().eval());
+        }
+        continue;
+      }
       const contact::Vec12 q = q_of(x, t);
       if (!g && !h) {
         const double v = contact::huber_value(t.lag, contact::tangential_displacement(t.lag, q));
@@ -125,6 +175,21 @@ class Stage1 final : public newton::Objective {
         for (int k = 0; k < 12; ++k)
           if (dofs[k] >= 0) (*g)[dofs[k]] += e.gradient[k];
       if (h) h->add_block(dofs, 12, e.hessian);
+    }
+    // Per-sphere Levenberg–Marquardt damping: λ = |g_b| / trust radius on each sphere's translation
+    // (and rotation) block. A nearly free mode (a sphere whose contacts all slide has no Huber
+    // curvature along its slip; rolling on one contact) then gets a step of at most ~ the trust
+    // radius instead of an enormous one, while λ → 0 with the gradient keeps the local quadratic rate.
+    if (h && g && damping > 0) {
+      for (std::size_t b = 0; b < weight.size(); ++b) {
+        const int k0 = static_cast<int>(6 * b);
+        const double lu = damping * g->segment<3>(k0).norm() / max_u;
+        const double lt = damping * g->segment<3>(k0 + 3).norm() / max_theta;
+        for (int k = 0; k < 3; ++k) {
+          h->add(k0 + k, k0 + k, lu);
+          h->add(k0 + 3 + k, k0 + 3 + k, lt);
+        }
+      }
     }
     magnitude_ = mag;
     return f;

@@ -6,8 +6,16 @@
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <sstream>
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 
 #include "contact/hertz_mindlin.hpp"
+#include "geometry/container.hpp"
+#include "geometry/perturb.hpp"
+#include "geometry/region.hpp"
 #include "newton/implicit.hpp"
 #include "newton/stage1.hpp"
 
@@ -212,15 +220,68 @@ TEST(ImplicitNest, FrictionlessForcesAreWeightOverThreeCosBeta) {
   EXPECT_TRUE(j["residual_history"].is_array());
 }
 
+namespace {
+
+// Geometry of a nest contact record: cos β = |n_z|, sin β.
+struct NestContact {
+  double fn, ft, cb, sb;
+};
+std::vector<NestContact> nest_contacts(const ImplicitResult& r) {
+  std::vector<NestContact> out;
+  for (const auto& c : r.state.contacts) {
+    const double cb = std::abs(c.normal.z());
+    out.push_back({c.normal_force, c.tangential_force.norm(), cb, std::sqrt(1 - cb * cb)});
+  }
+  return out;
+}
+
+// Friction acting on the mobile sphere points up the slope (it holds the sphere up).
+void expect_friction_holds_up(const ImplicitResult& r) {
+  for (const auto& c : r.state.contacts) {
+    const double sign = r.state.mobility[c.i] == Mobility::Mobile ? 1.0 : -1.0;
+    EXPECT_GT(sign * c.tangential_force.z(), 0.0);
+  }
+}
+
+// Slip on the loading path (μ = 0.28 < (k_t/k_n) tan β ≈ 0.94: every contact slips while the sphere
+// descends from first touch). Closed form: F_t = μ F_n and vertical balance 3 F_n (cos β + μ sin β) = W.
+// The lagging path leaves no trace (history frozen within a load step): the same answer with 1 and
+// with 4 load steps of the gravity ramp.
+void check_slip_closed_form(int load_steps) {
+  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const Material m = acrylic(mu);
+  const double W = weight(m);
+  ImplicitOptions o = nest_options();
+  o.load_steps = load_steps;
+  auto r = relax_implicit(nest_packing(a, 0.0), m, o);
+  expect_balanced(r);
+  ASSERT_EQ(r.state.contacts.size(), 3u);
+  for (const auto& c : nest_contacts(r)) {
+    EXPECT_NEAR(c.fn * 3 * (c.cb + mu * c.sb) / W, 1.0, 1e-6);
+    EXPECT_NEAR(c.ft / (mu * c.fn), 1.0, 1e-6);
+  }
+  for (const auto& c : r.state.contacts) EXPECT_TRUE(c.sliding);
+  expect_friction_holds_up(r);
+  EXPECT_EQ(r.summary.n_sliding, 3u);
+  EXPECT_EQ(r.summary.load_steps, load_steps);
+  EXPECT_EQ(static_cast<int>(r.summary.outer_iterations_per_load_step.size()), load_steps);
+  // Stage 2 (history-free network at this geometry) is on the cone too: same closed form.
+  ASSERT_TRUE(r.friction.has_value());
+  EXPECT_TRUE(r.friction->ok()) << r.friction->summary.message;
+  EXPECT_EQ(r.friction->summary.n_sliding, 3u);
+  for (std::size_t c = 0; c < 3; ++c) EXPECT_NEAR(r.friction->forces[c].normal / r.state.contacts[c].normal_force, 1.0, 1e-6);
+}
+
+}  // namespace
+
+TEST(ImplicitNest, SlipFromFirstTouchGivesTheClosedForm) { check_slip_closed_form(1); }
+TEST(ImplicitNest, SlipWithFourLoadStepsGivesTheSameClosedForm) { check_slip_closed_form(4); }
+
 // Slip, hybrid-style start: the sphere is half as deep as its frictionless depth, touching, with
-// carried-over springs at the Coulomb cap pointing the way a descending sphere loads them.
-// What stage 1 guarantees: a static state of the DEM law (force and torque balance to 1e-10, every
-// contact inside the cone, friction pushing the sphere up). What it does NOT reproduce: the
-// loading-path answer F_t = μF_n, F_n = W/(3(cos β + μ sin β)) — the first lagged solve uses the small
-// starting N̄, overshoots, and the contacts then unload elastically into stick (a different static
-// state; the lagging path is not a loading path, see the report). Stage 2 at the stage-1 geometry
-// gives the history-free network, which here is on the cone: its closed form is asserted to 1e-8.
-TEST(ImplicitNest, SlipStartGivesAnAdmissibleStaticStateAndStage2ClassifiesSliding) {
+// carried-over springs beyond the Coulomb cap pointing the way a descending sphere loads them. The
+// sphere keeps descending and the contacts keep slipping: the closed form holds for stage 1 (the
+// previous, history-committing lagging unloaded the contacts into stick here).
+TEST(ImplicitNest, SlipWithCarriedOverHistoryGivesTheClosedForm) {
   const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
   const Material m = acrylic(mu);
   const double W = weight(m), kn = hertz_kn(m);
@@ -240,11 +301,11 @@ TEST(ImplicitNest, SlipStartGivesAnAdmissibleStaticStateAndStage2ClassifiesSlidi
   auto r = relax_implicit(p, m, nest_options(), &carry);
   expect_balanced(r);
   ASSERT_EQ(r.state.contacts.size(), 3u);
-  for (const auto& c : r.state.contacts) {
-    EXPECT_LE(c.tangential_force.norm(), mu * c.normal_force * (1 + 1e-12));
-    const double sign = r.state.mobility[c.i] == Mobility::Mobile ? 1.0 : -1.0;
-    EXPECT_GT(sign * c.tangential_force.z(), 0.0);
+  for (const auto& c : nest_contacts(r)) {
+    EXPECT_NEAR(c.fn * 3 * (c.cb + mu * c.sb) / W, 1.0, 1e-6);
+    EXPECT_NEAR(c.ft / (mu * c.fn), 1.0, 1e-6);
   }
+  expect_friction_holds_up(r);
   ASSERT_TRUE(r.friction.has_value());
   EXPECT_TRUE(r.friction->ok()) << r.friction->summary.message;
   EXPECT_TRUE(r.friction->summary.warm_started);
@@ -256,23 +317,39 @@ TEST(ImplicitNest, SlipStartGivesAnAdmissibleStaticStateAndStage2ClassifiesSlidi
   }
   const auto j = r.summary_json();
   EXPECT_EQ(j["friction_stage"]["n_sliding"], 3);
-  std::cout << j.dump(1).substr(0, 1200) << "\n";
+  EXPECT_EQ(j["n_sliding"], 3);
 }
 
-// Stick (μ = 1.2) from first touch. The loading-path closed form (history from touch, vertical descent:
-// 3 ξ^{3/2} (k_n cos β + k_t sin β tan β) = W) is NOT reproduced by the lagged route: the first solve
-// forms the contacts without friction and the springs then partly unload (path dependence, see the
-// report). Asserted here: a balanced static state with every contact strictly inside the cone.
-TEST(ImplicitNest, StickStartGivesABalancedStateInsideTheCone) {
+// Stick (μ = 1.2 > (k_t/k_n) tan β ≈ 0.94) from first touch. Path-independent assertions: force and
+// torque balance, the three contacts are equivalent (same F_n, |F_t|, overlap to 1e-8), every contact
+// strictly inside the cone, friction holds the sphere up, and the vertical balance
+// 3 (F_n cos β + |F_t| sin β) = W. On this monotonic path the loading-path closed form also holds:
+// |F_t|/F_n = (k_t/k_n) tan β (history from touch, vertical descent), checked to 1e-4 (the tangent
+// plane turns by ~ξ/d during the descent).
+TEST(ImplicitNest, StickFromFirstTouchIsBalancedSymmetricAndInsideTheCone) {
   const double a = kD / std::sqrt(3.0) * 1.05, mu = 1.2;
   const Material m = acrylic(mu);
+  const double W = weight(m);
   auto r = relax_implicit(nest_packing(a, 0.0), m, nest_options());
   expect_balanced(r);
   ASSERT_EQ(r.state.contacts.size(), 3u);
+  const auto cs = nest_contacts(r);
+  double vertical = 0;
+  for (const auto& c : cs) {
+    EXPECT_NEAR(c.fn / cs[0].fn, 1.0, 1e-8);
+    EXPECT_NEAR(c.ft / cs[0].ft, 1.0, 1e-8);
+    EXPECT_LT(c.ft, 0.99 * mu * c.fn);
+    vertical += c.fn * c.cb + c.ft * c.sb;
+  }
+  EXPECT_NEAR(vertical / W, 1.0, 1e-9);
   for (const auto& c : r.state.contacts) {
+    EXPECT_NEAR(c.overlap / r.state.contacts[0].overlap, 1.0, 1e-8);
     EXPECT_FALSE(c.sliding);
     EXPECT_LT(c.mobilisation, 1.0);
   }
+  expect_friction_holds_up(r);
+  const auto pp = contact::pair_properties(m, kD / 2, kD / 2, m.bead_mass(kD), 0, contact::DampingOptions::none());
+  EXPECT_NEAR(cs[0].ft / cs[0].fn / (pp.kt / pp.kn * cs[0].sb / cs[0].cb), 1.0, 1e-4);
   EXPECT_EQ(r.summary.n_sliding, 0u);
   ASSERT_TRUE(r.friction.has_value());
   EXPECT_TRUE(r.friction->ok()) << r.friction->summary.message;
@@ -344,4 +421,145 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   q.mobility.push_back(Mobility::Mobile);
   q.ids.push_back(999);
   EXPECT_THROW(relax_implicit(q, acrylic(0.3), o), InputError);
+}
+
+// What the CLI writes: summary.json fields (issues 3 and 4), a complete StaticState, progress reports.
+TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
+  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const Material m = acrylic(mu);
+  ImplicitOptions o = nest_options();
+  int calls = 0;
+  double last_ratio = -1;
+  o.on_progress = [&](const ImplicitProgress& p) {
+    ++calls;
+    last_ratio = std::max(p.max_force_ratio, p.max_torque_ratio);
+    EXPECT_GE(p.elapsed_seconds, 0.0);
+    EXPECT_EQ(p.load_steps, 2);
+  };
+  std::ostringstream lines;
+  o.progress = &lines;
+  o.load_steps = 2;
+  Packing p = nest_packing(a, 0.0);
+  auto r = relax_implicit(p, m, o);
+  expect_balanced(r);
+  EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
+  EXPECT_EQ(last_ratio, r.summary.residual_history.back());
+  EXPECT_NE(lines.str().find("implicit: step 2/2"), std::string::npos) << lines.str();
+  // StaticState
+  const StaticState& st = r.state;
+  EXPECT_EQ(st.route, "implicit");
+  EXPECT_TRUE(st.has_forces);
+  EXPECT_EQ(st.positions.size(), p.size());
+  EXPECT_EQ(st.initial_positions, p.centres);
+  EXPECT_EQ(st.radii, std::vector<double>(p.size(), kD / 2));
+  EXPECT_EQ(st.mobility, p.mobility);
+  EXPECT_EQ(st.ids, p.ids);
+  EXPECT_EQ(st.net_force.size(), p.size());
+  EXPECT_EQ(st.net_torque.size(), p.size());
+  EXPECT_EQ(st.diameter, kD);
+  ASSERT_EQ(st.contacts.size(), 3u);
+  for (const auto& c : st.contacts) {
+    EXPECT_LT(c.i, c.j);
+    EXPECT_GT(c.overlap, 0.0);
+    EXPECT_GT(c.normal_force, 0.0);
+    EXPECT_NEAR(c.normal.norm(), 1.0, 1e-14);
+    EXPECT_NEAR(c.tangential_force.dot(c.normal), 0.0, 1e-12 * c.normal_force);
+    EXPECT_NEAR(c.mobilisation, 1.0, 1e-9);
+    EXPECT_TRUE(c.sliding);
+    EXPECT_TRUE(c.with_fixed);
+  }
+  EXPECT_LT(st.net_force[0].norm(), 1e-10 * st.contacts[0].normal_force);
+  // summary.json
+  const auto j = r.summary_json();
+  for (const char* k : {"route", "converged", "stop_reason", "message", "iterations", "residual", "residual_history",
+                        "residual_seconds", "n_mobile", "n_fixed", "n_contacts", "z_mean", "sliding_fraction", "q",
+                        "rattlers", "seconds", "options", "material", "friction_stage", "newton_terminations",
+                        "lag_relaxation_history"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["route"], "implicit");
+  EXPECT_EQ(j["stop_reason"], "converged");
+  EXPECT_EQ(j["n_mobile"], 1);
+  EXPECT_EQ(j["n_fixed"], 3);
+  EXPECT_EQ(j["n_contacts"], 3);
+  EXPECT_DOUBLE_EQ(j["z_mean"].get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(j["sliding_fraction"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["q"]["newton"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["q"]["ipopt"].get<double>(), 1.0);
+  EXPECT_LE(j["residual"]["max_force_ratio"].get<double>(), 1e-10);
+  EXPECT_TRUE(j["residual"].contains("mean_force_ratio"));
+  EXPECT_EQ(j["iterations"]["load_steps"], 2);
+  EXPECT_EQ(j["iterations"]["outer_per_load_step"].size(), 2u);
+  EXPECT_TRUE(j["friction_stage"].contains("sliding_by_mobilisation"));
+  EXPECT_TRUE(j["friction_stage"].contains("sliding_by_slip_ratio"));
+  EXPECT_GE(j["seconds"]["total"].get<double>(), j["seconds"]["stage1"].get<double>());
+  EXPECT_EQ(j["options"]["load_steps"], 2);
+}
+
+TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
+  ImplicitOptions o;
+  o.max_outer_iterations = 1;
+  auto r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_FALSE(r.friction.has_value());
+  EXPECT_EQ(r.summary.friction_stage.rfind("skipped", 0), 0u) << r.summary.friction_stage;
+  EXPECT_EQ(r.summary_json()["friction_stage"]["status"], r.summary.friction_stage);
+  o.friction_stage = FrictionStage::Always;
+  r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
+  EXPECT_TRUE(r.friction.has_value());
+}
+
+// The shipped cylinder sample (2300 spheres, 155 mobile 4 d inside the fitted cylinder), made
+// tomography-like (S = 0.02, E = 0.001 d: initial overlaps up to ~5e-3 d, forces ~1e3 m g),
+// frictionless: contact-set changes, large initial unbalance, force and torque balance to 1e-10.
+// (The frictional bed does not reach the target yet: see benchmarks/bench_implicit.cpp.)
+TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
+  const std::filesystem::path file =
+      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt";
+  std::ifstream in(file);
+  ASSERT_TRUE(in.good()) << file;
+  Packing ideal;
+  long long id;
+  double x, y, z;
+  while (in >> id >> x >> y >> z) {
+    ideal.ids.push_back(id);
+    ideal.centres.emplace_back(x * kD, y * kD, z * kD);
+  }
+  ASSERT_EQ(ideal.size(), 2300u);
+  ideal.nominal_diameter = kD;
+  PerturbOptions po;
+  po.polydispersity = 0.02;
+  po.position_noise = 0.001;
+  Packing p = perturb(ideal, po);
+  const ContainerFit fit = fit_container(p);
+  ASSERT_EQ(fit.kind, ContainerKind::Cylinder);
+  select_region(p, fit, RegionOptions{});
+  ImplicitOptions o;
+  o.friction_stage = FrictionStage::Off;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = relax_implicit(p, acrylic(0.0), o);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << "cylinder bed, frictionless: " << r.summary.message << "; " << wall << " s, " << r.summary.newton_iterations
+            << " Newton iterations, " << r.summary.n_contacts << " contacts, z_mean " << r.summary.z_mean << "\n";
+  EXPECT_TRUE(r.summary.converged) << r.summary.message;
+  EXPECT_LE(r.summary.max_force_ratio, 1e-10);
+  EXPECT_LE(r.summary.max_torque_ratio, 1e-10);
+  EXPECT_GT(r.summary.residual_history.front(), 1.0);  // it really started far from balance
+  EXPECT_GT(r.summary.z_mean, 4.0);
+  EXPECT_LT(wall, 20.0);
+  double mean_fc = 0;
+  for (const auto& c : r.state.contacts) mean_fc += std::hypot(c.normal_force, c.tangential_force.norm());
+  mean_fc /= static_cast<double>(r.state.contacts.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.mobility[i] == Mobility::Fixed) {
+      EXPECT_EQ(r.state.positions[i], p.centres[i]);
+      continue;
+    }
+    if (std::find(r.summary.frozen_rattlers.begin(), r.summary.frozen_rattlers.end(), static_cast<Index>(i)) !=
+            r.summary.frozen_rattlers.end() ||
+        std::find(r.summary.frozen_few_contacts.begin(), r.summary.frozen_few_contacts.end(), static_cast<Index>(i)) !=
+            r.summary.frozen_few_contacts.end())
+      continue;
+    EXPECT_LE(r.state.net_force[i].norm(), 1e-10 * mean_fc);  // the StaticState carries the balanced forces
+    EXPECT_LT((r.state.positions[i] - p.centres[i]).norm(), 0.05 * kD);  // a relaxation, not a re-packing
+  }
 }
