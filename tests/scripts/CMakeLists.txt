@@ -1,0 +1,31 @@
+# Test of scripts/plot_figures.py (matplotlib figures from the analysis CSVs).
+# Registered only when a Python 3 interpreter with matplotlib + numpy is available
+# (Debian: python3-matplotlib python3-numpy, installed by scripts/setup.sh).
+find_package(Python3 COMPONENTS Interpreter)
+
+set(_plot_python "")
+set(_plot_candidates "")
+if(Python3_Interpreter_FOUND)
+  list(APPEND _plot_candidates "${Python3_EXECUTABLE}")
+endif()
+# A pyenv/venv python found first on PATH may lack the Debian matplotlib; try the system one.
+if(EXISTS /usr/bin/python3)
+  list(APPEND _plot_candidates /usr/bin/python3)
+endif()
+foreach(_py IN LISTS _plot_candidates)
+  execute_process(COMMAND "${_py}" -c "import matplotlib, numpy"
+                  RESULT_VARIABLE _plot_rc OUTPUT_QUIET ERROR_QUIET)
+  if(_plot_rc EQUAL 0)
+    set(_plot_python "${_py}")
+    break()
+  endif()
+endforeach()
+
+if(_plot_python)
+  add_test(NAME plot_figures
+           COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_figures.py)
+  set_tests_properties(plot_figures PROPERTIES TIMEOUT 600 LABELS "scripts")
+else()
+  message(STATUS "plot_figures test not registered: no Python 3 with matplotlib and numpy "
+                 "(sudo apt-get install python3-matplotlib python3-numpy)")
+endif()
