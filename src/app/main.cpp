@@ -17,6 +17,10 @@ int main(int argc, char** argv) {
   commands["perturb"] = packrelax::cli::add_perturb_command(app);
   commands["analyze"] = packrelax::cli::add_analyze_command(app);
   commands["relax"] = packrelax::cli::add_relax_command(app);
+  commands["run"] = packrelax::cli::add_run_command(app);
+  commands["report"] = packrelax::cli::add_report_command(app);
+  // Any command's options can come from a file: packrelax run --config run.ini ...
+  app.set_config("--config", "", "Read options from an INI/TOML file (as written to DIR/config.ini by run)");
 
   try {
     app.parse(argc, argv);

@@ -81,3 +81,61 @@ TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {
   EXPECT_NE(r.err.find("error"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));
 }
+
+TEST(CliRelax, ImplicitRunFrictionlessConvergesToTheRoundOffFloor) {
+  const auto out = scratch_dir("relax_implicit");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit --friction 0 -o " +
+                   out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto s = read_json(out / "summary.json");
+  EXPECT_EQ(s["route"], "implicit");
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_LE(s["residual"]["max_force_ratio"].get<double>(), 1e-10);
+  const auto st = packrelax::read_state(out);
+  EXPECT_EQ(st.route, "implicit");
+  EXPECT_TRUE(st.has_forces);
+  EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
+}
+
+TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
+  const auto out = scratch_dir("run_one");
+  auto r = run_cli("run " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode explicit --figures auto "
+                   "--progress-every 0 -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto sample = out / "cylinder_perturbed";
+  for (const auto& f : {out / "tables.md", out / "tables.csv", out / "run_info.json", out / "config.ini",
+                        sample / "report.md", sample / "relaxed" / "summary.json",
+                        sample / "analysis_relaxed" / "analysis.json", sample / "analysis_input" / "analysis.json"})
+    EXPECT_TRUE(std::filesystem::exists(f)) << f;
+  // The combined table and the per-sample analysis agree.
+  auto a = read_json(sample / "analysis_relaxed" / "analysis.json");
+  std::ifstream csv(out / "tables.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(row.rfind("cylinder_perturbed,", 0), 0u) << row;
+  EXPECT_NE(row.find("," + std::to_string(a["n"].get<int>()) + ","), std::string::npos) << row;
+  char phi[32];
+  std::snprintf(phi, sizeof phi, "%.6f", a["phi"].get<double>());
+  EXPECT_NE(row.find(phi), std::string::npos) << row << " vs " << phi;
+  // The effective configuration can be fed back.
+  std::ifstream cfg(out / "config.ini");
+  std::string text((std::istreambuf_iterator<char>(cfg)), {});
+  EXPECT_NE(text.find("mode"), std::string::npos) << text;
+  // Figures when matplotlib is present (python3 or Debian's /usr/bin/python3).
+  const bool plotting = std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ||
+                        std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+  if (plotting) {
+    EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig02_gr.png"));
+    EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig01_barycentre_height.pdf"));
+  }
+}
+
+TEST(CliRun, BadInputIsAClearError) {
+  const auto out = scratch_dir("run_bad");
+  const auto bad = out / "bad.txt";
+  std::ofstream(bad) << "1 0 0 0\n2 1 0 x\n";
+  auto r = run_cli("run " + bad.string() + " --length-unit d -o " + (out / "o").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad.string() + ":2:"), std::string::npos) << r.err;
+}

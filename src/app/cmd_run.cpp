@@ -1,0 +1,304 @@
+// `packrelax run`: the virtual laboratory end to end, for one or several samples —
+//   virtual-packing protocol (nominal diameter, mobile/fixed selection), relaxation by the chosen
+//   route, analysis of the relaxed state AND of the input geometry, a per-sample report comparing
+//   them (paper §IV–V), one combined table with a row per sample (paper Tables I–III), the
+//   effective configuration, and the figures when matplotlib is present.
+//
+// Layout of DIR:
+//   run_info.json            program version, command line, effective options, per-sample outcome
+//   config.ini               the effective configuration, re-usable with --config
+//   tables.md, tables.csv    one row per sample
+//   <sample>/relaxed/        the route's run directory (summary.json, spheres.csv, ...)
+//   <sample>/analysis_relaxed/, <sample>/analysis_input/   analysis.json, curves, tables
+//   <sample>/report.md       input vs relaxed
+//   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "analysis/analysis.hpp"
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json_io.hpp"
+#include "route_runner.hpp"
+
+namespace packrelax::cli {
+namespace {
+
+struct RunArgs {
+  std::vector<std::string> files;
+  PackingInputOptions input;  // path unused: one per file
+  MaterialCliOptions material;
+  RegionCliOptions region;
+  RouteCliOptions route;
+  double q_epsilon = 1e-6;
+  std::string figures = "auto";  // auto | on | off
+  std::string out;
+};
+
+struct SampleRow {
+  std::string name;
+  bool converged = false;
+  analysis::AnalysisResult input, relaxed;
+  double mean_disp = 0, max_disp = 0, height_change_percent = 0;
+};
+
+std::string f(double v, const char* fmt) {
+  if (!std::isfinite(v)) return "—";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+double lstar_value(const analysis::AnalysisResult& r) {
+  return r.l_star.status == analysis::LStarStatus::Found || r.l_star.status == analysis::LStarStatus::AtMinimum ? r.l_star.value : std::nan("");
+}
+
+// Barycentre height of the mobile spheres above the lowest sphere bottom, in d.
+double barycentre_height(const std::vector<Vec3>& x, const StaticState& s) {
+  double floor = 1e300, sum = 0;
+  std::size_t n = 0;
+  for (const auto& p : s.initial_positions) floor = std::min(floor, p.z() - 0.5 * s.diameter);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (s.mobility[i] == Mobility::Mobile) {
+      sum += x[i].z() - floor;
+      ++n;
+    }
+  return n ? sum / static_cast<double>(n) / s.diameter : 0.0;
+}
+
+void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
+                  const RelaxOutcome& r) {
+  write_file_atomically(path, [&](std::ostream& os) {
+    os << "# " << row.name << ": input geometry vs relaxed virtual packing\n\n"
+       << "Route: " << st.route << "; " << (row.converged ? "converged" : "NOT converged") << " (" << r.message
+       << ").\n\n"
+       << "| quantity | input | relaxed |\n|---|---|---|\n"
+       << "| analysed spheres N | " << row.input.n << " | " << row.relaxed.n << " |\n"
+       << "| Φ (Voronoi) | " << f(row.input.phi, "%.4f") << " | " << f(row.relaxed.phi, "%.4f") << " |\n"
+       << "| z_c | " << f(row.input.z_c, "%.2f") << " (geometric, centre distance < d) | "
+       << f(row.relaxed.z_c, "%.2f") << " |\n"
+       << "| q | — | " << f(row.relaxed.q, "%.3f") << " |\n"
+       << "| z_iso = 12/(3−q) | — | " << f(row.relaxed.z_iso, "%.2f") << " |\n"
+       << "| l* [d] | — | " << f(lstar_value(row.relaxed), "%.1f") << " |\n"
+       << "| α (dz/dr ∝ (r−d)^(α−1)) | " << f(row.input.alpha.alpha, "%.3f") << " | "
+       << f(row.relaxed.alpha.alpha, "%.3f") << " |\n"
+       << "| z_DE (erf deconvolution) | " << f(row.input.z_de(), "%.2f") << " | " << f(row.relaxed.z_de(), "%.2f")
+       << " |\n"
+       << "| g_z(0.004d + d/2) | " << f(row.input.gz.at_probe, "%.2f") << " | " << f(row.relaxed.gz.at_probe, "%.2f")
+       << " |\n"
+       << "| max g_z | " << f(row.input.gz.max, "%.2f") << " | " << f(row.relaxed.gz.max, "%.2f") << " |\n\n"
+       << "Displacement of the mobile centres during the relaxation: mean " << f(row.mean_disp, "%.4f")
+       << " d, max " << f(row.max_disp, "%.4f") << " d (paper: mean < 0.05 d).\n"
+       << "Barycentre height of the mobile spheres: change " << f(row.height_change_percent, "%+.4f")
+       << " % (paper: within 0.1–0.2 %).\n\n"
+       << "Curves: analysis_input/ and analysis_relaxed/ (gr.csv, zr.csv, gz.csv, ...); relaxation trace: "
+          "relaxed/traces.csv.\n";
+  });
+}
+
+std::filesystem::path plot_script() {
+  // Installed next to the sources; PACKRELAX_SCRIPTS_DIR is set at build time.
+  return std::filesystem::path(PACKRELAX_SCRIPTS_DIR) / "plot_figures.py";
+}
+
+// The first python3 on PATH may be a private interpreter without Debian's matplotlib (pyenv);
+// Debian's own /usr/bin/python3 is the fallback. Empty when neither can import matplotlib.
+std::string python_with_matplotlib() {
+  for (const char* py : {"python3", "/usr/bin/python3"}) {
+    const std::string cmd = std::string(py) + " -c 'import matplotlib' >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) return py;
+  }
+  return {};
+}
+
+void draw_figures(const std::string& figures, const std::string& out_dir, const std::vector<std::string>& names) {
+  if (figures == "off") return;
+  const auto script = plot_script();
+  const std::string python = python_with_matplotlib();
+  const bool ok = std::filesystem::exists(script) && !python.empty();
+  if (!ok) {
+    const std::string why = std::filesystem::exists(script) ? "python3-matplotlib is not installed"
+                                                            : "scripts/plot_figures.py was not found";
+    if (figures == "on") throw InputError("figures requested but " + why);
+    std::cerr << "run: no figures: " << why << " (install with: apt-get install python3-matplotlib; then "
+              << "packrelax report " << out_dir << ")\n";
+    return;
+  }
+  for (const auto& name : names) {
+    const std::filesystem::path dir = std::filesystem::path(out_dir) / name;
+    const std::string cmd = python + " '" + script.string() + "' --run '" + (dir / "relaxed").string() +
+                            "' --relaxed '" + (dir / "analysis_relaxed").string() + "' --input '" +
+                            (dir / "analysis_input").string() + "' --out '" + (dir / "figures").string() + "'";
+    if (std::system(cmd.c_str()) != 0) std::cerr << "run: figure script failed for " << name << "\n";
+  }
+  if (names.size() > 1) {
+    std::string cmd = python + " '" + script.string() + "' --out '" + (std::filesystem::path(out_dir) / "figures").string() + "'";
+    for (const auto& name : names)
+      cmd += " --sample '" + name + "=" + (std::filesystem::path(out_dir) / name / "analysis_relaxed").string() + "'";
+    if (std::system(cmd.c_str()) != 0) std::cerr << "run: cross-sample figure script failed\n";
+  }
+}
+
+void write_tables(const std::filesystem::path& out, const std::vector<SampleRow>& rows) {
+  write_file_atomically(out / "tables.csv", [&](std::ostream& os) {
+    os << "sample,N,phi,z_c,q,z_iso,l_star,z_DE_input,gz_0004_relaxed,max_gz_relaxed,alpha_relaxed,"
+          "mean_displacement_d,max_displacement_d,height_change_percent,converged\n";
+    for (const auto& r : rows)
+      os << r.name << "," << r.relaxed.n << "," << f(r.relaxed.phi, "%.6f") << "," << f(r.relaxed.z_c, "%.6f") << ","
+         << f(r.relaxed.q, "%.6f") << "," << f(r.relaxed.z_iso, "%.6f") << "," << f(lstar_value(r.relaxed), "%.4f")
+         << "," << f(r.input.z_de(), "%.4f") << "," << f(r.relaxed.gz.at_probe, "%.4f") << ","
+         << f(r.relaxed.gz.max, "%.4f") << "," << f(r.relaxed.alpha.alpha, "%.4f") << "," << f(r.mean_disp, "%.6f")
+         << "," << f(r.max_disp, "%.6f") << "," << f(r.height_change_percent, "%.6f") << ","
+         << (r.converged ? 1 : 0) << "\n";
+  });
+  write_file_atomically(out / "tables.md", [&](std::ostream& os) {
+    os << "# Virtual packings (paper Tables I–II form)\n\n"
+       << "| Sample | N | φ | z_c | q | z_iso | l* |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& r : rows)
+      os << "| " << r.name << (r.converged ? "" : " (not converged)") << " | " << r.relaxed.n << " | "
+         << f(r.relaxed.phi, "%.4f") << " | " << f(r.relaxed.z_c, "%.2f") << " | " << f(r.relaxed.q, "%.3f") << " | "
+         << f(r.relaxed.z_iso, "%.2f") << " | " << f(lstar_value(r.relaxed), "%.1f") << " |\n";
+    os << "\n# Near neighbours (paper Table III form)\n\n"
+       << "| Sample | z_DE (input) | g_z(0.004d + d/2) | max g_z | z_c |\n|---|---|---|---|---|\n";
+    for (const auto& r : rows)
+      os << "| " << r.name << " | " << f(r.input.z_de(), "%.2f") << " | " << f(r.relaxed.gz.at_probe, "%.2f")
+         << " | " << f(r.relaxed.gz.max, "%.2f") << " | " << f(r.relaxed.z_c, "%.2f") << " |\n";
+    os << "\nz_DE is the error-function deconvolution of the input geometry's z(r < d) (Aste et al. 2005); "
+          "g_z and z_c are of the relaxed state. A dash: not available (see the sample's analysis.json).\n";
+  });
+}
+
+int run_run(RunArgs& a, const std::string& config_text, const std::string& command_line) {
+  parse_route(a.route.mode);
+  const Material material = make_material(a.material);
+  const std::filesystem::path out = a.out;
+  std::filesystem::create_directories(out);
+  analysis::AnalysisOptions aopt;
+  aopt.q_epsilon = a.q_epsilon;
+  aopt.validate();
+
+  // Names must be unique: the file stem, suffixed when two inputs share one.
+  std::vector<std::string> names;
+  for (const auto& file : a.files) {
+    std::string n = std::filesystem::path(file).stem().string();
+    std::string u = n;
+    for (int k = 2; std::find(names.begin(), names.end(), u) != names.end(); ++k) u = n + "_" + std::to_string(k);
+    names.push_back(u);
+  }
+
+  std::vector<SampleRow> rows;
+  nlohmann::json samples = nlohmann::json::array();
+  for (std::size_t s = 0; s < a.files.size(); ++s) {
+    SampleRow row;
+    row.name = names[s];
+    const std::filesystem::path dir = out / row.name;
+    std::cerr << "run: [" << (s + 1) << "/" << a.files.size() << "] " << a.files[s] << "\n";
+    PackingInputOptions in = a.input;
+    in.path = a.files[s];
+    LoadedPacking lp = load_packing(in, material, 2);
+    const ContainerFit fit = fit_container(lp.packing, make_container_options(a.region));
+    const RegionSummary region = select_region(lp.packing, fit, make_region_options(a.region));
+    std::cerr << "run: " << region.describe() << "\n";
+
+    std::cerr << "run: analysing the input geometry\n";
+    row.input = analysis::analyze(raw_state(lp.packing, material), aopt);
+    analysis::write_analysis((dir / "analysis_input").string(), row.input);
+
+    std::cerr << "run: relaxing (" << a.route.mode << ")\n";
+    const RelaxOutcome r = relax_to_directory(lp.packing, material, a.route, dir / "relaxed");
+    row.converged = r.converged;
+    std::cerr << "run: " << r.message << "\nrun: analysing the relaxed state\n";
+    row.relaxed = analysis::analyze(r.state, aopt);
+    analysis::write_analysis((dir / "analysis_relaxed").string(), row.relaxed);
+
+    const StaticState& st = r.state;
+    std::size_t nm = 0;
+    for (std::size_t i = 0; i < st.size(); ++i)
+      if (st.mobility[i] == Mobility::Mobile) {
+        const double dd = (st.positions[i] - st.initial_positions[i]).norm() / st.diameter;
+        row.mean_disp += dd;
+        row.max_disp = std::max(row.max_disp, dd);
+        ++nm;
+      }
+    if (nm) row.mean_disp /= static_cast<double>(nm);
+    const double h0 = barycentre_height(st.initial_positions, st), h1 = barycentre_height(st.positions, st);
+    row.height_change_percent = h0 > 0 ? 100.0 * (h1 - h0) / h0 : 0.0;
+    write_report(dir / "report.md", row, st, r);
+    samples.push_back({{"name", row.name},
+                       {"file", a.files[s]},
+                       {"converged", r.converged},
+                       {"message", r.message},
+                       {"n_mobile", region.mobile},
+                       {"n_fixed", region.fixed}});
+    rows.push_back(std::move(row));
+  }
+
+  write_tables(out, rows);
+  write_file_atomically(out / "config.ini", [&](std::ostream& os) { os << config_text; });
+  write_json(out / "run_info.json", {{"program", "packrelax"},
+                                     {"version", PACKRELAX_VERSION},
+                                     {"command_line", command_line},
+                                     {"mode", a.route.mode},
+                                     {"samples", samples}});
+  draw_figures(a.figures, a.out, names);
+  std::cerr << "run: wrote " << (out / "tables.md").string() << "\n";
+  bool all = true;
+  for (const auto& r : rows) all = all && r.converged;
+  return all ? 0 : 3;
+}
+
+}  // namespace
+
+Command add_report_command(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("report", "Redraw the figures of an existing `run` output directory");
+  cmd->add_option("dir", *dir, "Output directory of packrelax run")->required();
+  return [dir] {
+    const auto info_path = std::filesystem::path(*dir) / "run_info.json";
+    if (!std::filesystem::exists(info_path)) throw InputError(*dir + ": no run_info.json: not a `packrelax run` directory");
+    const nlohmann::json info = read_json(info_path);
+    std::vector<std::string> names;
+    for (const auto& s : info.at("samples")) names.push_back(s.at("name").get<std::string>());
+    draw_figures("on", *dir, names);
+    return 0;
+  };
+}
+
+Command add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "The virtual laboratory: relax each sample, analyse input and relaxed state, tables, report, figures");
+  cmd->add_option("files", args->files, "Packing files (one sample each)")->required();
+  // The packing options of add_packing_options, without its positional file.
+  cmd->add_option("--format", args->input.format, "File format")->check(CLI::IsMember({"auto", "text", "dump"}))
+      ->capture_default_str();
+  cmd->add_option("--columns", args->input.columns, "Explicit column layout of a text file");
+  cmd->add_option("--frame", args->input.frame, "Dump frame (0-based; negative counts from the end)")
+      ->capture_default_str();
+  cmd->add_option("--length-unit", args->input.length_unit, "Unit of the files' lengths: m, mm, um, or d")
+      ->check(CLI::IsMember({"m", "mm", "um", "d"}))
+      ->capture_default_str();
+  cmd->add_option("--diameter", args->input.diameter, "Nominal diameter in the files' units");
+  cmd->add_option("--bead-diameter", args->input.bead_diameter, "Physical bead diameter [m] for --length-unit d");
+  add_material_options(*cmd, args->material);
+  add_region_options(*cmd, args->region);
+  add_route_options(*cmd, args->route);
+  cmd->add_option("--q-epsilon", args->q_epsilon, "q counts contacts with |Ft| >= mu Fn (1 - eps)")
+      ->capture_default_str();
+  cmd->add_option("--figures", args->figures, "Draw figures (auto: when matplotlib is installed)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("-o,--out", args->out, "Output directory")->required();
+  return [args, cmd] {
+    std::string line;
+    for (const auto& f : args->files) line += f + " ";
+    return run_run(*args, cmd->config_to_str(true, false), "packrelax run " + line + "--out " + args->out);
+  };
+}
+
+}  // namespace packrelax::cli

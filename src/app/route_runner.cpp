@@ -1,0 +1,106 @@
+#include "route_runner.hpp"
+
+#include <iostream>
+
+#include "io/atomic_file.hpp"
+#include "io/csv.hpp"
+#include "newton/implicit.hpp"
+#include "relax/explicit_relax.hpp"
+#include "relax/run_dir.hpp"
+
+namespace packrelax::cli {
+namespace {
+
+void write_residual_history(const std::filesystem::path& path, const implicit::ImplicitSummary& s) {
+  write_file_atomically(path, [&](std::ostream& os) {
+    CsvWriter w(os, {"outer_iteration", "max_force_or_torque_ratio"});
+    for (std::size_t k = 0; k < s.residual_history.size(); ++k) {
+      w << static_cast<std::int64_t>(k) << s.residual_history[k];
+      w.end_row();
+    }
+  });
+}
+
+}  // namespace
+
+Route parse_route(const std::string& name) {
+  if (name == "explicit") return Route::Explicit;
+  if (name == "implicit") return Route::Implicit;
+  throw InputError("unknown mode '" + name + "' (explicit, implicit)");
+}
+
+void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
+  cmd.add_option("--mode", o.mode, "Relaxation route")->check(CLI::IsMember({"explicit", "implicit"}))
+      ->capture_default_str();
+  cmd.add_option("--dt", o.dt, "Explicit: time step [s] (default: --dt-fraction of the Rayleigh time)");
+  cmd.add_option("--dt-fraction", o.dt_fraction, "Explicit: time step as a fraction of the Rayleigh time")
+      ->capture_default_str();
+  cmd.add_option("--max-steps", o.max_steps, "Explicit: step limit (reaching it = not converged)")
+      ->capture_default_str();
+  cmd.add_option("--max-force-ratio", o.max_force_ratio,
+                 "Stop criterion max|F_i + m_i g| / <|F_c|> (default: explicit 1e-4, implicit 1e-10)");
+  cmd.add_option("--threads", o.threads, "Explicit: OpenMP threads of the force loop")->capture_default_str();
+  cmd.add_option("--mass-scaling", o.mass_scaling, "Explicit: mass scaling factor (1 = off; reported)")
+      ->capture_default_str();
+  cmd.add_option("--gravity", o.gravity, "Gravity vector [m/s^2]")->expected(3)->capture_default_str();
+  cmd.add_option("--checkpoint-every", o.checkpoint_every, "Explicit: checkpoint every N steps (0 = off)")
+      ->capture_default_str();
+  cmd.add_option("--progress-every", o.progress_every, "Seconds between progress lines on stderr (<= 0: none)")
+      ->capture_default_str();
+  cmd.add_option("--resume", o.resume, "Explicit: continue from a run directory's checkpoint");
+}
+
+RelaxOutcome relax_to_directory(const Packing& p, const Material& material, const RouteCliOptions& a,
+                                const std::filesystem::path& out) {
+  const Route route = parse_route(a.mode);
+  const Vec3 gravity(a.gravity.at(0), a.gravity.at(1), a.gravity.at(2));
+  std::filesystem::create_directories(out);
+  RelaxOutcome outcome;
+
+  if (route == Route::Explicit) {
+    relax::ExplicitOptions o;
+    if (a.dt) o.integrator.dt = *a.dt;
+    o.integrator.dt_fraction = a.dt_fraction;
+    o.integrator.threads = a.threads;
+    o.integrator.mass_scaling = a.mass_scaling;
+    o.integrator.gravity = gravity;
+    o.stop.max_steps = a.max_steps;
+    if (a.max_force_ratio > 0) o.stop.max_force_ratio = a.max_force_ratio;
+    o.checkpoint_path = out / "checkpoint.bin";
+    o.checkpoint_every_steps = a.checkpoint_every;
+    o.progress_every_seconds = a.progress_every;
+    if (!a.resume.empty()) {
+      const std::filesystem::path r = a.resume;
+      o.resume_from = std::filesystem::is_directory(r) ? r / "checkpoint.bin" : r;
+    }
+    o.validate();
+    relax::ProgressSink sink;
+    relax::RelaxResult result = relax::relax_explicit(p, material, o, &sink);
+    relax::write_explicit_run(out, result);
+    outcome.converged = result.summary.converged;
+    outcome.message = result.summary.message;
+    outcome.summary = result.summary.to_json();
+    for (const auto& row : result.traces) {
+      outcome.barycentre_trace_time.push_back(row.time);
+      outcome.barycentre_trace_height.push_back(row.barycentre_height);
+    }
+    outcome.state = std::move(result.state);
+    return outcome;
+  }
+
+  implicit::ImplicitOptions o;
+  o.gravity = gravity;
+  if (a.max_force_ratio > 0) o.target_force_ratio = a.max_force_ratio;
+  o.validate();
+  implicit::ImplicitResult result = implicit::relax_implicit(p, material, o);
+  const nlohmann::json summary = result.summary_json();
+  relax::write_run_directory(out, result.state, summary);
+  write_residual_history(out / "traces.csv", result.summary);
+  outcome.converged = result.summary.converged;
+  outcome.message = result.summary.stop_reason + ": " + result.summary.message;
+  outcome.summary = summary;
+  outcome.state = std::move(result.state);
+  return outcome;
+}
+
+}  // namespace packrelax::cli
