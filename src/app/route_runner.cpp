@@ -6,6 +6,7 @@
 #include "io/csv.hpp"
 #include "newton/implicit.hpp"
 #include "relax/explicit_relax.hpp"
+#include "relax/hybrid.hpp"
 #include "relax/run_dir.hpp"
 
 namespace packrelax::cli {
@@ -26,11 +27,12 @@ void write_residual_history(const std::filesystem::path& path, const implicit::I
 Route parse_route(const std::string& name) {
   if (name == "explicit") return Route::Explicit;
   if (name == "implicit") return Route::Implicit;
-  throw InputError("unknown mode '" + name + "' (explicit, implicit)");
+  if (name == "hybrid") return Route::Hybrid;
+  throw InputError("unknown mode '" + name + "' (explicit, implicit, hybrid)");
 }
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
-  cmd.add_option("--mode", o.mode, "Relaxation route")->check(CLI::IsMember({"explicit", "implicit"}))
+  cmd.add_option("--mode", o.mode, "Relaxation route")->check(CLI::IsMember({"explicit", "implicit", "hybrid"}))
       ->capture_default_str();
   cmd.add_option("--dt", o.dt, "Explicit: time step [s] (default: --dt-fraction of the Rayleigh time)");
   cmd.add_option("--dt-fraction", o.dt_fraction, "Explicit: time step as a fraction of the Rayleigh time")
@@ -48,7 +50,48 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--progress-every", o.progress_every, "Seconds between progress lines on stderr (<= 0: none)")
       ->capture_default_str();
   cmd.add_option("--resume", o.resume, "Explicit: continue from a run directory's checkpoint");
+  cmd.add_option("--friction-stage", o.friction_stage,
+                 "Implicit/hybrid: Ipopt friction-constrained force stage (on: after a converged stage 1)")
+      ->check(CLI::IsMember({"off", "on", "always"}))
+      ->capture_default_str();
+  cmd.add_option("--hybrid-switch-ratio", o.hybrid_switch_ratio,
+                 "Hybrid: run the DEM until this max force ratio (or --max-steps), then the implicit stages")
+      ->capture_default_str();
 }
+
+namespace {
+
+relax::ExplicitOptions explicit_options(const RouteCliOptions& a, const Vec3& gravity, const std::filesystem::path& out) {
+  relax::ExplicitOptions o;
+  if (a.dt) o.integrator.dt = *a.dt;
+  o.integrator.dt_fraction = a.dt_fraction;
+  o.integrator.threads = a.threads;
+  o.integrator.mass_scaling = a.mass_scaling;
+  o.integrator.gravity = gravity;
+  o.stop.max_steps = a.max_steps;
+  if (a.max_force_ratio > 0) o.stop.max_force_ratio = a.max_force_ratio;
+  o.checkpoint_path = out / "checkpoint.bin";
+  o.checkpoint_every_steps = a.checkpoint_every;
+  o.progress_every_seconds = a.progress_every;
+  if (!a.resume.empty()) {
+    const std::filesystem::path r = a.resume;
+    o.resume_from = std::filesystem::is_directory(r) ? r / "checkpoint.bin" : r;
+  }
+  return o;
+}
+
+implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3& gravity) {
+  implicit::ImplicitOptions o;
+  o.gravity = gravity;
+  if (a.max_force_ratio > 0) o.target_force_ratio = a.max_force_ratio;
+  if (a.progress_every > 0) o.progress = &std::cerr;
+  o.friction_stage = a.friction_stage == "always" ? implicit::FrictionStage::Always
+                     : a.friction_stage == "on"   ? implicit::FrictionStage::On
+                                                  : implicit::FrictionStage::Off;
+  return o;
+}
+
+}  // namespace
 
 RelaxOutcome relax_to_directory(const Packing& p, const Material& material, const RouteCliOptions& a,
                                 const std::filesystem::path& out) {
@@ -56,25 +99,11 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   const Vec3 gravity(a.gravity.at(0), a.gravity.at(1), a.gravity.at(2));
   std::filesystem::create_directories(out);
   RelaxOutcome outcome;
+  relax::ProgressSink sink;
 
   if (route == Route::Explicit) {
-    relax::ExplicitOptions o;
-    if (a.dt) o.integrator.dt = *a.dt;
-    o.integrator.dt_fraction = a.dt_fraction;
-    o.integrator.threads = a.threads;
-    o.integrator.mass_scaling = a.mass_scaling;
-    o.integrator.gravity = gravity;
-    o.stop.max_steps = a.max_steps;
-    if (a.max_force_ratio > 0) o.stop.max_force_ratio = a.max_force_ratio;
-    o.checkpoint_path = out / "checkpoint.bin";
-    o.checkpoint_every_steps = a.checkpoint_every;
-    o.progress_every_seconds = a.progress_every;
-    if (!a.resume.empty()) {
-      const std::filesystem::path r = a.resume;
-      o.resume_from = std::filesystem::is_directory(r) ? r / "checkpoint.bin" : r;
-    }
+    relax::ExplicitOptions o = explicit_options(a, gravity, out);
     o.validate();
-    relax::ProgressSink sink;
     relax::RelaxResult result = relax::relax_explicit(p, material, o, &sink);
     relax::write_explicit_run(out, result);
     outcome.converged = result.summary.converged;
@@ -88,18 +117,37 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
     return outcome;
   }
 
-  implicit::ImplicitOptions o;
-  o.gravity = gravity;
-  if (a.max_force_ratio > 0) o.target_force_ratio = a.max_force_ratio;
-  o.validate();
-  implicit::ImplicitResult result = implicit::relax_implicit(p, material, o);
-  const nlohmann::json summary = result.summary_json();
-  relax::write_run_directory(out, result.state, summary);
-  write_residual_history(out / "traces.csv", result.summary);
-  outcome.converged = result.summary.converged;
-  outcome.message = result.summary.stop_reason + ": " + result.summary.message;
-  outcome.summary = summary;
-  outcome.state = std::move(result.state);
+  implicit::ImplicitOptions io = implicit_options(a, gravity);
+  io.validate();
+  if (route == Route::Implicit) {
+    implicit::ImplicitResult result = implicit::relax_implicit(p, material, io);
+    const nlohmann::json summary = result.summary_json();
+    relax::write_run_directory(out, result.state, summary);
+    write_residual_history(out / "traces.csv", result.summary);
+    outcome.converged = result.summary.converged;
+    outcome.message = result.summary.stop_reason + ": " + result.summary.message;
+    outcome.summary = summary;
+    outcome.state = std::move(result.state);
+    return outcome;
+  }
+
+  relax::HybridOptions ho;
+  ho.dem = explicit_options(a, gravity, out);
+  ho.implicit = io;
+  ho.switch_ratio = a.hybrid_switch_ratio;
+  ho.validate();
+  relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
+  outcome.converged = result.converged;
+  outcome.message = result.message;
+  outcome.summary = result.summary_json();
+  if (result.dem_failed) {
+    relax::write_explicit_run(out, result.dem);
+    outcome.state = std::move(result.dem.state);
+    return outcome;
+  }
+  relax::write_run_directory(out, result.implicit.state, outcome.summary);
+  relax::write_traces_csv(out / "traces.csv", result.dem.traces);
+  outcome.state = std::move(result.implicit.state);
   return outcome;
 }
 

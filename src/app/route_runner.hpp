@@ -14,7 +14,7 @@
 
 namespace packrelax::cli {
 
-enum class Route { Explicit, Implicit };
+enum class Route { Explicit, Implicit, Hybrid };
 Route parse_route(const std::string& name);
 
 struct RouteCliOptions {
@@ -29,6 +29,10 @@ struct RouteCliOptions {
   double mass_scaling = 1.0;
   double progress_every = 2.0;
   std::vector<double> gravity = {0, 0, -9.81};
+  // Ipopt stage 2 (friction-constrained force network). Off by default in the CLI: on the shipped
+  // beds it does not converge within its iteration budget yet (see README, known limitations).
+  std::string friction_stage = "off";
+  double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

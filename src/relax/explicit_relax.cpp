@@ -422,6 +422,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
       wall > 0 ? static_cast<double>(sys.steps() - start_step) * static_cast<double>(sys.n_mobile()) / wall : 0.0;
   s.threads = opt.integrator.threads;
   out.state = sys.static_state();
+  out.histories = sys.contact_histories();
   out.traces = std::move(ds.traces);
   if (sink) sink->message(std::string(s.converged ? "converged: " : "NOT converged: ") + message);
   return out;

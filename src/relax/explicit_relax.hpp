@@ -123,6 +123,8 @@ struct RelaxResult {
   StaticState state;
   ExplicitSummary summary;
   std::vector<TraceRow> traces;
+  // The Mindlin springs of the final contacts: what the hybrid route hands to the implicit stage.
+  std::vector<dem::DemSystem::HistoryRecord> histories;
 };
 
 // What the driver reports while running. The default implementation prints a progress line on

@@ -8,6 +8,7 @@
 
 #include "geometry/perturb.hpp"
 #include "relax/explicit_relax.hpp"
+#include "relax/hybrid.hpp"
 #include "testing.hpp"
 
 namespace packrelax::suite {
@@ -15,13 +16,16 @@ namespace packrelax::suite {
 std::string route_name(Route r) {
   switch (r) {
     case Route::Explicit: return "explicit";
+    case Route::Implicit: return "implicit";
+    case Route::Hybrid: return "hybrid";
   }
   return "unknown";
 }
 
-SuiteCase perturbed_cylinder_case() {
+SuiteCase perturbed_cylinder_case(Friction friction) {
   SuiteCase c;
   c.material = Material::preset("acrylic");
+  if (friction == Friction::None) c.material.friction = 0.0;
   const double d = c.material.bead_diameter;
   std::ifstream in(packrelax::testing::source_dir() / "data" / "voropp_pack_cylinder.txt");
   EXPECT_TRUE(in.good()) << "data/voropp_pack_cylinder.txt not found";
@@ -48,9 +52,37 @@ SuiteCase perturbed_cylinder_case() {
   return c;
 }
 
+double tight_tolerance(Route route, const SuiteCase& c) {
+  return route == Route::Explicit ? c.tolerance : 1e-9;
+}
+
 RouteOutcome relax_with(Route route, const SuiteCase& c) {
   RouteOutcome out;
+  implicit::ImplicitOptions io;
+  io.target_force_ratio = 1e-10;
+  io.friction_stage = implicit::FrictionStage::Off;
   switch (route) {
+    case Route::Implicit: {
+      const implicit::ImplicitResult r = implicit::relax_implicit(c.packing, c.material, io);
+      out.state = r.state;
+      out.converged = r.summary.converged;
+      out.reported_max_force_ratio = r.summary.max_force_ratio;
+      out.description = r.summary.stop_reason + ": " + r.summary.message;
+      break;
+    }
+    case Route::Hybrid: {
+      relax::HybridOptions ho;
+      ho.dem.stop.max_steps = 2'000'000;
+      ho.dem.progress_every_seconds = 0;
+      ho.dem.handle_signals = false;
+      ho.implicit = io;
+      const relax::HybridResult r = relax::relax_hybrid(c.packing, c.material, ho, nullptr);
+      out.state = r.implicit.state;
+      out.converged = r.converged;
+      out.reported_max_force_ratio = r.implicit.summary.max_force_ratio;
+      out.description = r.message;
+      break;
+    }
     case Route::Explicit: {
       relax::ExplicitOptions o;
       o.stop.max_force_ratio = 0.5 * c.tolerance;  // the route's own criterion, with margin

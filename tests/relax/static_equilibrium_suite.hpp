@@ -16,7 +16,7 @@
 
 namespace packrelax::suite {
 
-enum class Route { Explicit /* , Implicit, Hybrid: added by the implicit route */ };
+enum class Route { Explicit, Implicit, Hybrid };
 std::string route_name(Route r);
 
 struct SuiteCase {
@@ -25,8 +25,10 @@ struct SuiteCase {
   double tolerance = 1e-4;  // force and torque ratio every mobile sphere must reach
 };
 
-// The perturbed poured-cylinder case described above (deterministic).
-SuiteCase perturbed_cylinder_case();
+// The perturbed poured-cylinder case described above (deterministic), with the material's
+// friction (acrylic, μ = 0.28) or, for `Friction::None`, μ = 0.
+enum class Friction { Material, None };
+SuiteCase perturbed_cylinder_case(Friction friction = Friction::Material);
 
 struct RouteOutcome {
   StaticState state;
@@ -35,8 +37,11 @@ struct RouteOutcome {
   std::string description;              // summary line for the test log
 };
 
-// Runs `route` on the case to the case's tolerance.
+// Runs `route` on the case to the case's tolerance (the implicit and hybrid routes to their own,
+// tighter target as well: `tight_tolerance`).
 RouteOutcome relax_with(Route route, const SuiteCase& c);
+// The residual a route promises beyond the shared tolerance (explicit: the shared one).
+double tight_tolerance(Route route, const SuiteCase& c);
 
 // The shared assertions (GoogleTest EXPECTs): converged; every mobile sphere's |F_i + m g| and
 // |T_i|/R below tolerance·⟨|F_c|⟩; the reported residual agrees with the recomputed one; fixed spheres
