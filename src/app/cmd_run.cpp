@@ -12,6 +12,7 @@
 //   <sample>/analysis_relaxed/, <sample>/analysis_input/   analysis.json, curves, tables
 //   <sample>/report.md       input vs relaxed
 //   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -205,16 +206,30 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
     const RegionSummary region = select_region(lp.packing, fit, make_region_options(a.region));
     std::cerr << "run: " << region.describe() << "\n";
 
+    using clock = std::chrono::steady_clock;
+    auto seconds_since = [](clock::time_point t0) {
+      return std::chrono::duration<double>(clock::now() - t0).count();
+    };
+    nlohmann::json timing;
+    auto t0 = clock::now();
     std::cerr << "run: analysing the input geometry\n";
     row.input = analysis::analyze(raw_state(lp.packing, material), aopt);
     analysis::write_analysis((dir / "analysis_input").string(), row.input);
+    timing["analysis_input_s"] = seconds_since(t0);
 
     std::cerr << "run: relaxing (" << a.route.mode << ")\n";
+    t0 = clock::now();
     const RelaxOutcome r = relax_to_directory(lp.packing, material, a.route, dir / "relaxed");
+    timing["relax_s"] = seconds_since(t0);
     row.converged = r.converged;
     std::cerr << "run: " << r.message << "\nrun: analysing the relaxed state\n";
+    t0 = clock::now();
     row.relaxed = analysis::analyze(r.state, aopt);
     analysis::write_analysis((dir / "analysis_relaxed").string(), row.relaxed);
+    timing["analysis_relaxed_s"] = seconds_since(t0);
+    std::cerr << "run: stage times: input analysis " << timing["analysis_input_s"].get<double>() << " s, relaxation "
+              << timing["relax_s"].get<double>() << " s, relaxed analysis " << timing["analysis_relaxed_s"].get<double>()
+              << " s\n";
 
     const StaticState& st = r.state;
     std::size_t nm = 0;
@@ -234,7 +249,8 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
                        {"converged", r.converged},
                        {"message", r.message},
                        {"n_mobile", region.mobile},
-                       {"n_fixed", region.fixed}});
+                       {"n_fixed", region.fixed},
+                       {"seconds", timing}});
     rows.push_back(std::move(row));
   }
 
@@ -245,7 +261,10 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
                                      {"command_line", command_line},
                                      {"mode", a.route.mode},
                                      {"samples", samples}});
+  const auto tf = std::chrono::steady_clock::now();
   draw_figures(a.figures, a.out, names);
+  std::cerr << "run: figures " << std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count()
+            << " s\n";
   std::cerr << "run: wrote " << (out / "tables.md").string() << "\n";
   bool all = true;
   for (const auto& r : rows) all = all && r.converged;
