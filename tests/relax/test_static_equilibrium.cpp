@@ -33,6 +33,7 @@ TEST_P(StaticEquilibrium, PerturbedCylinderRelaxesToBalancedForcesAndTorques) {
 
 INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
-INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibriumFrictionless,
-                         ::testing::Values(Route::Explicit, Route::Implicit, Route::Hybrid),
+// The explicit route runs the frictionless case in test_route_agreement.cpp, with these same
+// assertions, beside the implicit route it is compared with (one DEM run of that case, not two).
+INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibriumFrictionless, ::testing::Values(Route::Implicit, Route::Hybrid),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
