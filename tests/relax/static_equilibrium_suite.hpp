@@ -8,6 +8,7 @@
 // z < 8.5 d, perturbed like tomography data (geometry/perturb: 2 % polydispersity, 0.1 % d position
 // noise per axis), acrylic beads of d = 1.59 mm; mobile = centres with r ≤ 4 d and 1.5 d ≤ z ≤ 7 d
 // (~300 spheres), every other sphere fixed (a shell ≥ 1.5 d thick).
+#include <ostream>
 #include <string>
 
 #include "model/material.hpp"
@@ -18,6 +19,8 @@ namespace packrelax::suite {
 
 enum class Route { Explicit, Implicit, Hybrid };
 std::string route_name(Route r);
+// GoogleTest prints the route by name in test listings.
+inline void PrintTo(Route r, std::ostream* os) { *os << route_name(r); }
 
 struct SuiteCase {
   Packing packing;
