@@ -146,7 +146,7 @@ inline ContactForce hertz_mindlin_step(const PairProperties& p, const Vec3& xi, 
   }
   const double r = std::sqrt(r2);
   const double xi_n = rsum - r;
-  const Vec3 n = d / r;
+  const Vec3 n = d * (1.0 / r);  // one division instead of three (hot path of the explicit route)
   const double ai = p.radius_i - 0.5 * xi_n, aj = p.radius_j - 0.5 * xi_n;
   const Vec3 vrel = (vi - vj) + n.cross(ai * wi + aj * wj);  // = − a_i ω_i×n − a_j ω_j×n
   const double vn = n.dot(vrel);

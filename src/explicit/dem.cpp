@@ -1,6 +1,13 @@
 #include "explicit/dem.hpp"
 
+#include <linux/futex.h>
 #include <omp.h>
+#include <sched.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <climits>
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +25,63 @@ namespace packrelax::dem {
 using contact::ContactForce;
 using contact::ContactHistory;
 using contact::PairProperties;
+
+namespace {
+
+// Barrier for the threads of one step() call: a short spin, then a futex sleep. OpenMP's own
+// barrier spins much longer before it sleeps; on an oversubscribed machine (other processes on the
+// cores) a thread spinning while its partner is descheduled on the same core turns each barrier
+// into a scheduler time slice (measured: 30x slower runs). Generation counter + arrival count.
+class StepBarrier {
+ public:
+  void init(std::uint32_t n) {
+    n_ = n;
+    count_.store(0, std::memory_order_relaxed);
+  }
+  void wait() {
+    if (n_ <= 1) return;
+    const std::uint32_t g = gen_.load(std::memory_order_acquire);
+    if (count_.fetch_add(1, std::memory_order_acq_rel) + 1 == n_) {
+      count_.store(0, std::memory_order_relaxed);
+      gen_.fetch_add(1, std::memory_order_seq_cst);
+      if (waiters_.load(std::memory_order_seq_cst) > 0) futex(FUTEX_WAKE_PRIVATE, INT_MAX, 0);
+      return;
+    }
+    for (int k = 0; k < kSpins; ++k) {
+      if (gen_.load(std::memory_order_acquire) != g) return;
+      pause();
+    }
+    // Then yield: if the partner was descheduled on this core it runs now; if it runs on the other
+    // core this costs a syscall per round.
+    for (int k = 0; k < kYields; ++k) {
+      if (gen_.load(std::memory_order_acquire) != g) return;
+      sched_yield();
+    }
+    waiters_.fetch_add(1, std::memory_order_seq_cst);
+    while (gen_.load(std::memory_order_seq_cst) == g) futex(FUTEX_WAIT_PRIVATE, 0, g);
+    waiters_.fetch_sub(1, std::memory_order_seq_cst);
+  }
+
+ private:
+  static constexpr int kSpins = 200;    // ~ a µs of pause
+  static constexpr int kYields = 200;   // then up to ~ a few hundred µs of sched_yield
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  void futex(int op, int wake, std::uint32_t expected) {
+    static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t));
+    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&gen_), op, op == FUTEX_WAKE_PRIVATE ? wake : static_cast<int>(expected),
+            nullptr, nullptr, 0);
+  }
+  std::uint32_t n_ = 1;
+  alignas(64) std::atomic<std::uint32_t> count_{0};
+  alignas(64) std::atomic<std::uint32_t> gen_{0};
+  alignas(64) std::atomic<std::uint32_t> waiters_{0};
+};
+
+}  // namespace
 
 void IntegratorOptions::validate() const {
   auto bad = [](const std::string& what) { throw InputError("explicit integrator: " + what); };
@@ -145,159 +209,284 @@ std::uint32_t DemSystem::param_index(std::uint32_t i, std::uint32_t j) {
 }
 
 void DemSystem::rebuild() {
+  // Cell list over every sphere (cells ≥ the largest pair cut-off), then for each mobile sphere i
+  // its partners j > i within R_i + R_j + skin: rows come out sorted by (i, j) directly and
+  // fixed–fixed pairs are never even looked at.
   double rmax = 0;
   for (double r : rad_) rmax = std::max(rmax, r);
-  const std::vector<NeighborPair> cand = find_pairs_within(x_, 2 * rmax + skin_);
-  std::vector<std::uint32_t> ni, nj, np;
-  std::vector<Vec3> ns;
-  std::vector<std::uint8_t> nst;
-  ni.reserve(cand.size());
-  nj.reserve(cand.size());
-  std::size_t old = 0;
-  const std::size_t nold = pi_.size();
-  for (const NeighborPair& c : cand) {
-    const auto i = static_cast<std::uint32_t>(c.i), j = static_cast<std::uint32_t>(c.j);
-    if (i >= nm_ && j >= nm_) continue;  // fixed–fixed: never listed
-    if (c.distance >= rad_[i] + rad_[j] + skin_) continue;
-    ni.push_back(i);
-    nj.push_back(j);
-    np.push_back(param_index(i, j));
-    // Carry the history of a pair that was listed before (both lists sorted by (i, j)).
-    while (old < nold && (pi_[old] < i || (pi_[old] == i && pj_[old] < j))) ++old;
-    if (old < nold && pi_[old] == i && pj_[old] == j) {
-      ns.push_back(spring_[old]);
-      nst.push_back(state_[old]);
-    } else {
-      ns.push_back(Vec3::Zero());
-      nst.push_back(0);
+  const double cut = 2 * rmax + skin_;
+  // Grid over the initial bounding box grown by a few cut-offs. A sphere outside it (a runaway or a
+  // non-finite one, before the driver reports the divergence) is clamped into the border cells:
+  // clamping is 1-Lipschitz per axis, so pairs within the cut-off still land in adjacent cells.
+  Vec3 lo = x0_.front(), hi = x0_.front();
+  for (const Vec3& c : x0_) lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+  lo.array() -= 4 * cut;
+  hi.array() += 4 * cut;
+  double cs = cut;
+  auto dims = [&](double h, int k) { return static_cast<std::int64_t>((hi[k] - lo[k]) / h) + 1; };
+  while (dims(cs, 0) * dims(cs, 1) * dims(cs, 2) > static_cast<std::int64_t>(8 * n_ + 64)) cs *= 1.25;
+  const std::int64_t nx = dims(cs, 0), ny = dims(cs, 1), nz = dims(cs, 2);
+  auto coord = [&](double q, std::int64_t nmax) -> std::int64_t {
+    if (!(q >= 0)) return 0;  // also NaN
+    return q < static_cast<double>(nmax) ? static_cast<std::int64_t>(q) : nmax - 1;
+  };
+  std::vector<std::uint32_t> cell_of(n_);
+  std::vector<std::uint32_t> cstart(static_cast<std::size_t>(nx * ny * nz) + 1, 0);
+  for (std::size_t k = 0; k < n_; ++k) {
+    const Vec3 q = (x_[k] - lo) / cs;
+    const std::int64_t c = (coord(q.z(), nz) * ny + coord(q.y(), ny)) * nx + coord(q.x(), nx);
+    cell_of[k] = static_cast<std::uint32_t>(c);
+    ++cstart[static_cast<std::size_t>(c) + 1];
+  }
+  for (std::size_t c = 1; c < cstart.size(); ++c) cstart[c] += cstart[c - 1];
+  std::vector<std::uint32_t> citems(n_), fill(cstart.begin(), cstart.end() - 1);
+  for (std::size_t k = 0; k < n_; ++k) citems[fill[cell_of[k]]++] = static_cast<std::uint32_t>(k);
+
+  std::vector<std::uint32_t> nrow(nm_ + 1, 0);
+  std::vector<PairRec> npairs;
+  npairs.reserve(pairs_.size() + pairs_.size() / 8 + 16);
+  std::vector<std::uint32_t> cand;
+  const bool had_list = row_.size() == nm_ + 1;
+  for (std::size_t i = 0; i < nm_; ++i) {
+    cand.clear();
+    const Vec3 xi = x_[i];
+    const std::int64_t c = cell_of[i];
+    const std::int64_t cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+    for (std::int64_t z = std::max<std::int64_t>(cz - 1, 0); z <= std::min(cz + 1, nz - 1); ++z)
+      for (std::int64_t y = std::max<std::int64_t>(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y)
+        for (std::int64_t xx = std::max<std::int64_t>(cx - 1, 0); xx <= std::min(cx + 1, nx - 1); ++xx) {
+          const std::size_t cc = static_cast<std::size_t>((z * ny + y) * nx + xx);
+          for (std::uint32_t e = cstart[cc]; e < cstart[cc + 1]; ++e) {
+            const std::uint32_t j = citems[e];
+            if (j <= i) continue;
+            const double lim = rad_[i] + rad_[j] + skin_;
+            if ((xi - x_[j]).squaredNorm() < lim * lim) cand.push_back(j);
+          }
+        }
+    std::sort(cand.begin(), cand.end());
+    // Carry the history of a pair that was listed before (old row i is sorted by j too).
+    std::uint32_t old = had_list ? row_[i] : 0;
+    const std::uint32_t oend = had_list ? row_[i + 1] : 0;
+    for (std::uint32_t j : cand) {
+      PairRec r{Vec3::Zero(), j, param_index(static_cast<std::uint32_t>(i), j) << 2};
+      while (old < oend && pairs_[old].j < j) ++old;
+      if (old < oend && pairs_[old].j == j) {
+        r.spring = pairs_[old].spring;
+        r.set_state(pairs_[old].state());
+      }
+      npairs.push_back(r);
     }
+    nrow[i + 1] = static_cast<std::uint32_t>(npairs.size());
   }
   // A contact that was listed but is no longer a candidate has opened (ξ ≤ 0 since it is beyond
   // R_i + R_j + skin): its history is dropped with it.
-  pi_ = std::move(ni);
-  pj_ = std::move(nj);
-  pparam_ = std::move(np);
-  spring_ = std::move(ns);
-  state_ = std::move(nst);
-  out_.assign(pi_.size(), PairOut{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()});
-  build_gather();
+  row_ = std::move(nrow);
+  pairs_ = std::move(npairs);
+  out_.assign(pairs_.size(), PairOut{Vec3::Zero(), Vec3::Zero()});
+  build_derived();
   xbuild_ = x_;
   ++rebuilds_;
 }
 
-void DemSystem::build_gather() {
-  // Gather lists of the mobile spheres, in pair order.
-  goff_.assign(nm_ + 1, 0);
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    ++goff_[pi_[p] + 1];
-    if (pj_[p] < nm_) ++goff_[pj_[p] + 1];
-  }
-  for (std::size_t k = 0; k < nm_; ++k) goff_[k + 1] += goff_[k];
-  gent_.assign(goff_[nm_], 0);
-  std::vector<std::uint32_t> fill(goff_.begin(), goff_.end() - 1);
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    gent_[fill[pi_[p]]++] = static_cast<std::uint32_t>(2 * p);
-    if (pj_[p] < nm_) gent_[fill[pj_[p]]++] = static_cast<std::uint32_t>(2 * p + 1);
-  }
+void DemSystem::build_derived() {
+  pi_.resize(pairs_.size());
+  for (std::size_t i = 0; i < nm_; ++i)
+    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) pi_[p] = static_cast<std::uint32_t>(i);
+  // Output slots: pairs whose partner j is mobile grouped by j (pair order within a j), then the
+  // pairs with a fixed partner.
+  jgoff_.assign(nm_ + 1, 0);
+  for (const PairRec& r : pairs_)
+    if (r.j < nm_) ++jgoff_[r.j + 1];
+  for (std::size_t k = 0; k < nm_; ++k) jgoff_[k + 1] += jgoff_[k];
+  oslot_.resize(pairs_.size());
+  std::vector<std::uint32_t> fill(jgoff_.begin(), jgoff_.end() - 1);
+  std::uint32_t next_fixed = jgoff_[nm_];
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    oslot_[p] = pairs_[p].j < nm_ ? fill[pairs_[p].j]++ : next_fixed++;
 }
 
-void DemSystem::compute_forces(double dt_history) {
-  const std::int64_t np = static_cast<std::int64_t>(pi_.size());
-  std::int64_t made = 0, lost = 0, to_slip = 0, to_stick = 0;
-  double max_ov = 0;
-  const int nthreads = opt_.threads > 0 ? opt_.threads : omp_get_max_threads();
-  const bool parallel = nthreads > 1 && pi_.size() >= opt_.min_parallel_pairs;
-  const std::uint32_t* pi = pi_.data();
-  const std::uint32_t* pj = pj_.data();
-  const std::uint32_t* pp = pparam_.data();
+// Rows [ra, rb): pair forces, history update, sums on i in row order; force and torque on j stored.
+// `flatten` inlines the contact law into the loop (GCC would otherwise call it out of line and
+// return the whole ContactForce through memory).
+[[gnu::flatten]] void DemSystem::force_rows(std::size_t ra, std::size_t rb, double dt_history, ThreadAcc& acc) {
+  const std::uint32_t nm = static_cast<std::uint32_t>(nm_);
+  const std::uint32_t* row = row_.data();
+  PairRec* pairs = pairs_.data();
+  PairOut* out = out_.data();
+  const std::uint32_t* oslot = oslot_.data();
   const Vec3* x = x_.data();
   const Vec3* v = v_.data();
   const Vec3* w = w_.data();
-  Vec3* spring = spring_.data();
-  std::uint8_t* state = state_.data();
-  PairOut* out = out_.data();
-  const PairProperties* params = params_.data();
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (parallel) \
-    reduction(+ : made, lost, to_slip, to_stick) reduction(max : max_ov)
-  for (std::int64_t p = 0; p < np; ++p) {
-    const std::uint32_t i = pi[p], j = pj[p];
-    ContactHistory h{spring[p], state[p] == 2};
-    const ContactForce c = contact::hertz_mindlin_step(params[pp[p]], x[i], x[j], v[i], v[j], w[i], w[j], dt_history, h);
-    const std::uint8_t before = state[p];
-    if (c.in_contact) {
-      spring[p] = h.spring;
-      const std::uint8_t now = h.sliding ? 2 : 1;
-      state[p] = now;
-      made += before == 0;
-      to_slip += before == 1 && now == 2;
-      to_stick += before == 2 && now == 1;
-      out[p].f = c.force_on_i;
-      out[p].ti = c.torque_on_i;
-      out[p].tj = c.torque_on_j;
-      max_ov = std::max(max_ov, c.overlap);
-    } else if (before != 0) {
-      spring[p].setZero();
-      state[p] = 0;
-      ++lost;
-      out[p].f.setZero();
-      out[p].ti.setZero();
-      out[p].tj.setZero();
-    }
-  }
-  events_.contacts_made += made;
-  events_.contacts_lost += lost;
-  events_.stick_to_slip += to_slip;
-  events_.slip_to_stick += to_stick;
-  max_overlap_ = max_ov;
-  // Per-sphere sums in pair order (independent of the thread schedule).
-  const std::int64_t nm = static_cast<std::int64_t>(nm_);
-  const std::uint32_t* goff = goff_.data();
-  const std::uint32_t* gent = gent_.data();
   Vec3* f = f_.data();
   Vec3* t = t_.data();
   const double* mphys = mass_phys_.data();
+  const PairProperties* params = params_.data();
   const Vec3 g = opt_.gravity;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (parallel)
-  for (std::int64_t k = 0; k < nm; ++k) {
-    Vec3 fk = mphys[k] * g, tk = Vec3::Zero();
-    for (std::uint32_t e = goff[k]; e < goff[k + 1]; ++e) {
-      const std::uint32_t code = gent[e];
-      const PairOut& o = out[code >> 1];
-      if (code & 1u) {
-        fk -= o.f;
-        tk += o.tj;
-      } else {
-        fk += o.f;
-        tk += o.ti;
+  const Vec3 zero = Vec3::Zero();
+  std::int64_t made = 0, lost = 0, to_slip = 0, to_stick = 0;
+  double max_ov = acc.max_ov;
+  for (std::size_t i = ra; i < rb; ++i) {
+    const Vec3 xi = x[i], vi = v[i], wi = w[i];
+    Vec3 fi = mphys[i] * g, ti = Vec3::Zero();
+    for (std::uint32_t p = row[i]; p < row[i + 1]; ++p) {
+      PairRec& pr = pairs[p];
+      const std::uint32_t j = pr.j;
+      const std::uint8_t before = pr.state();
+      ContactHistory h{pr.spring, before == 2};
+      const PairProperties& pp = params[pr.param()];
+      // Fixed partners never move: their velocity and spin are zero (not even loaded).
+      const ContactForce c = j < nm ? contact::hertz_mindlin_step(pp, xi, x[j], vi, v[j], wi, w[j], dt_history, h)
+                                    : contact::hertz_mindlin_step(pp, xi, x[j], vi, zero, wi, zero, dt_history, h);
+      if (c.in_contact) {
+        pr.spring = h.spring;
+        const std::uint8_t now = h.sliding ? 2 : 1;
+        pr.set_state(now);
+        made += before == 0;
+        to_slip += before == 1 && now == 2;
+        to_stick += before == 2 && now == 1;
+        fi += c.force_on_i;
+        ti += c.torque_on_i;
+        PairOut& o = out[oslot[p]];
+        o.f = c.force_on_i;
+        o.tj = c.torque_on_j;
+        max_ov = std::max(max_ov, c.overlap);
+      } else if (before != 0) {
+        pr.spring.setZero();
+        pr.set_state(0);
+        ++lost;
+        out[oslot[p]].f.setZero();
+        out[oslot[p]].tj.setZero();
       }
     }
-    f[k] = fk;
-    t[k] = tk;
+    f[i] = fi;
+    t[i] = ti;
   }
+  acc.made += made;
+  acc.lost += lost;
+  acc.to_slip += to_slip;
+  acc.to_stick += to_stick;
+  acc.max_ov = max_ov;
+}
+
+// Adds to f_[k], t_[k] the pairs where k is the partner j, in pair order.
+inline void DemSystem::gather_j(std::size_t k) {
+  Vec3 fk = f_[k], tk = t_[k];
+  for (std::uint32_t e = jgoff_[k]; e < jgoff_[k + 1]; ++e) {
+    const PairOut& o = out_[e];
+    fk -= o.f;
+    tk += o.tj;
+  }
+  f_[k] = fk;
+  t_[k] = tk;
+}
+
+void DemSystem::compute_forces(double dt_history) {
+  ThreadAcc acc;
+  force_rows(0, nm_, dt_history, acc);
+  for (std::size_t k = 0; k < nm_; ++k) gather_j(k);
+  events_.contacts_made += acc.made;
+  events_.contacts_lost += acc.lost;
+  events_.stick_to_slip += acc.to_slip;
+  events_.slip_to_stick += acc.to_stick;
+  max_overlap_ = acc.max_ov;
 }
 
 void DemSystem::step(std::int64_t nsteps) {
   events_ = StepEvents{};
-  const double h = 0.5 * dt_;
+  if (nsteps <= 0) return;
+  const double dt = dt_, h = 0.5 * dt_;
   const double limit2 = 0.25 * skin_ * skin_;
   const bool rotate = opt_.rotations == RotationMode::Free;
-  for (std::int64_t s = 0; s < nsteps; ++s) {
+  const int nthreads = opt_.threads > 0 ? opt_.threads : omp_get_max_threads();
+  const bool parallel = nthreads > 1 && pairs_.size() >= opt_.min_parallel_pairs;
+  const std::size_t nm = nm_;
+  // Per-thread slots (padded to a cache line each): largest squared displacement, accumulators.
+  struct alignas(64) Slot {
     double maxd2 = 0;
-    for (std::size_t k = 0; k < nm_; ++k) {
-      v_[k] += (h * inv_m_[k]) * f_[k];
-      if (rotate) w_[k] += (h * inv_i_[k]) * t_[k];
-      x_[k] += dt_ * v_[k];
-      maxd2 = std::max(maxd2, (x_[k] - xbuild_[k]).squaredNorm());
+    ThreadAcc acc;
+  };
+  std::vector<Slot> slots(static_cast<std::size_t>(std::max(nthreads, 1)));
+  StepBarrier bar;
+
+#pragma omp parallel num_threads(nthreads) if (parallel)
+  {
+    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t tid = static_cast<std::size_t>(omp_get_thread_num());
+#pragma omp single
+    bar.init(static_cast<std::uint32_t>(T));
+    // (implicit barrier of single: the team size is known to every thread from here on)
+    // Spheres [ka, kb) for the integration and the j-gathers; rows [ra, rb) (equal pair counts).
+    const std::size_t ka = nm * tid / T, kb = nm * (tid + 1) / T;
+    std::size_t ra = 0, rb = 0;
+    auto split_rows = [&]() {
+      auto at = [&](std::size_t q) -> std::size_t {
+        if (q == 0) return 0;
+        if (q == T) return nm;
+        const std::uint64_t target = static_cast<std::uint64_t>(pairs_.size()) * q / T;
+        return static_cast<std::size_t>(std::lower_bound(row_.begin(), row_.end() - 1, target) - row_.begin());
+      };
+      ra = at(tid);
+      rb = at(tid + 1);
+    };
+    split_rows();
+    Slot& my = slots[tid];
+    Vec3* x = x_.data();
+    Vec3* v = v_.data();
+    Vec3* w = w_.data();
+    const Vec3* f = f_.data();
+    const Vec3* t = t_.data();
+    const Vec3* xb = xbuild_.data();
+    const double* im = inv_m_.data();
+    const double* ii = inv_i_.data();
+    // First half-kick and drift with the stored forces.
+    double maxd2 = 0;
+    for (std::size_t k = ka; k < kb; ++k) {
+      v[k] += (h * im[k]) * f[k];
+      if (rotate) w[k] += (h * ii[k]) * t[k];
+      x[k] += dt * v[k];
+      maxd2 = std::max(maxd2, (x[k] - xb[k]).squaredNorm());
     }
-    if (maxd2 > limit2) rebuild();
-    compute_forces(dt_);
-    for (std::size_t k = 0; k < nm_; ++k) {
-      v_[k] += (h * inv_m_[k]) * f_[k];
-      if (rotate) w_[k] += (h * inv_i_[k]) * t_[k];
+    my.maxd2 = maxd2;
+    for (std::int64_t s = 0; s < nsteps; ++s) {
+      bar.wait();
+      double m2 = 0;
+      for (std::size_t q = 0; q < T; ++q) m2 = std::max(m2, slots[q].maxd2);
+      if (m2 > limit2) {  // every thread sees the same m2, so all of them enter
+        if (tid == 0) rebuild();
+        bar.wait();
+        split_rows();
+        xb = xbuild_.data();
+      }
+      my.acc.max_ov = 0;  // max overlap of this step only
+      force_rows(ra, rb, dt, my.acc);
+      bar.wait();
+      const bool last = s + 1 == nsteps;
+      maxd2 = 0;
+      for (std::size_t k = ka; k < kb; ++k) {
+        gather_j(k);
+        v[k] += (h * im[k]) * f[k];
+        if (rotate) w[k] += (h * ii[k]) * t[k];
+        if (!last) {  // next step's first half-kick and drift
+          v[k] += (h * im[k]) * f[k];
+          if (rotate) w[k] += (h * ii[k]) * t[k];
+          x[k] += dt * v[k];
+          maxd2 = std::max(maxd2, (x[k] - xb[k]).squaredNorm());
+        }
+      }
+      my.maxd2 = maxd2;
     }
-    ++steps_;
-    time_ = static_cast<double>(steps_) * dt_;
   }
+  double max_ov = 0;
+  for (const Slot& sl : slots) {
+    events_.contacts_made += sl.acc.made;
+    events_.contacts_lost += sl.acc.lost;
+    events_.stick_to_slip += sl.acc.to_slip;
+    events_.slip_to_stick += sl.acc.to_stick;
+    max_ov = std::max(max_ov, sl.acc.max_ov);
+  }
+  max_overlap_ = max_ov;
+  steps_ += nsteps;
+  time_ = static_cast<double>(steps_) * dt_;
 }
 
 double DemSystem::kinetic_energy() const {
@@ -311,12 +500,12 @@ double DemSystem::kinetic_energy() const {
 
 double DemSystem::elastic_energy() const {
   double e = 0;
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    const PairProperties& pr = params_[pparam_[p]];
-    const double xi = pr.radius_i + pr.radius_j - (x_[pi_[p]] - x_[pj_[p]]).norm();
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PairProperties& pr = params_[pairs_[p].param()];
+    const double xi = pr.radius_i + pr.radius_j - (x_[pi_[p]] - x_[pairs_[p].j]).norm();
     if (xi <= 0) continue;
     const double sq = std::sqrt(xi);
-    e += 0.4 * pr.kn * xi * xi * sq + 0.5 * pr.kt * sq * spring_[p].squaredNorm();
+    e += 0.4 * pr.kn * xi * xi * sq + 0.5 * pr.kt * sq * pairs_[p].spring.squaredNorm();
   }
   return e;
 }
@@ -330,12 +519,13 @@ double DemSystem::gravitational_energy() const {
 Residuals DemSystem::residuals() const {
   Residuals r;
   double sum_fc = 0;
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    if (state_[p] == 0) continue;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
     ++r.n_contacts;
-    r.n_with_fixed += pj_[p] >= nm_;
-    r.n_sliding += state_[p] == 2;
-    sum_fc += out_[p].f.norm();
+    r.n_with_fixed += pairs_[p].j >= nm_;
+    r.n_sliding += st == 2;
+    sum_fc += out_[oslot_[p]].f.norm();
   }
   r.z_mean = static_cast<double>(2 * (r.n_contacts - r.n_with_fixed) + r.n_with_fixed) / static_cast<double>(nm_);
   r.mean_contact_force = r.n_contacts > 0 ? sum_fc / static_cast<double>(r.n_contacts) : 0.0;
@@ -360,12 +550,13 @@ Residuals DemSystem::residuals() const {
 
 std::vector<ContactRecord> DemSystem::contacts() const {
   std::vector<ContactRecord> out;
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    if (state_[p] == 0) continue;
-    const PairProperties& pr = params_[pparam_[p]];
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
+    const PairProperties& pr = params_[pairs_[p].param()];
     // Re-evaluate the law at the current state without advancing the history (dt = 0).
-    ContactHistory h{spring_[p], state_[p] == 2};
-    const std::uint32_t a = pi_[p], b = pj_[p];
+    ContactHistory h{pairs_[p].spring, st == 2};
+    const std::uint32_t a = pi_[p], b = pairs_[p].j;
     const ContactForce c = contact::hertz_mindlin_step(pr, x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], 0.0, h);
     if (!c.in_contact) continue;
     ContactRecord rec;
@@ -384,7 +575,7 @@ std::vector<ContactRecord> DemSystem::contacts() const {
     rec.tangential_force = sign * c.tangential_force;
     const double cap = pr.mu * c.normal_force_elastic;
     rec.mobilisation = cap > 0 ? std::min(1.0, c.spring_force.norm() / cap) : (c.spring_force.norm() > 0 ? 1.0 : 0.0);
-    rec.sliding = state_[p] == 2;
+    rec.sliding = st == 2;
     rec.with_fixed = a >= nm_ || b >= nm_;
     out.push_back(rec);
   }
@@ -396,18 +587,19 @@ std::vector<ContactRecord> DemSystem::contacts() const {
 
 std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
   std::vector<HistoryRecord> out;
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    if (state_[p] == 0) continue;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
     HistoryRecord h;
-    std::uint32_t a = packing_of_[pi_[p]], b = packing_of_[pj_[p]];
-    h.spring = spring_[p];
+    std::uint32_t a = packing_of_[pi_[p]], b = packing_of_[pairs_[p].j];
+    h.spring = pairs_[p].spring;
     if (a > b) {  // swapping i and j flips n and the relative displacement: ξ_t changes sign
       std::swap(a, b);
       h.spring = -h.spring;
     }
     h.i = static_cast<Index>(a);
     h.j = static_cast<Index>(b);
-    h.sliding = state_[p] == 2;
+    h.sliding = st == 2;
     out.push_back(h);
   }
   std::sort(out.begin(), out.end(), [](const HistoryRecord& l, const HistoryRecord& r) {
@@ -438,11 +630,12 @@ StaticState DemSystem::static_state() const {
     }
   }
   // Fixed spheres: the contact forces they receive (no gravity: they are held).
-  for (std::size_t p = 0; p < pi_.size(); ++p) {
-    if (state_[p] == 0) continue;
-    if (pj_[p] >= nm_) {
-      s.net_force[packing_of_[pj_[p]]] -= out_[p].f;
-      s.net_torque[packing_of_[pj_[p]]] += out_[p].tj;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    if (pairs_[p].state() == 0) continue;
+    const std::uint32_t j = pairs_[p].j;
+    if (j >= nm_) {
+      s.net_force[packing_of_[j]] -= out_[oslot_[p]].f;
+      s.net_torque[packing_of_[j]] += out_[oslot_[p]].tj;
     }
   }
   s.contacts = contacts();
@@ -456,7 +649,7 @@ StaticState DemSystem::static_state() const {
 
 // ---- checkpoint -------------------------------------------------------------------------------------------
 namespace {
-constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '1'};
+constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '2'};  // 02: CSR pair list
 
 template <class T>
 void put(std::ostream& o, const T& v) {
@@ -499,11 +692,21 @@ void DemSystem::save(std::ostream& o) const {
   put_vec(o, w_);
   put_vec(o, f_);
   put_vec(o, t_);
-  put_vec(o, pi_);
-  put_vec(o, pj_);
-  put_vec(o, spring_);
-  put_vec(o, state_);
-  put_vec(o, out_);
+  put_vec(o, row_);
+  std::vector<std::uint32_t> pj(pairs_.size());
+  std::vector<Vec3> spring(pairs_.size());
+  std::vector<std::uint8_t> state(pairs_.size());
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    pj[p] = pairs_[p].j;
+    spring[p] = pairs_[p].spring;
+    state[p] = pairs_[p].state();
+  }
+  put_vec(o, pj);
+  put_vec(o, spring);
+  put_vec(o, state);
+  std::vector<PairOut> out(pairs_.size());  // in pair order
+  for (std::size_t p = 0; p < pairs_.size(); ++p) out[p] = out_[oslot_[p]];
+  put_vec(o, out);
   if (!o) throw InputError("checkpoint: write failed");
 }
 
@@ -533,20 +736,36 @@ void DemSystem::load(std::istream& in) {
   get_vec(in, w_, n_);
   get_vec(in, f_, n_);
   get_vec(in, t_, n_);
-  get_vec(in, pi_, big);
-  get_vec(in, pj_, big);
-  get_vec(in, spring_, big);
-  get_vec(in, state_, big);
-  get_vec(in, out_, big);
-  if (x_.size() != n_ || pj_.size() != pi_.size() || spring_.size() != pi_.size() || state_.size() != pi_.size() ||
-      out_.size() != pi_.size())
+  std::vector<std::uint32_t> row, pj;
+  std::vector<Vec3> spring;
+  std::vector<std::uint8_t> state;
+  get_vec(in, row, n_ + 1);
+  get_vec(in, pj, big);
+  get_vec(in, spring, big);
+  get_vec(in, state, big);
+  std::vector<PairOut> out;  // in pair order
+  get_vec(in, out, big);
+  const std::size_t np = pj.size();
+  if (x_.size() != n_ || row.size() != nm_ + 1 || spring.size() != np || state.size() != np || out.size() != np ||
+      row.front() != 0 || row.back() != np)
     throw InputError("checkpoint: inconsistent arrays");
-  for (std::size_t p = 0; p < pi_.size(); ++p)
-    if (pi_[p] >= n_ || pj_[p] >= n_ || pi_[p] >= pj_[p]) throw InputError("checkpoint: corrupt pair list");
-  // Rebuild the derived arrays (parameter indices, gather lists) for the loaded list.
-  pparam_.resize(pi_.size());
-  for (std::size_t p = 0; p < pi_.size(); ++p) pparam_[p] = param_index(pi_[p], pj_[p]);
-  build_gather();
+  for (std::size_t i = 0; i < nm_; ++i) {
+    if (row[i] > row[i + 1]) throw InputError("checkpoint: corrupt pair list");
+    for (std::uint32_t p = row[i]; p < row[i + 1]; ++p)
+      if (pj[p] >= n_ || pj[p] <= i || (p > row[i] && pj[p] <= pj[p - 1]) || state[p] > 2)
+        throw InputError("checkpoint: corrupt pair list");
+  }
+  // Rebuild the derived data (parameter indices, j-gathers) for the loaded list.
+  row_ = std::move(row);
+  pairs_.resize(np);
+  for (std::size_t i = 0; i < nm_; ++i)
+    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) {
+      pairs_[p] = PairRec{spring[p], pj[p], param_index(static_cast<std::uint32_t>(i), pj[p]) << 2};
+      pairs_[p].set_state(state[p]);
+    }
+  build_derived();
+  out_.resize(np);
+  for (std::size_t p = 0; p < np; ++p) out_[oslot_[p]] = out[p];
   time_ = static_cast<double>(steps_) * dt_;
   events_ = StepEvents{};
 }

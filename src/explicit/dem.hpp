@@ -22,11 +22,28 @@
 // unchanged; gravity forces m g are computed with the *unscaled* mass so that the static loads
 // are the physical ones). It is reported in the summary when ≠ 1.
 //
-// Parallelism and reproducibility: per-pair forces are computed in parallel into a pair array;
-// each sphere then sums its pairs in a fixed (pair-index) order. No floating-point reduction depends
-// on the thread schedule, so results are bit-for-bit identical for any number of threads.
-// Systems with fewer than `min_parallel_pairs` listed pairs run the loops serially (a parallel region
-// costs more than the work there, and much more on an oversubscribed machine).
+// Data layout (chosen for the force loop, which is nearly all of the cost):
+//   - the Verlet list is a half list in CSR rows: row i (a mobile sphere; fixed–fixed pairs are never
+//     listed and mobile spheres come first in the internal order, so the first index of a pair is
+//     always mobile) holds its partners j > i in increasing order, mobile partners first. Each pair
+//     record is 32 bytes: the tangential spring ξ_t, j, and (parameter index << 2 | Coulomb state),
+//     i.e. the history lives inline in the list;
+//   - pair parameters are computed once per type (monodisperse beds: one mobile–mobile and one
+//     mobile–fixed PairProperties), never per pair;
+//   - spheres are numbered along a cell order (cells of one diameter), so that the partners of
+//     consecutive rows are close in memory.
+// Parallelism and reproducibility: one OpenMP parallel region spans all the steps of a step(n)
+// call. The force loop is split into contiguous row blocks of equal pair counts; each row sums the
+// forces on its sphere i in registers, in row order, and stores the force on j and torque on j in a
+// per-pair array; after a barrier every mobile sphere adds the pairs where it is j, in pair order,
+// and is then kicked and drifted (the end-of-step half-kick and the next step's half-kick + drift
+// are fused in that pass: two barriers per step). The per-pair outputs are stored grouped by j, so
+// that the gather reads them sequentially. The barriers spin briefly, then yield, then sleep on a
+// futex (OpenMP's barrier spins far longer, which on an oversubscribed machine costs a scheduler
+// time slice per barrier). No floating-point sum depends on the thread schedule or count (no
+// atomics, no per-thread force arrays), so results are bit-for-bit identical for any number of
+// threads. Systems with fewer than `min_parallel_pairs` listed pairs run serially (a parallel
+// region costs more than the work there, and much more on an oversubscribed machine).
 #include <cstdint>
 #include <iosfwd>
 #include <map>
@@ -132,7 +149,7 @@ class DemSystem {
   const Material& material() const { return material_; }
   const contact::PairProperties& mobile_pair_properties() const { return params_.front(); }
   std::int64_t rebuilds() const { return rebuilds_; }
-  std::size_t n_listed_pairs() const { return pi_.size(); }
+  std::size_t n_listed_pairs() const { return pairs_.size(); }
 
   // Events of the last step() call (summed over its steps).
   const StepEvents& last_events() const { return events_; }
@@ -163,9 +180,29 @@ class DemSystem {
   void load(std::istream& in);
 
  private:
+  // Pair record of the Verlet list (32 bytes): history inline, compact indices.
+  struct PairRec {
+    Vec3 spring;             // ξ_t
+    std::uint32_t j;         // partner (internal index, > the row's sphere)
+    std::uint32_t tag;       // parameter index << 2 | state (0 open, 1 stick, 2 slip)
+    std::uint32_t param() const { return tag >> 2; }
+    std::uint8_t state() const { return static_cast<std::uint8_t>(tag & 3u); }
+    void set_state(std::uint8_t s) { tag = (tag & ~3u) | s; }
+  };
+  struct PairOut {
+    Vec3 f;   // force on i (force on j is −f)
+    Vec3 tj;  // torque on j
+  };
+  struct ThreadAcc {
+    std::int64_t made = 0, lost = 0, to_slip = 0, to_stick = 0;
+    double max_ov = 0;
+  };
+
   void rebuild();
-  void build_gather();
-  void compute_forces(double dt_history);
+  void build_derived();  // pi_ and the j-gather lists from row_/pairs_
+  void compute_forces(double dt_history);  // serial, all rows + gathers (construction, load)
+  void force_rows(std::size_t ra, std::size_t rb, double dt_history, ThreadAcc& acc);
+  void gather_j(std::size_t k);
   std::uint32_t param_index(std::uint32_t i, std::uint32_t j);
 
   IntegratorOptions opt_;
@@ -177,16 +214,17 @@ class DemSystem {
   std::vector<double> rad_, inv_m_, inv_i_, mass_phys_;
   double diameter_ = 0, dt_ = 0, rayleigh_ = 0, skin_ = 0, time_ = 0;
   std::int64_t steps_ = 0, rebuilds_ = 0;
-  // pair list (sorted by (i, j), internal indices)
-  std::vector<std::uint32_t> pi_, pj_, pparam_;
-  std::vector<Vec3> spring_;
-  std::vector<std::uint8_t> state_;  // 0 open, 1 stick, 2 slip
-  struct PairOut {
-    Vec3 f, ti, tj;
-  };
+  // Verlet list: CSR rows over the mobile spheres, pairs sorted by (i, j); pi_ is the row of each
+  // pair (derived, for the cold paths).
+  std::vector<std::uint32_t> row_;
+  std::vector<PairRec> pairs_;
+  std::vector<std::uint32_t> pi_;
+  // Per-pair outputs, stored at slot oslot_[p]: the pairs whose partner j is mobile come first,
+  // grouped by j (in pair order within a j), so that sphere k gathers the contiguous slots
+  // [jgoff_[k], jgoff_[k+1]) (the force loop scatters its stores, the gather reads sequentially);
+  // pairs with a fixed partner follow, in pair order.
   std::vector<PairOut> out_;
-  // gather lists for the mobile spheres: entries 2p (sphere is i of pair p) or 2p+1 (sphere is j)
-  std::vector<std::uint32_t> goff_, gent_;
+  std::vector<std::uint32_t> oslot_, jgoff_;
   std::vector<contact::PairProperties> params_;
   std::map<std::tuple<double, double, bool>, std::uint32_t> param_keys_;
   StepEvents events_;
