@@ -1,4 +1,5 @@
 #include "explicit/dem.hpp"
+#include "io/binary_io.hpp"
 
 #include <linux/futex.h>
 #include <omp.h>
@@ -651,30 +652,10 @@ StaticState DemSystem::static_state() const {
 namespace {
 constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '2'};  // 02: CSR pair list
 
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& in, T& v) {
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!in) throw InputError("checkpoint: truncated file");
-}
-template <class T>
-void put_vec(std::ostream& o, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  put(o, n);
-  o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-}
-template <class T>
-void get_vec(std::istream& in, std::vector<T>& v, std::uint64_t max_n) {
-  std::uint64_t n = 0;
-  get(in, n);
-  if (n > max_n) throw InputError("checkpoint: corrupt array length");
-  v.resize(n);
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw InputError("checkpoint: truncated file");
-}
+using binary::get;
+using binary::get_vec;
+using binary::put;
+using binary::put_vec;
 }  // namespace
 
 void DemSystem::save(std::ostream& o) const {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "io/atomic_file.hpp"
+#include "io/binary_io.hpp"
 #include "io/json_io.hpp"
 #include "io/state_io.hpp"
 #include "io/vtk.hpp"
@@ -50,15 +51,8 @@ class SignalGuard {
 
 constexpr char kDriverMagic[8] = {'P', 'R', 'X', 'R', 'E', 'L', '0', '1'};
 
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& in, T& v) {
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!in) throw InputError("checkpoint: truncated driver record");
-}
+using binary::get;
+using binary::put;
 
 struct DriverState {
   EventCounts events;
