@@ -13,7 +13,13 @@
 #include "contact/energy.hpp"
 #include "contact/hertz_mindlin.hpp"
 #include "geometry/neighbors.hpp"
+#include "newton/consistent.hpp"
 #include "newton/stage1.hpp"
+
+#include <Eigen/SparseLU>
+#ifdef PACKRELAX_HAVE_UMFPACK
+#include <Eigen/UmfPackSupport>
+#endif
 
 namespace packrelax::implicit {
 
@@ -38,6 +44,13 @@ void ImplicitOptions::validate() const {
   if (load_steps < 1) fail("load_steps must be >= 1");
   if (!(load_step_tolerance >= 0 && std::isfinite(load_step_tolerance))) fail("load_step_tolerance must be >= 0 (0 = target)");
   if (rattler_patience < 1) fail("rattler_patience must be >= 1");
+  if (polish != ConsistentPolish::Off && polish != ConsistentPolish::Auto) fail("unknown polish mode");
+  if (!(polish_contraction > 0 && polish_contraction <= 1)) fail("polish_contraction must lie in (0, 1]");
+  if (!(polish_start_ratio >= 0 && std::isfinite(polish_start_ratio))) fail("polish_start_ratio must be >= 0");
+  if (max_polish_iterations < 1) fail("max_polish_iterations must be >= 1");
+  if (polish_cooldown < 0) fail("polish_cooldown must be >= 0");
+  if (polish_watchdog_steps < 0) fail("polish_watchdog_steps must be >= 0");
+  if (!(polish_max_ratio > 0)) fail("polish_max_ratio must be > 0");
   if (rattlers != RattlerPolicy::FreezeIsolated && rattlers != RattlerPolicy::Error &&
       rattlers != RattlerPolicy::FreezeUnderconstrained)
     fail("unknown rattler policy");
@@ -76,6 +89,13 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["rattler_patience"] = rattler_patience;
   j["friction_stage"] = friction_stage == FrictionStage::Off ? "off" : friction_stage == FrictionStage::On ? "on" : "always";
   j["sliding_tolerance"] = sliding_tolerance;
+  j["polish"] = polish == ConsistentPolish::Off ? "off" : "auto";
+  j["polish_contraction"] = polish_contraction;
+  j["polish_start_ratio"] = polish_start_ratio;
+  j["max_polish_iterations"] = max_polish_iterations;
+  j["polish_cooldown"] = polish_cooldown;
+  j["polish_watchdog_steps"] = polish_watchdog_steps;
+  j["polish_max_ratio"] = polish_max_ratio;
   j["linear_solver"] = newton.linear_solver == newton::LinearSolver::CholmodSupernodal ? "cholmod_supernodal_llt" : "eigen_simplicial_ldlt";
   j["friction"] = {{"tolerance", friction.tolerance}, {"constraint_tolerance", friction.constraint_tolerance},
                    {"feasibility_threshold", friction.feasibility_threshold}, {"max_iterations", friction.max_iterations},
@@ -124,6 +144,16 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["residual"] = {{"max_force_ratio", s.max_force_ratio}, {"mean_force_ratio", s.mean_force_ratio},
                    {"max_torque_ratio", s.max_torque_ratio}, {"target_force_ratio", options.target_force_ratio}};
   j["residual_history"] = s.residual_history;
+  j["consistent_polish"] = {{"passes", s.polish_passes}, {"failed_passes", s.failed_polish_passes},
+                            {"iterations", s.polish_iterations}, {"factorizations", s.polish_factorizations},
+                            {"seconds", s.seconds_polish}, {"residual_history", s.polish_residual_history},
+                            {"terminations", s.polish_terminations},
+#ifdef PACKRELAX_HAVE_UMFPACK
+                            {"linear_solver", "umfpack_lu"}
+#else
+                            {"linear_solver", "eigen_sparse_lu"}
+#endif
+  };
   j["residual_seconds"] = s.residual_seconds;
   j["lag_relaxation_history"] = s.lag_relaxation_history;
   j["newton_residual_history"] = s.newton_residual_history;
@@ -222,24 +252,24 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
 
   // The DEM kernel for one pair at the current geometry X, with the history of the step start and
   // the displacements since (fraction `frac` of them for a pair that closed during the step).
-  auto pair_force = [&](const NeighborPair& p, const contact::PairProperties& props, Vec3& spring) {
-    const Key key{p.i, p.j};
-    const auto it = springs_n.find(key);
-    double frac = 1.0;
-    if (it == springs_n.end()) {
-      const double g0 = (Xn[p.i] - Xn[p.j]).norm() - 2 * R;
-      if (g0 > 0) {
-        const double xi1 = 2 * R - (X[p.i] - X[p.j]).norm();
-        if (xi1 > 0) frac = xi1 / (g0 + xi1);
-      }
+  auto pair_input = [&](const NeighborPair& p) {
+    detail::StaticPairInput in;
+    in.xi = X[p.i];
+    in.xj = X[p.j];
+    in.xi0 = Xn[p.i];
+    in.xj0 = Xn[p.j];
+    in.thi = theta[p.i];
+    in.thj = theta[p.j];
+    in.mobile_i = !fixed[p.i];
+    in.mobile_j = !fixed[p.j];
+    if (const auto it = springs_n.find({p.i, p.j}); it != springs_n.end()) {
+      in.has_history = true;
+      in.history = it->second;
     }
-    contact::ContactHistory h;
-    if (it != springs_n.end()) h.spring = it->second;
-    const Vec3 vi = fixed[p.i] ? Vec3::Zero() : Vec3(frac * (X[p.i] - Xn[p.i]));
-    const Vec3 vj = fixed[p.j] ? Vec3::Zero() : Vec3(frac * (X[p.j] - Xn[p.j]));
-    const auto cf = contact::hertz_mindlin_step(props, X[p.i], X[p.j], vi, vj, frac * theta[p.i], frac * theta[p.j], 1.0, h);
-    spring = h.spring;
-    return cf;
+    return in;
+  };
+  auto pair_force = [&](const NeighborPair& p, const contact::PairProperties& props, Vec3& spring) {
+    return detail::static_pair_force(props, pair_input(p), spring);
   };
 
   auto state_forces = [&](double lambda) {
@@ -275,21 +305,235 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   };
 
   // FreezeUnderconstrained: freeze the unbalanced spheres with ≤ 2 force-carrying contacts.
-  auto freeze_few = [&](const StateForces& st) {
-    std::vector<int> nc(n, 0);
+  auto freeze_few = [&](const StateForces& st, bool mechanisms) {
+    std::vector<int> nc(n, 0), nsl(n, 0);
     for (const auto& c : st.contacts) {
       ++nc[c.key.first];
       ++nc[c.key.second];
+      nsl[c.key.first] += c.sliding;
+      nsl[c.key.second] += c.sliding;
     }
     std::size_t count = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (fixed[i] || frozen(i) || nc[i] > 2) continue;
+      // ≤ 2 contacts, or 3 contacts that all slide (a mechanism: the tangential forces are fixed at
+      // μN along the slip, the sphere keeps sliding until its contact set changes).
+      if (fixed[i] || frozen(i) || (nc[i] > 2 && !(mechanisms && nc[i] == 3 && nsl[i] == 3))) continue;
       const double fr = std::max(st.net_force[i].norm(), st.net_torque[i].norm() / R) / st.mean_contact_force;
       if (fr <= opt.target_force_ratio) continue;
       frozen_few[i] = true;
       ++count;
     }
     return count;
+  };
+
+  // ---- consistent Newton polish -----------------------------------------------------------------
+  // Newton on the residual of the static law R(u, θ) = Σ kernel forces/torques + λ m g over the
+  // active mobile spheres, with the exact Jacobian of detail::static_pair_jacobian (non-symmetric,
+  // sparse LU). Scaled: rows force/F0 and torque/(F0 R), unknowns u/d and θ. Per-sphere
+  // Levenberg–Marquardt damping as in Stage1 (vanishes with the residual) plus a tiny relative floor
+  // for exactly free modes; per-sphere step limits; backtracking line search on ½‖R‖². Returns after
+  // max_polish_iterations steps, at the target, when a sphere moved skin/4 (the caller rebuilds the
+  // pair list), or when the line search fails.
+  struct PolishOutcome {
+    int iterations = 0, factorizations = 0;
+    double r_start = 0, r_end = 0;
+    std::string termination;
+  };
+  auto polish = [&](double lambda, double target, double r_start) {
+    PolishOutcome out;
+    out.r_start = out.r_end = r_start;
+    std::vector<int> dof(n, -1);
+    std::vector<Index> sphere_of;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (fixed[i] || frozen(i)) continue;
+      dof[i] = 6 * static_cast<int>(sphere_of.size());
+      sphere_of.push_back(static_cast<Index>(i));
+    }
+    const Eigen::Index N = 6 * static_cast<Eigen::Index>(sphere_of.size());
+    if (N == 0) {
+      out.termination = "no_active_spheres";
+      return out;
+    }
+    const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
+    const Vec3 w = lambda * mg;
+    // Residual (and Jacobian triplets) at the current X, theta.
+    auto evaluate = [&](newton::Vector& r, std::vector<Eigen::Triplet<double>>* trip) {
+      r.setZero(N);
+      for (std::size_t b = 0; b < sphere_of.size(); ++b) r.segment<3>(6 * b) = fs * w;
+      detail::Mat9x12 J;
+      for (const auto& p : pairs) {
+        const int di = dof[p.i], dj = dof[p.j];
+        if (di < 0 && dj < 0) continue;
+        const auto in = pair_input(p);
+        contact::ContactForce cf;
+        if (trip) {
+          cf = detail::static_pair_jacobian(pp, in, J);
+        } else {
+          Vec3 spring;
+          cf = detail::static_pair_force(pp, in, spring);
+        }
+        if (!cf.in_contact) continue;
+        if (di >= 0) {
+          r.segment<3>(di) += fs * cf.force_on_i;
+          r.segment<3>(di + 3) += ts * cf.torque_on_i;
+        }
+        if (dj >= 0) {
+          r.segment<3>(dj) -= fs * cf.force_on_i;
+          r.segment<3>(dj + 3) += ts * cf.torque_on_j;
+        }
+        if (!trip) continue;
+        // rows: (F on i, τ_i, τ_j); columns: (x_i, θ_i, x_j, θ_j). K = −∂R/∂z.
+        const int cols[4] = {di, di >= 0 ? di + 3 : -1, dj, dj >= 0 ? dj + 3 : -1};
+        const double cscale[4] = {d, 1.0, d, 1.0};
+        struct RowBlock { int row; int src; double scale; };
+        const RowBlock rows[4] = {{di, 0, fs}, {di >= 0 ? di + 3 : -1, 3, ts}, {dj, 0, -fs}, {dj >= 0 ? dj + 3 : -1, 6, ts}};
+        for (const auto& rb : rows) {
+          if (rb.row < 0) continue;
+          for (int cb = 0; cb < 4; ++cb) {
+            if (cols[cb] < 0) continue;
+            for (int a = 0; a < 3; ++a)
+              for (int k = 0; k < 3; ++k) {
+                const double v = -rb.scale * cscale[cb] * J(rb.src + a, 3 * cb + k);
+                if (v != 0.0) trip->emplace_back(rb.row + a, cols[cb] + k, v);
+              }
+          }
+        }
+      }
+    };
+    auto merit = [&](const newton::Vector& r) { return 0.5 * r.squaredNorm(); };
+    const std::vector<Vec3> X_start = X;
+    const double rebuild = 0.25 * opt.skin * d;
+    const double max_u = std::min(opt.max_step, 0.25 * opt.skin), max_t = opt.max_rotation;
+#ifdef PACKRELAX_HAVE_UMFPACK
+    Eigen::UmfPackLU<newton::SparseMatrix> lu;
+#else
+    Eigen::SparseLU<newton::SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
+#endif
+    newton::Vector r, r_trial, delta;
+    std::vector<Eigen::Triplet<double>> trip;
+    bool watchdog = false;
+    int wd_count = 0;
+    double wd_merit = 0;
+    std::vector<Vec3> wd_X, wd_th;
+    out.termination = "max_polish_iterations";
+    for (int it = 0; it < opt.max_polish_iterations; ++it) {
+      trip.clear();
+      evaluate(r, &trip);
+      newton::SparseMatrix K(N, N);
+      K.setFromTriplets(trip.begin(), trip.end());
+      double dmax = 0;
+      for (Eigen::Index k = 0; k < N; ++k) dmax = std::max(dmax, std::abs(K.coeff(k, k)));
+      const double floor = 1e-12 * (dmax > 0 ? dmax : 1.0);
+      {
+        std::vector<Eigen::Triplet<double>> diag;
+        for (std::size_t b = 0; b < sphere_of.size(); ++b) {
+          const int k0 = static_cast<int>(6 * b);
+          const double lu_ = opt.step_damping * r.segment<3>(k0).norm() / max_u + floor;
+          const double lt = opt.step_damping * r.segment<3>(k0 + 3).norm() / max_t + floor;
+          for (int k = 0; k < 3; ++k) {
+            diag.emplace_back(k0 + k, k0 + k, lu_);
+            diag.emplace_back(k0 + 3 + k, k0 + 3 + k, lt);
+          }
+        }
+        newton::SparseMatrix Dg(N, N);
+        Dg.setFromTriplets(diag.begin(), diag.end());
+        K += Dg;
+      }
+      K.makeCompressed();
+      const auto tf = Clock::now();
+      lu.compute(K);
+      S.seconds_factorize += since(tf);
+      ++out.factorizations;
+      if (lu.info() != Eigen::Success) {
+        out.termination = "factorization_failed";
+        break;
+      }
+      delta = lu.solve(r);
+      if (!delta.allFinite()) {
+        out.termination = "non_finite_step";
+        break;
+      }
+      for (std::size_t b = 0; b < sphere_of.size(); ++b) {  // per-sphere step limits
+        const double du = delta.segment<3>(6 * b).norm(), dt = delta.segment<3>(6 * b + 3).norm();
+        if (du > max_u) delta.segment<3>(6 * b) *= max_u / du;
+        if (dt > max_t) delta.segment<3>(6 * b + 3) *= max_t / dt;
+      }
+      const double m0 = merit(r);
+      const std::vector<Vec3> X0 = X, th0 = theta;
+      auto apply = [&](double a) {
+        for (std::size_t b = 0; b < sphere_of.size(); ++b) {
+          const Index i = sphere_of[b];
+          X[i] = X0[i] + a * d * Vec3(delta.segment<3>(6 * b));
+          theta[i] = th0[i] + a * Vec3(delta.segment<3>(6 * b + 3));
+        }
+      };
+      bool accepted = false;
+      double alpha = 1.0;
+      for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
+        apply(alpha);
+        evaluate(r_trial, nullptr);
+        if (merit(r_trial) <= (1.0 - 1e-4 * alpha) * m0) {
+          accepted = true;
+          break;
+        }
+      }
+      // Watchdog (Chamberlain et al.): at a kink of the law (stick/slip, contact onset) the exact
+      // Newton step may raise ‖R‖ although the iteration is in the basin of quadratic convergence;
+      // take up to polish_watchdog_steps full steps and keep them only if ‖R‖² then falls below the
+      // value where the watchdog started.
+      if (accepted && watchdog) {
+        if (merit(r_trial) <= (1.0 - 1e-4) * wd_merit) {
+          watchdog = false;
+        } else if (++wd_count >= opt.polish_watchdog_steps) {
+          accepted = false;
+        }
+      } else if (!accepted && opt.polish_watchdog_steps > 0) {
+        if (!watchdog) {
+          watchdog = true;
+          wd_count = 0;
+          wd_X = X0;
+          wd_th = th0;
+          wd_merit = m0;
+          apply(1.0);
+          alpha = 1.0;
+          accepted = true;
+        } else if (++wd_count < opt.polish_watchdog_steps) {
+          apply(1.0);
+          alpha = 1.0;
+          accepted = true;
+        }
+      }
+      if (!accepted) {
+        X = watchdog ? wd_X : X0;
+        theta = watchdog ? wd_th : th0;
+        if (watchdog) S.polish_residual_history.push_back(state_forces(lambda).ratio());
+        out.termination = "line_search_failed";
+        break;
+      }
+      ++out.iterations;
+      const StateForces sf = state_forces(lambda);
+      out.r_end = sf.ratio();
+      S.polish_residual_history.push_back(out.r_end);
+      if (out.r_end <= target) {
+        out.termination = "target";
+        break;
+      }
+      bool moved = false;
+      for (const Index i : sphere_of) moved = moved || (X[i] - X_start[i]).norm() > rebuild;
+      if (moved) {
+        out.termination = "rebuild";
+        break;
+      }
+    }
+    if (watchdog && (out.termination == "max_polish_iterations" || out.termination == "rebuild")) {
+      evaluate(r, nullptr);
+      if (merit(r) > wd_merit) {  // the watchdog's full steps did not pay off: back to where it started
+        X = wd_X;
+        theta = wd_th;
+        out.r_end = state_forces(lambda).ratio();
+      }
+    }
+    return out;
   };
 
   // Relaxation of the lagged overlap ξ̄ (→ N̄ = k_n ξ̄^{3/2}, k̄_t = k_t ξ̄^{1/2}) between outer
@@ -301,6 +545,11 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   StateForces st;
   double best = std::numeric_limits<double>::infinity();
   int no_improve = 0, step = 1, outer_in_step = 0;
+  bool polishing = false;
+  double best_progress = std::numeric_limits<double>::infinity();
+  int no_progress = 0;
+  int slow_count = 0, polish_cool = 0;
+  double prev_r = 0;
   std::ostringstream msg;
   newton::Workspace workspace;
   S.stop_reason = "max_outer_iterations";
@@ -378,10 +627,13 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       xibar.clear();
       lag_res_prev.clear();
       omega = opt.lag_relaxation;
+      polishing = false;
+      slow_count = polish_cool = 0;
+      prev_r = 0;
       ++step;
       outer_in_step = -1;
-      best = std::numeric_limits<double>::infinity();
-      no_improve = 0;
+      best = best_progress = std::numeric_limits<double>::infinity();
+      no_improve = no_progress = 0;
       continue;
     }
     if (r_true < best * (1.0 - 1e-3)) {
@@ -390,12 +642,23 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     } else {
       ++no_improve;
     }
+    // Progress in the sense of the freeze test: a 10 % gain (a residual wiggling by 0.1 % around a
+    // sphere that cannot be balanced is not progress).
+    if (r_true < 0.9 * best_progress) {
+      best_progress = r_true;
+      no_progress = 0;
+    } else {
+      ++no_progress;
+    }
+    // Near balance (r ≤ polish_start_ratio) a few local culprits are what is left: there the
+    // freeze also follows the 10 % progress test and takes the three-sliding-contact mechanisms.
+    const bool near = r_true <= opt.polish_start_ratio;
     const bool may_freeze = opt.rattlers == RattlerPolicy::FreezeUnderconstrained &&
-                            (no_improve >= std::max(2, opt.stall_outer_iterations / 2) ||
+                            ((near ? std::max(no_improve, no_progress) : no_improve) >= std::max(2, opt.stall_outer_iterations / 2) ||
                              (outer_in_step > 0 && outer_in_step % opt.rattler_patience == 0));
-    if (may_freeze && freeze_few(st) > 0) {
-      best = std::numeric_limits<double>::infinity();
-      no_improve = 0;
+    if (may_freeze && freeze_few(st, near) > 0) {
+      best = best_progress = std::numeric_limits<double>::infinity();
+      no_improve = no_progress = 0;
       --outer;  // re-evaluate the residual without the frozen spheres (not an iteration)
       S.residual_history.pop_back();
       S.residual_seconds.pop_back();
@@ -411,6 +674,43 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       msg << "reached max_outer_iterations = " << opt.max_outer_iterations << " with residual " << r_true
           << " (load step " << step << "/" << K << ")";
       break;
+    }
+
+    // --- consistent Newton polish (see `polish` above) ---
+    if (opt.polish == ConsistentPolish::Auto) {
+      const bool slow = prev_r > 0 && r_true > opt.polish_contraction * prev_r;
+      slow_count = slow ? slow_count + 1 : 0;
+      if (polish_cool > 0) --polish_cool;
+      if (!polishing && polish_cool == 0 && r_true <= opt.polish_max_ratio &&
+          (r_true <= opt.polish_start_ratio || slow_count >= 2 || no_improve >= 2))
+        polishing = true;
+    }
+    prev_r = r_true;
+    if (polishing) {
+      t0 = Clock::now();
+      const double tgt = step < K && opt.load_step_tolerance > 0 ? opt.load_step_tolerance : opt.target_force_ratio;
+      const PolishOutcome po = polish(lambda, tgt, r_true);
+      S.seconds_polish += since(t0);
+      ++S.polish_passes;
+      S.polish_iterations += po.iterations;
+      S.polish_factorizations += po.factorizations;
+      S.factorizations += po.factorizations;
+      S.newton_iterations += po.iterations;
+      S.lag_relaxation_history.push_back(0.0);
+      S.newton_terminations.push_back("consistent: " + po.termination);
+      S.polish_terminations.push_back(po.termination);
+      const bool progressed = po.r_end <= 0.5 * po.r_start || po.termination == "target" ||
+                              (po.termination == "rebuild" && po.r_end < po.r_start);
+      if (!progressed) {  // back to the lagged iteration for a while, from the current overlaps
+        ++S.failed_polish_passes;
+        polishing = false;
+        polish_cool = opt.polish_cooldown;
+        slow_count = 0;
+        xibar.clear();
+        lag_res_prev.clear();
+        omega = opt.lag_relaxation;
+      }
+      continue;
     }
 
     // --- the lagged potential of this outer iteration ---

@@ -37,6 +37,27 @@
 //
 //   max_i |Σ_c F_c + m g| / ⟨|F_c|⟩  ≤  target_force_ratio   and   max_i |Σ_c τ_c| / (R ⟨|F_c|⟩) ≤ target.
 //
+// Consistent Newton polish (ImplicitOptions::polish, default Auto). With friction the lagged
+// iteration converges only linearly and stalls: at a sliding contact the lagged Huber force is
+// μN̄ ŝ with N̄ of the previous outer iteration, and the fixed point couples through ∂N/∂ξ, which the
+// symmetric Hessian of a potential cannot carry (Coulomb friction is non-associated). Once the
+// lagged residual contracts by less than polish_contraction per outer iteration twice in a row,
+// stops improving, or is below polish_start_ratio (1e-3: a hybrid start goes straight to it), each
+// outer iteration is instead a pass of Newton's method on the residual of the static law itself,
+//   R(u, θ) = Σ_c kernel force/torque (detail::static_pair_force, the convergence check's law) + λ m g,
+// with its exact non-symmetric Jacobian (detail::static_pair_jacobian: Hertz, the spring re-projected
+// on the current tangent plane, the Coulomb cap μ k_n ξ^{3/2} with its dependence on the current
+// overlap and on the spring direction, frac of closing pairs), factorised by UMFPACK (Eigen::SparseLU
+// when UMFPACK is not found). Scaled rows (force/F0, torque/(F0 R)) and unknowns (u/d, θ); the same
+// per-sphere Levenberg–Marquardt damping as the lagged Newton (vanishing with the residual, so the
+// local rate stays quadratic) plus a 1e-12 relative diagonal floor for exactly free modes; the same
+// per-sphere step limits; backtracking Armijo line search on ½‖R‖², with a watchdog of
+// polish_watchdog_steps full steps past a failed line search (kinks of the law: stick/slip, onset).
+// A pass ends at the target, after max_polish_iterations steps, when a sphere has moved skin/4 (the
+// pair list is rebuilt by the next outer iteration), or when the line search fails; a pass that does
+// not halve the residual hands back to the lagged iteration (which makes the large moves robustly)
+// for polish_cooldown outer iterations, with fresh lagged overlaps.
+//
 // Round-off floor: overlaps are differences of O(d) centre distances, so ξ carries an absolute error
 // ≈ ε · |x|; the relative force error is ≈ (3/2) ε |x| / ξ. Positions are therefore handled relative
 // to the centroid of the packing. For acrylic beads at 1 g (ξ/d ~ 1e-5) the floor is ~1e-11·(|x|/d):
@@ -47,9 +68,12 @@
 //    would otherwise fall for ever), excluded from the residual, and reported (frozen_rattlers).
 //  * RattlerPolicy::FreezeUnderconstrained (default) additionally freezes, once the residual has
 //    stopped improving (or after rattler_patience outer iterations without convergence), every
-//    mobile sphere with at most two force-carrying contacts whose own imbalance is above target:
-//    a sphere on one or two contacts that cannot be balanced there (it rolls off, slowly, through
-//    a cage) would otherwise dominate the residual and the iteration count. Frozen spheres keep
+//    mobile sphere with at most two force-carrying contacts, or with three that all slide, whose
+//    own imbalance is above target: a sphere on one or two contacts that cannot be balanced there
+//    (it rolls off, slowly, through a cage), or on three sliding ones (a mechanism: its tangential
+//    forces are fixed at μN along the slip, it keeps sliding until its contact set changes), would
+//    otherwise dominate the residual and the iteration count. "Stopped improving" = no 0.1 % gain
+//    for stall_outer_iterations/2 outer iterations, or no 10 % gain for as many. Frozen spheres keep
 //    their position, are excluded from the residual (like the fixed spheres, they may carry a net
 //    force) and are listed in frozen_few_contacts. Nothing is frozen silently.
 //  * Spheres with fewer than two force-carrying contacts at the end are listed (underconstrained).
@@ -111,6 +135,12 @@ enum class LagRelaxation : std::uint8_t {
   Aitken = 2,  // ω adapted by Aitken's Δ² (Irons–Tuck) on the residual vector ξ − ξ̄ (default)
 };
 
+// The consistent Newton polish (see newton/consistent.hpp and the header comment of implicit.cpp).
+enum class ConsistentPolish : std::uint8_t {
+  Off = 0,   // lagged outer iterations only
+  Auto = 1,  // switch to the consistent Newton once the lagged iteration converges slowly (default)
+};
+
 struct ImplicitOptions {
   double target_force_ratio = 1e-10;  // on both force and torque ratios (see header)
   int load_steps = 1;                 // K backward-Euler load steps, gravity ramped g·k/K (≥ 1)
@@ -132,6 +162,19 @@ struct ImplicitOptions {
   Vec3 gravity = Vec3(0, 0, -9.81);   // [m/s²]
   RattlerPolicy rattlers = RattlerPolicy::FreezeUnderconstrained;
   int rattler_patience = 40;          // FreezeUnderconstrained: outer iterations before freezing
+  // Consistent Newton polish: Newton on the force-and-torque residual of the static law (the kernel),
+  // with its exact non-symmetric Jacobian (sparse LU), a backtracking line search on ‖R‖² and the
+  // same per-sphere step limits. Entered when the lagged residual contracts by less than
+  // polish_contraction per outer iteration twice in a row, when it stops improving, or when it is
+  // below polish_start_ratio; left (for polish_cooldown lagged iterations) when a polish pass fails
+  // to halve the residual.
+  ConsistentPolish polish = ConsistentPolish::Auto;
+  double polish_contraction = 0.5;
+  double polish_start_ratio = 1e-3;
+  int max_polish_iterations = 40;     // consistent Newton steps per outer iteration
+  int polish_cooldown = 4;
+  int polish_watchdog_steps = 3;      // full steps tried past a failed line search (0 = none)
+  double polish_max_ratio = 1e300;    // never polish above this residual (default: no limit)
   FrictionStage friction_stage = FrictionStage::On;
   friction::FrictionOptions friction;
   double sliding_tolerance = 1e-6;    // Newton sliding flag: |F_t| ≥ μ F_n (1 − tol)
@@ -162,7 +205,11 @@ struct ImplicitSummary {
   double seconds_stage1 = 0, seconds_stage2 = 0, seconds_newton = 0, seconds_neighbors = 0, seconds_total = 0;
   double seconds_factorize = 0, seconds_residual = 0;
   std::vector<double> residual_seconds;         // elapsed wall time at every residual_history entry
-  std::vector<double> lag_relaxation_history;   // ω used at every outer iteration
+  std::vector<double> lag_relaxation_history;   // ω used at every outer iteration (0: consistent polish)
+  int polish_passes = 0, polish_iterations = 0, polish_factorizations = 0, failed_polish_passes = 0;
+  std::vector<double> polish_residual_history;  // true ratio after every accepted consistent step
+  std::vector<std::string> polish_terminations; // per polish pass
+  double seconds_polish = 0;
   double force_scale = 0, length_scale = 0;     // F0 = m g [N], d [m]
   std::string friction_stage;                   // "off", "run", or "skipped: <why>"
 };

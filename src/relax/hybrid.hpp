@@ -5,12 +5,10 @@
 // and take the state to the implicit target (round-off floor). This is the "polish after DEM" use
 // of the implicit route.
 //
-// Why the switch is late by default (1e-4, the explicit route's own quasi-static stop): the
-// implicit stage 1 holds the tangential history fixed within a load step; from a state far from
-// balance the springs it starts with are not the ones the contacts end with, and its lagged
-// Coulomb coupling then converges slowly or stalls (measured on the perturbed shipped cylinder:
-// switching at 1e-3 stalls at 3.5e-4, at 3e-4 stalls at 4e-7, at 1e-4 converges to 2e-11 in 8
-// outer iterations).
+// The switch defaults to the explicit route's own quasi-static stop (1e-4). The implicit stage's
+// consistent Newton polish (solvers/newton/consistent.hpp) also converges from earlier switches
+// (measured on the perturbed shipped cylinder: 1e-3 and 3e-4 both reach ~1e-11, in ~2 s instead of
+// 0.03 s), but the later switch is the cheaper and the better tested one.
 #include <nlohmann/json.hpp>
 
 #include "newton/implicit.hpp"

@@ -1,1 +1,1 @@
-packrelax_test(newton DEPS packrelax_newton)
+packrelax_test(newton DEPS packrelax_newton packrelax_relax)

@@ -5,9 +5,8 @@
 
 using namespace packrelax::suite;
 
-// Frictional (acrylic, μ = 0.28): every route that reaches it. The implicit and hybrid routes do
-// not yet converge on this case (their frictional stage 1 stalls near 1e-4..1e-2: README, known
-// limitations), so they run the frictionless case below until they do.
+// Frictional (acrylic, μ = 0.28): every route that reaches it. The implicit route from the input
+// does not yet converge on this case (README, known limitations); it runs the frictionless case.
 class StaticEquilibrium : public ::testing::TestWithParam<Route> {};
 // Frictionless (μ = 0): the same assertions on all three routes.
 class StaticEquilibriumFrictionless : public ::testing::TestWithParam<Route> {};
@@ -31,7 +30,7 @@ TEST_P(StaticEquilibrium, PerturbedCylinderRelaxesToBalancedForcesAndTorques) {
   if (tight.tolerance < c.tolerance) expect_static_equilibrium(out, tight);
 }
 
-INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit),
+INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit, Route::Hybrid),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
 // The explicit route runs the frictionless case in test_route_agreement.cpp, with these same
 // assertions, beside the implicit route it is compared with (one DEM run of that case, not two).
