@@ -293,17 +293,26 @@ void DemSystem::build_derived() {
   pi_.resize(pairs_.size());
   for (std::size_t i = 0; i < nm_; ++i)
     for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) pi_[p] = static_cast<std::uint32_t>(i);
-  // Output slots: pairs whose partner j is mobile grouped by j (pair order within a j), then the
-  // pairs with a fixed partner.
+  // Work per row for the thread split: a pair in contact costs the whole contact law, a listed
+  // pair that is open only its distance test (weights 4 : 1, measured on the pg_10000 bed). The
+  // contact states of the last step stand in for the next steps until the next rebuild.
+  wrow_.assign(nm_ + 1, 0);
+  for (std::size_t i = 0; i < nm_; ++i) {
+    std::uint64_t w = 0;
+    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) w += pairs_[p].state() != 0 ? 4 : 1;
+    wrow_[i + 1] = wrow_[i] + w;
+  }
+  // Gather lists: for every mobile sphere k, the pairs whose partner j is k, in pair order.
+  // Outputs stay in pair order (out_[p]) so that each thread writes a contiguous block of its own
+  // rows; grouping the outputs by j instead made both threads write into the same cache lines.
   jgoff_.assign(nm_ + 1, 0);
   for (const PairRec& r : pairs_)
     if (r.j < nm_) ++jgoff_[r.j + 1];
   for (std::size_t k = 0; k < nm_; ++k) jgoff_[k + 1] += jgoff_[k];
-  oslot_.resize(pairs_.size());
+  jidx_.resize(jgoff_[nm_]);
   std::vector<std::uint32_t> fill(jgoff_.begin(), jgoff_.end() - 1);
-  std::uint32_t next_fixed = jgoff_[nm_];
   for (std::size_t p = 0; p < pairs_.size(); ++p)
-    oslot_[p] = pairs_[p].j < nm_ ? fill[pairs_[p].j]++ : next_fixed++;
+    if (pairs_[p].j < nm_) jidx_[fill[pairs_[p].j]++] = static_cast<std::uint32_t>(p);
 }
 
 // Rows [ra, rb): pair forces, history update, sums on i in row order; force and torque on j stored.
@@ -314,7 +323,6 @@ void DemSystem::build_derived() {
   const std::uint32_t* row = row_.data();
   PairRec* pairs = pairs_.data();
   PairOut* out = out_.data();
-  const std::uint32_t* oslot = oslot_.data();
   const Vec3* x = x_.data();
   const Vec3* v = v_.data();
   const Vec3* w = w_.data();
@@ -347,7 +355,7 @@ void DemSystem::build_derived() {
         to_stick += before == 2 && now == 1;
         fi += c.force_on_i;
         ti += c.torque_on_i;
-        PairOut& o = out[oslot[p]];
+        PairOut& o = out[p];
         o.f = c.force_on_i;
         o.tj = c.torque_on_j;
         max_ov = std::max(max_ov, c.overlap);
@@ -355,8 +363,8 @@ void DemSystem::build_derived() {
         pr.spring.setZero();
         pr.set_state(0);
         ++lost;
-        out[oslot[p]].f.setZero();
-        out[oslot[p]].tj.setZero();
+        out[p].f.setZero();
+        out[p].tj.setZero();
       }
     }
     f[i] = fi;
@@ -373,7 +381,7 @@ void DemSystem::build_derived() {
 inline void DemSystem::gather_j(std::size_t k) {
   Vec3 fk = f_[k], tk = t_[k];
   for (std::uint32_t e = jgoff_[k]; e < jgoff_[k + 1]; ++e) {
-    const PairOut& o = out_[e];
+    const PairOut& o = out_[jidx_[e]];
     fk -= o.f;
     tk += o.tj;
   }
@@ -423,8 +431,8 @@ void DemSystem::step(std::int64_t nsteps) {
       auto at = [&](std::size_t q) -> std::size_t {
         if (q == 0) return 0;
         if (q == T) return nm;
-        const std::uint64_t target = static_cast<std::uint64_t>(pairs_.size()) * q / T;
-        return static_cast<std::size_t>(std::lower_bound(row_.begin(), row_.end() - 1, target) - row_.begin());
+        const std::uint64_t target = wrow_.back() * q / T;
+        return static_cast<std::size_t>(std::lower_bound(wrow_.begin(), wrow_.end() - 1, target) - wrow_.begin());
       };
       ra = at(tid);
       rb = at(tid + 1);
@@ -526,7 +534,7 @@ Residuals DemSystem::residuals() const {
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
     r.n_sliding += st == 2;
-    sum_fc += out_[oslot_[p]].f.norm();
+    sum_fc += out_[p].f.norm();
   }
   r.z_mean = static_cast<double>(2 * (r.n_contacts - r.n_with_fixed) + r.n_with_fixed) / static_cast<double>(nm_);
   r.mean_contact_force = r.n_contacts > 0 ? sum_fc / static_cast<double>(r.n_contacts) : 0.0;
@@ -635,8 +643,8 @@ StaticState DemSystem::static_state() const {
     if (pairs_[p].state() == 0) continue;
     const std::uint32_t j = pairs_[p].j;
     if (j >= nm_) {
-      s.net_force[packing_of_[j]] -= out_[oslot_[p]].f;
-      s.net_torque[packing_of_[j]] += out_[oslot_[p]].tj;
+      s.net_force[packing_of_[j]] -= out_[p].f;
+      s.net_torque[packing_of_[j]] += out_[p].tj;
     }
   }
   s.contacts = contacts();
@@ -685,9 +693,7 @@ void DemSystem::save(std::ostream& o) const {
   put_vec(o, pj);
   put_vec(o, spring);
   put_vec(o, state);
-  std::vector<PairOut> out(pairs_.size());  // in pair order
-  for (std::size_t p = 0; p < pairs_.size(); ++p) out[p] = out_[oslot_[p]];
-  put_vec(o, out);
+  put_vec(o, out_);  // in pair order
   if (!o) throw InputError("checkpoint: write failed");
 }
 
@@ -745,8 +751,7 @@ void DemSystem::load(std::istream& in) {
       pairs_[p].set_state(state[p]);
     }
   build_derived();
-  out_.resize(np);
-  for (std::size_t p = 0; p < np; ++p) out_[oslot_[p]] = out[p];
+  out_ = std::move(out);
   time_ = static_cast<double>(steps_) * dt_;
   events_ = StepEvents{};
 }

@@ -219,12 +219,11 @@ class DemSystem {
   std::vector<std::uint32_t> row_;
   std::vector<PairRec> pairs_;
   std::vector<std::uint32_t> pi_;
-  // Per-pair outputs, stored at slot oslot_[p]: the pairs whose partner j is mobile come first,
-  // grouped by j (in pair order within a j), so that sphere k gathers the contiguous slots
-  // [jgoff_[k], jgoff_[k+1]) (the force loop scatters its stores, the gather reads sequentially);
-  // pairs with a fixed partner follow, in pair order.
+  // Per-pair outputs in pair order (each thread's force loop writes one contiguous block); sphere k
+  // gathers the pairs whose partner j is k through jidx_[jgoff_[k] .. jgoff_[k+1]), in pair order.
   std::vector<PairOut> out_;
-  std::vector<std::uint32_t> oslot_, jgoff_;
+  std::vector<std::uint32_t> jidx_, jgoff_;
+  std::vector<std::uint64_t> wrow_;  // cumulative work per row (thread split), see build_derived
   std::vector<contact::PairProperties> params_;
   std::map<std::tuple<double, double, bool>, std::uint32_t> param_keys_;
   StepEvents events_;
