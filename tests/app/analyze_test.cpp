@@ -4,20 +4,15 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "io/json_io.hpp"
 #include "run_cli.hpp"
 #include "testing.hpp"
 
+using packrelax::read_json;
 using packrelax::testing::run_cli;
 using packrelax::testing::scratch_dir;
 using packrelax::testing::shared_dir;
 using packrelax::testing::source_dir;
-
-namespace {
-nlohmann::json read_json(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-}  // namespace
 
 TEST(CliAnalyze, FinneyCoreHasTheMeasuredPackingFraction) {
   const auto finney = shared_dir() / "data/external/finney1970/finney_4021_centres.txt";

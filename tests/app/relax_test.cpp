@@ -5,19 +5,16 @@
 #include <nlohmann/json.hpp>
 
 #include "io/state_io.hpp"
+#include "io/json_io.hpp"
 #include "run_cli.hpp"
 #include "testing.hpp"
 
+using packrelax::read_json;
 using packrelax::testing::run_cli;
 using packrelax::testing::scratch_dir;
 using packrelax::testing::source_dir;
 
 namespace {
-
-nlohmann::json read_json(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
 
 // A tomography-like copy of the shipped cylinder (2 % polydispersity, 0.1 % d noise), made once.
 std::string perturbed_cylinder() {
