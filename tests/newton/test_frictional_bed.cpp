@@ -5,6 +5,8 @@
 // The DISABLED_ tests are measurement runs (--gtest_also_run_disabled_tests).
 #include <gtest/gtest.h>
 
+#include "static_equilibrium_suite.hpp"
+
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
@@ -51,30 +53,11 @@ Packing shipped_cylinder(const Material& m) {
 }
 
 // The frictional case of the static-equilibrium suite (tests/relax/static_equilibrium_suite.cpp,
-// perturbed_cylinder_case): z < 8.5 d, mobile r ≤ 4 d and 1.5 d ≤ z ≤ 7 d, seed 2024 (334 mobile).
+// compiled into this binary too): the same packing, not a copy of its construction.
 Packing suite_case(const Material& m) {
-  std::ifstream in(data_file());
-  EXPECT_TRUE(in.good()) << data_file();
-  Packing ideal;
-  std::string line;
-  const double d = m.bead_diameter;
-  while (std::getline(in, line)) {
-    std::istringstream ls(line);
-    std::int64_t id;
-    double x, y, z;
-    if (!(ls >> id >> x >> y >> z)) continue;
-    if (z >= 8.5) continue;
-    ideal.ids.push_back(id);
-    ideal.centres.emplace_back(x * d, y * d, z * d);
-    const double r = std::hypot(x, y);
-    ideal.mobility.push_back(r <= 4.0 && z >= 1.5 && z <= 7.0 ? Mobility::Mobile : Mobility::Fixed);
-  }
-  ideal.nominal_diameter = d;
-  PerturbOptions po;
-  po.polydispersity = 0.02;
-  po.position_noise = 0.001;
-  po.seed = 2024;
-  return perturb(ideal, po);
+  const packrelax::suite::SuiteCase c = packrelax::suite::perturbed_cylinder_case();
+  EXPECT_EQ(c.material.friction, m.friction);
+  return c.packing;
 }
 
 ImplicitOptions options() {
