@@ -1,5 +1,6 @@
 #include "contact/hertz_mindlin.hpp"
 
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -25,6 +26,21 @@ double effective_shear_modulus(const Material& a, const Material& b) {
   return 1.0 / ((2.0 - a.poisson_ratio) / a.shear_modulus() + (2.0 - b.poisson_ratio) / b.shear_modulus());
 }
 
+namespace {
+// k_n, k_t, μ and the dashpots from R* and m* (already set in p); see the header for the formulas.
+void set_stiffness_and_damping(PairProperties& p, const Material& m, const DampingOptions& damping, double mref) {
+  const double sr = std::sqrt(p.effective_radius);
+  p.kn = 4.0 / 3.0 * effective_youngs_modulus(m, m) * sr;
+  p.kt = 8.0 * effective_shear_modulus(m, m) * sr;
+  p.mu = m.friction;
+  const double fref = damping.reference_load * mref * kStandardGravity;
+  p.reference_overlap = std::cbrt((fref / p.kn) * (fref / p.kn));
+  p.gamma_n = 2.0 * damping.normal_ratio * std::sqrt(1.5 * p.effective_mass * p.kn) /
+              std::sqrt(std::sqrt(p.reference_overlap));
+  p.gamma_t = 2.0 * damping.tangential_ratio * std::sqrt(p.effective_mass * p.kt * std::sqrt(p.reference_overlap));
+}
+}  // namespace
+
 PairProperties pair_properties(const Material& m, double ri, double rj, double mi, double mj,
                                const DampingOptions& damping, double reference_mass) {
   if (!(ri > 0) || !(rj > 0)) throw InputError("pair_properties: radii must be > 0");
@@ -35,17 +51,30 @@ PairProperties pair_properties(const Material& m, double ri, double rj, double m
   p.effective_radius = ri * rj / (ri + rj);
   const bool j_fixed = !(mj > 0) || std::isinf(mj);
   p.effective_mass = j_fixed ? mi : mi * mj / (mi + mj);
-  const double sr = std::sqrt(p.effective_radius);
-  p.kn = 4.0 / 3.0 * effective_youngs_modulus(m, m) * sr;
-  p.kt = 8.0 * effective_shear_modulus(m, m) * sr;
-  p.mu = m.friction;
-  const double mref = reference_mass > 0 ? reference_mass : mi;
-  const double fref = damping.reference_load * mref * kStandardGravity;
-  p.reference_overlap = std::cbrt((fref / p.kn) * (fref / p.kn));
-  p.gamma_n = 2.0 * damping.normal_ratio * std::sqrt(1.5 * p.effective_mass * p.kn) /
-              std::sqrt(std::sqrt(p.reference_overlap));
-  p.gamma_t = 2.0 * damping.tangential_ratio * std::sqrt(p.effective_mass * p.kt * std::sqrt(p.reference_overlap));
+  set_stiffness_and_damping(p, m, damping, reference_mass > 0 ? reference_mass : mi);
   return p;
+}
+
+PairProperties wall_properties(const Material& m, double ri, double mi, const DampingOptions& damping,
+                               double reference_mass) {
+  if (!(ri > 0)) throw InputError("wall_properties: radius must be > 0");
+  if (!(mi > 0)) throw InputError("wall_properties: mass must be > 0");
+  PairProperties p;
+  p.radius_i = ri;
+  p.radius_j = std::numeric_limits<double>::infinity();
+  p.effective_radius = ri;  // flat wall: R* = lim R_i R_j/(R_i + R_j) = R_i
+  p.effective_mass = mi;
+  set_stiffness_and_damping(p, m, damping, reference_mass > 0 ? reference_mass : mi);
+  return p;
+}
+
+void Wall::validate() const {
+  if (!point.allFinite()) throw InputError("wall: point is not finite");
+  if (kind == WallKind::Plane) {
+    if (!normal.allFinite() || std::abs(normal.norm() - 1.0) > 1e-12) throw InputError("wall: plane normal must be a unit vector");
+  } else if (!(std::isfinite(radius) && radius > 0)) {
+    throw InputError("wall: cylinder radius must be > 0");
+  }
 }
 
 double rayleigh_time(const Material& m, double radius) {

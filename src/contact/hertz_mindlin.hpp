@@ -52,6 +52,7 @@
 // 0.5·√(7/2) ≈ 0.94. Much larger β would slow the approach to equilibrium (over-damped creep, time
 // ∝ β) and, in an explicit scheme, make the dashpots unstable (explicit/dem.hpp caps them).
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <Eigen/Geometry>
@@ -130,25 +131,12 @@ struct ContactForce {
   Vec3 torque_on_j = Vec3::Zero();
 };
 
-// One evaluation of the law, updating the history by one step dt (dt = 0 evaluates the force of the
-// stored spring without advancing it: used for the final static state). See the header comment.
-inline ContactForce hertz_mindlin_step(const PairProperties& p, const Vec3& xi, const Vec3& xj, const Vec3& vi,
-                                       const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt,
-                                       ContactHistory& history) {
+// The law at a given contact geometry: unit normal n (from j to i), overlap ξ > 0, lever arms a_i, a_j
+// and contact-point velocity v_rel (point of i minus point of j). Shared by the sphere–sphere and the
+// sphere–wall evaluations, so that both are one law.
+inline ContactForce hertz_mindlin_at(const PairProperties& p, const Vec3& n, double xi_n, double ai, double aj,
+                                     const Vec3& vrel, double dt, ContactHistory& history) {
   ContactForce out;
-  const Vec3 d = xi - xj;
-  const double r2 = d.squaredNorm();
-  const double rsum = p.radius_i + p.radius_j;
-  if (r2 >= rsum * rsum) {
-    history.spring.setZero();
-    history.sliding = false;
-    return out;
-  }
-  const double r = std::sqrt(r2);
-  const double xi_n = rsum - r;
-  const Vec3 n = d * (1.0 / r);  // one division instead of three (hot path of the explicit route)
-  const double ai = p.radius_i - 0.5 * xi_n, aj = p.radius_j - 0.5 * xi_n;
-  const Vec3 vrel = (vi - vj) + n.cross(ai * wi + aj * wj);  // = − a_i ω_i×n − a_j ω_j×n
   const double vn = n.dot(vrel);
   const Vec3 vt = vrel - vn * n;
   // Bring the stored spring into the current tangent plane, keeping its length.
@@ -192,6 +180,87 @@ inline ContactForce hertz_mindlin_step(const PairProperties& p, const Vec3& xi, 
   out.torque_on_i = -ai * nxft;
   out.torque_on_j = -aj * nxft;
   return out;
+}
+
+// One evaluation of the law, updating the history by one step dt (dt = 0 evaluates the force of the
+// stored spring without advancing it: used for the final static state). See the header comment.
+inline ContactForce hertz_mindlin_step(const PairProperties& p, const Vec3& xi, const Vec3& xj, const Vec3& vi,
+                                       const Vec3& vj, const Vec3& wi, const Vec3& wj, double dt,
+                                       ContactHistory& history) {
+  const Vec3 d = xi - xj;
+  const double r2 = d.squaredNorm();
+  const double rsum = p.radius_i + p.radius_j;
+  if (r2 >= rsum * rsum) {
+    history.spring.setZero();
+    history.sliding = false;
+    return ContactForce{};
+  }
+  const double r = std::sqrt(r2);
+  const double xi_n = rsum - r;
+  const Vec3 n = d * (1.0 / r);  // one division instead of three (hot path of the explicit route)
+  const double ai = p.radius_i - 0.5 * xi_n, aj = p.radius_j - 0.5 * xi_n;
+  const Vec3 vrel = (vi - vj) + n.cross(ai * wi + aj * wj);  // = − a_i ω_i×n − a_j ω_j×n
+  return hertz_mindlin_at(p, n, xi_n, ai, aj, vrel, dt, history);
+}
+
+// ---- container walls ----------------------------------------------------------------------------------
+// A wall is a rigid, immobile surface of the beads' material (the experiments' containers are acrylic
+// or glass like the beads), acting on sphere i through the same law with the wall as partner j:
+//   Plane           {x : (x − p)·n = 0}, spheres on the side of the unit normal n:
+//                   gap distance h = (x_i − p)·n,  ξ = R_i − h,  contact normal n.
+//   Cylinder inside a vertical cylinder (axis parallel to z through (a_x, a_y)) of radius R_c, spheres
+//                   inside: ρ = |(x_i − a)_xy|, ξ = R_i − (R_c − ρ), contact normal −(x_i − a)_xy/ρ (towards
+//                   the axis).
+// Properties (wall_properties): R* = R_i (the wall is flat, R_j → ∞), m* = m_i, k_n = (4/3) E* √R_i,
+// k_t = 8 G* √R_i with E*, G* of two bodies of the beads' material; damping as for a sphere pair with
+// that m*. The concave curvature of the cylinder is neglected (for R_c ≥ 10 R_i the Hertz contact
+// radius changes by less than ~2 %). Lever arm a_i = R_i − ξ/2 as for a sphere pair; the wall has no
+// velocity or spin, so v_rel = v_i − a_i ω_i × n.
+enum class WallKind : std::uint8_t { Plane = 0, CylinderInside = 1 };
+
+struct Wall {
+  WallKind kind = WallKind::Plane;
+  Vec3 point = Vec3::Zero();         // Plane: a point of the plane; CylinderInside: a point of the axis
+  Vec3 normal = Vec3(0, 0, 1);       // Plane: unit normal towards the spheres (CylinderInside: unused, axis ∥ z)
+  double radius = 0;                 // CylinderInside: R_c [m]
+  // Throws InputError for a non-unit/non-finite normal or a non-positive cylinder radius.
+  void validate() const;
+  static Wall floor(double z) { return Wall{WallKind::Plane, Vec3(0, 0, z), Vec3(0, 0, 1), 0.0}; }
+  static Wall cylinder(double axis_x, double axis_y, double radius) {
+    return Wall{WallKind::CylinderInside, Vec3(axis_x, axis_y, 0), Vec3(0, 0, 1), radius};
+  }
+  // Gap between the wall and a point (the centre): h such that ξ = R − h; sets the contact normal.
+  double gap(const Vec3& x, Vec3& contact_normal) const {
+    if (kind == WallKind::Plane) {
+      contact_normal = normal;
+      return (x - point).dot(normal);
+    }
+    const double dx = x.x() - point.x(), dy = x.y() - point.y();
+    const double rho = std::sqrt(dx * dx + dy * dy);
+    if (rho > 0) contact_normal = Vec3(-dx / rho, -dy / rho, 0);
+    else contact_normal = Vec3(-1, 0, 0);  // on the axis: cannot touch a wall of radius > R
+    return radius - rho;
+  }
+};
+
+// Properties of the contact between a sphere (radius R_i, mass m_i) and a wall of the same material.
+PairProperties wall_properties(const Material& material, double radius_i, double mass_i, const DampingOptions& damping,
+                               double reference_mass = 0.0);
+
+// The law between sphere i and a wall; the history is that of this (sphere, wall) contact.
+inline ContactForce hertz_mindlin_wall_step(const PairProperties& p, const Wall& wall, const Vec3& xi, const Vec3& vi,
+                                            const Vec3& wi, double dt, ContactHistory& history) {
+  Vec3 n;
+  const double h = wall.gap(xi, n);
+  const double xi_n = p.radius_i - h;
+  if (!(xi_n > 0)) {
+    history.spring.setZero();
+    history.sliding = false;
+    return ContactForce{};
+  }
+  const double ai = p.radius_i - 0.5 * xi_n;
+  const Vec3 vrel = vi + n.cross(ai * wi);
+  return hertz_mindlin_at(p, n, xi_n, ai, 0.0, vrel, dt, history);
 }
 
 }  // namespace packrelax::contact

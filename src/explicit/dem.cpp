@@ -96,6 +96,7 @@ void IntegratorOptions::validate() const {
   if (!(std::isfinite(dashpot_stability) && dashpot_stability >= 0 && dashpot_stability <= 1))
     bad("dashpot_stability must lie in [0, 1] (0 = no limiter)");
   damping.validate();
+  for (const contact::Wall& w : walls) w.validate();
 }
 
 DemSystem::DemSystem(const Packing& packing, const Material& material, const IntegratorOptions& options)
@@ -169,6 +170,25 @@ DemSystem::DemSystem(const Packing& packing, const Material& material, const Int
   rayleigh_ = contact::rayleigh_time(material_, rmin);
   dt_ = opt_.dt > 0 ? opt_.dt : opt_.dt_fraction * rayleigh_;
   skin_ = opt_.skin * diameter_;
+  if (!opt_.walls.empty()) {
+    const double mref = material_.density * std::numbers::pi * diameter_ * diameter_ * diameter_ / 6.0;
+    std::map<double, std::uint32_t> by_radius;
+    wall_param_.resize(nm_);
+    for (std::size_t k = 0; k < nm_; ++k) {
+      auto [it, fresh] = by_radius.try_emplace(rad_[k], static_cast<std::uint32_t>(wall_params_.size()));
+      if (fresh) {
+        contact::PairProperties pp =
+            contact::wall_properties(material_, rad_[k], mass_phys_[k] * opt_.mass_scaling, opt_.damping, mref);
+        if (opt_.dashpot_stability > 0) {  // same limiter as the sphere pairs (m* = m_i here)
+          pp.max_normal_dashpot = opt_.dashpot_stability * pp.effective_mass / dt_;
+          pp.gamma_t = std::min(pp.gamma_t, opt_.dashpot_stability * (2.0 / 7.0) * pp.effective_mass / dt_);
+        }
+        wall_params_.push_back(pp);
+      }
+      wall_param_[k] = it->second;
+    }
+    wall_hist_.assign(nm_ * opt_.walls.size(), ContactHistory{});
+  }
   rebuild();
   compute_forces(0.0);  // forces of the initial configuration; histories start at zero
   events_ = StepEvents{};
@@ -377,13 +397,24 @@ void DemSystem::build_derived() {
   acc.max_ov = max_ov;
 }
 
-// Adds to f_[k], t_[k] the pairs where k is the partner j, in pair order.
-inline void DemSystem::gather_j(std::size_t k) {
+// Adds to f_[k], t_[k] the pairs where k is the partner j, in pair order, then the walls (each
+// sphere owns its wall histories, so this stays per sphere and thread-count independent).
+inline void DemSystem::gather_j(std::size_t k, double dt_history) {
   Vec3 fk = f_[k], tk = t_[k];
   for (std::uint32_t e = jgoff_[k]; e < jgoff_[k + 1]; ++e) {
     const PairOut& o = out_[jidx_[e]];
     fk -= o.f;
     tk += o.tj;
+  }
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t wi = 0; wi < nw; ++wi) {
+    ContactHistory& h = wall_hist_[k * nw + wi];
+    const ContactForce c = contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k], v_[k],
+                                                            w_[k], dt_history, h);
+    if (c.in_contact) {
+      fk += c.force_on_i;
+      tk += c.torque_on_i;
+    }
   }
   f_[k] = fk;
   t_[k] = tk;
@@ -392,7 +423,7 @@ inline void DemSystem::gather_j(std::size_t k) {
 void DemSystem::compute_forces(double dt_history) {
   ThreadAcc acc;
   force_rows(0, nm_, dt_history, acc);
-  for (std::size_t k = 0; k < nm_; ++k) gather_j(k);
+  for (std::size_t k = 0; k < nm_; ++k) gather_j(k, dt_history);
   events_.contacts_made += acc.made;
   events_.contacts_lost += acc.lost;
   events_.stick_to_slip += acc.to_slip;
@@ -472,7 +503,7 @@ void DemSystem::step(std::int64_t nsteps) {
       const bool last = s + 1 == nsteps;
       maxd2 = 0;
       for (std::size_t k = ka; k < kb; ++k) {
-        gather_j(k);
+        gather_j(k, dt);
         v[k] += (h * im[k]) * f[k];
         if (rotate) w[k] += (h * ii[k]) * t[k];
         if (!last) {  // next step's first half-kick and drift
@@ -516,6 +547,16 @@ double DemSystem::elastic_energy() const {
     const double sq = std::sqrt(xi);
     e += 0.4 * pr.kn * xi * xi * sq + 0.5 * pr.kt * sq * pairs_[p].spring.squaredNorm();
   }
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
+    for (std::size_t wi = 0; wi < nw; ++wi) {
+      const PairProperties& pr = wall_params_[wall_param_[k]];
+      Vec3 n;
+      const double xi = pr.radius_i - opt_.walls[wi].gap(x_[k], n);
+      if (xi <= 0) continue;
+      const double sq = std::sqrt(xi);
+      e += 0.4 * pr.kn * xi * xi * sq + 0.5 * pr.kt * sq * wall_hist_[k * nw + wi].spring.squaredNorm();
+    }
   return e;
 }
 
@@ -536,6 +577,12 @@ Residuals DemSystem::residuals() const {
     r.n_sliding += st == 2;
     sum_fc += out_[p].f.norm();
   }
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
+    for (std::size_t wi = 0; wi < nw; ++wi) {
+      Vec3 n;
+      r.n_wall_contacts += wall_params_[wall_param_[k]].radius_i - opt_.walls[wi].gap(x_[k], n) > 0;
+    }
   r.z_mean = static_cast<double>(2 * (r.n_contacts - r.n_with_fixed) + r.n_with_fixed) / static_cast<double>(nm_);
   r.mean_contact_force = r.n_contacts > 0 ? sum_fc / static_cast<double>(r.n_contacts) : 0.0;
   double maxf = 0, sumf = 0, maxt = 0;
@@ -658,7 +705,7 @@ StaticState DemSystem::static_state() const {
 
 // ---- checkpoint -------------------------------------------------------------------------------------------
 namespace {
-constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '2'};  // 02: CSR pair list
+constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '3'};  // 02: CSR pair list; 03: + walls
 
 using binary::get;
 using binary::get_vec;
@@ -694,6 +741,14 @@ void DemSystem::save(std::ostream& o) const {
   put_vec(o, spring);
   put_vec(o, state);
   put_vec(o, out_);  // in pair order
+  std::vector<Vec3> wspring(wall_hist_.size());
+  std::vector<std::uint8_t> wslide(wall_hist_.size());
+  for (std::size_t q = 0; q < wall_hist_.size(); ++q) {
+    wspring[q] = wall_hist_[q].spring;
+    wslide[q] = wall_hist_[q].sliding ? 1 : 0;
+  }
+  put_vec(o, wspring);
+  put_vec(o, wslide);
   if (!o) throw InputError("checkpoint: write failed");
 }
 
@@ -732,6 +787,14 @@ void DemSystem::load(std::istream& in) {
   get_vec(in, state, big);
   std::vector<PairOut> out;  // in pair order
   get_vec(in, out, big);
+  std::vector<Vec3> wspring;
+  std::vector<std::uint8_t> wslide;
+  get_vec(in, wspring, big);
+  get_vec(in, wslide, big);
+  if (wspring.size() != wall_hist_.size() || wslide.size() != wall_hist_.size())
+    throw InputError("checkpoint: it has " + std::to_string(wspring.size()) + " wall histories, this run " +
+                     std::to_string(wall_hist_.size()) + " (different walls?)");
+  for (std::size_t q = 0; q < wall_hist_.size(); ++q) wall_hist_[q] = ContactHistory{wspring[q], wslide[q] != 0};
   const std::size_t np = pj.size();
   if (x_.size() != n_ || row.size() != nm_ + 1 || spring.size() != np || state.size() != np || out.size() != np ||
       row.front() != 0 || row.back() != np)

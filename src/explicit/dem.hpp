@@ -8,7 +8,9 @@
 //   F, T ← Σ_pairs hertz_mindlin_step(…, dt) + m g   (dashpots and history see the half-step v, ω)
 //   v ← v + (dt/2) F/m,  ω ← ω + (dt/2) T/I
 // Fixed spheres never move (v = ω = 0) but push on the mobile ones; fixed–fixed pairs are never
-// listed. Orientation is not tracked (spheres): only ω enters, through the contact-point velocity.
+// listed. Container walls (IntegratorOptions::walls: planes, vertical cylinders; contact/hertz_mindlin.hpp)
+// act on the mobile spheres through the same law, with one history per (sphere, wall); they are used by
+// `generate` to pour packings, while the relaxation of a tomography packing holds its outer spheres instead. Orientation is not tracked (spheres): only ω enters, through the contact-point velocity.
 //
 // Verlet list: every pair (i, j), not both fixed, with |x_i − x_j| < R_i + R_j + skin at the build.
 // Valid while no sphere has moved by more than skin/2. Contact histories are keyed by the pair and
@@ -78,6 +80,7 @@ struct IntegratorOptions {
   // overlaps (the damping ratio grows as ξ^{1/4}) or for β far above 1; it changes the transient, never
   // the static state (the dashpots vanish at rest). Reported in the summary. 0 = no limiter.
   double dashpot_stability = 0.15;
+  std::vector<contact::Wall> walls;  // container walls acting on the mobile spheres (none by default)
   int threads = 1;                // OpenMP threads for the force loop; 0 = OpenMP default (omp_get_max_threads)
   std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the loops run serially
   // Throws InputError naming the bad field.
@@ -108,6 +111,7 @@ struct Residuals {
   std::int64_t n_contacts = 0;  // contacts with at least one mobile partner
   std::int64_t n_with_fixed = 0;  // of which with a fixed partner
   std::int64_t n_sliding = 0;
+  std::int64_t n_wall_contacts = 0;  // (sphere, wall) contacts; not in n_contacts, z_mean or the mean force
   // Mean contacts per mobile sphere (contacts with fixed spheres included): (2 n_mm + n_mf) / n_mobile.
   double z_mean = 0;
 };
@@ -202,7 +206,7 @@ class DemSystem {
   void build_derived();  // pi_ and the j-gather lists from row_/pairs_
   void compute_forces(double dt_history);  // serial, all rows + gathers (construction, load)
   void force_rows(std::size_t ra, std::size_t rb, double dt_history, ThreadAcc& acc);
-  void gather_j(std::size_t k);
+  void gather_j(std::size_t k, double dt_history);  // + the wall forces on k
   std::uint32_t param_index(std::uint32_t i, std::uint32_t j);
 
   IntegratorOptions opt_;
@@ -225,6 +229,11 @@ class DemSystem {
   std::vector<std::uint32_t> jidx_, jgoff_;
   std::vector<std::uint64_t> wrow_;  // cumulative work per row (thread split), see build_derived
   std::vector<contact::PairProperties> params_;
+  // Walls: properties per distinct radius (wall_param_ per mobile sphere), history per (sphere, wall)
+  // at wall_hist_[k * walls + w].
+  std::vector<contact::PairProperties> wall_params_;
+  std::vector<std::uint32_t> wall_param_;
+  std::vector<contact::ContactHistory> wall_hist_;
   std::map<std::tuple<double, double, bool>, std::uint32_t> param_keys_;
   StepEvents events_;
   double max_overlap_ = 0;
