@@ -2,7 +2,10 @@
 // The Hertz–Mindlin contact law of packrelax — the only place it is written (DESIGN.md, paper §III).
 // The explicit route (src/explicit) calls the force kernel `hertz_mindlin_step`; the implicit route
 // (solvers/newton) calls the energy terms in contact/energy.hpp. tests/contact checks one against
-// the other and every gradient/Hessian against finite differences.
+// the other and every gradient/Hessian against finite differences. Container walls (a plane, the
+// inside of a vertical cylinder; used by `generate` to pour packings) go through the same law,
+// hertz_mindlin_at, with the wall as an immobile partner of infinite radius and mass ("container
+// walls" below).
 //
 // Conventions (SI units). Spheres i, j with radii R_i, R_j, centres x_i, x_j, r = |x_i − x_j|,
 // overlap ξ = R_i + R_j − r (contact iff ξ > 0), unit normal n = (x_i − x_j)/r (from j to i).
