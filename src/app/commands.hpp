@@ -15,5 +15,6 @@ Command add_analyze_command(CLI::App& app);
 Command add_relax_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
+Command add_generate_command(CLI::App& app);
 
 }  // namespace packrelax::cli

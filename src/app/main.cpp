@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   commands["relax"] = packrelax::cli::add_relax_command(app);
   commands["run"] = packrelax::cli::add_run_command(app);
   commands["report"] = packrelax::cli::add_report_command(app);
+  commands["generate"] = packrelax::cli::add_generate_command(app);
   // Any command's options can come from a file: packrelax run --config run.ini ...
   app.set_config("--config", "", "Read options from an INI/TOML file (as written to DIR/config.ini by run)");
 

@@ -95,6 +95,7 @@ void IntegratorOptions::validate() const {
   if (threads < 0) bad("threads must be >= 0 (0 = OpenMP default)");
   if (!(std::isfinite(dashpot_stability) && dashpot_stability >= 0 && dashpot_stability <= 1))
     bad("dashpot_stability must lie in [0, 1] (0 = no limiter)");
+  if (!(std::isfinite(drag_time) && drag_time >= 0)) bad("drag_time must be >= 0 s (0 = off)");
   damping.validate();
   for (const contact::Wall& w : walls) w.validate();
 }
@@ -207,6 +208,12 @@ void DemSystem::set_spin(std::size_t i, const Vec3& w) {
   if (k >= nm_) throw InputError("explicit route: cannot set the spin of a fixed sphere");
   if (opt_.rotations == RotationMode::Frozen) return;
   w_[k] = w;
+}
+
+void DemSystem::set_drag_time(double tau) {
+  if (!(std::isfinite(tau) && tau >= 0)) throw InputError("explicit integrator: drag_time must be >= 0 s (0 = off)");
+  if (tau > 0 && !(0.5 * dt_ < tau)) throw InputError("explicit integrator: drag_time must exceed dt/2 (explicit drag is unstable)");
+  opt_.drag_time = tau;
 }
 
 std::uint32_t DemSystem::param_index(std::uint32_t i, std::uint32_t j) {
@@ -478,11 +485,17 @@ void DemSystem::step(std::int64_t nsteps) {
     const Vec3* xb = xbuild_.data();
     const double* im = inv_m_.data();
     const double* ii = inv_i_.data();
+    // Half-kick of sphere k with its stored force and torque, minus the background drag when on
+    // (evaluated with the velocity before the kick: explicit, stable for dt/2 < τ).
+    const double drag = opt_.drag_time > 0 ? h / opt_.drag_time : 0.0;
+    auto kick = [&](std::size_t k) {
+      v[k] += (h * im[k]) * f[k] - drag * v[k];
+      if (rotate) w[k] += (h * ii[k]) * t[k] - drag * w[k];
+    };
     // First half-kick and drift with the stored forces.
     double maxd2 = 0;
     for (std::size_t k = ka; k < kb; ++k) {
-      v[k] += (h * im[k]) * f[k];
-      if (rotate) w[k] += (h * ii[k]) * t[k];
+      kick(k);
       x[k] += dt * v[k];
       maxd2 = std::max(maxd2, (x[k] - xb[k]).squaredNorm());
     }
@@ -504,11 +517,9 @@ void DemSystem::step(std::int64_t nsteps) {
       maxd2 = 0;
       for (std::size_t k = ka; k < kb; ++k) {
         gather_j(k, dt);
-        v[k] += (h * im[k]) * f[k];
-        if (rotate) w[k] += (h * ii[k]) * t[k];
+        kick(k);
         if (!last) {  // next step's first half-kick and drift
-          v[k] += (h * im[k]) * f[k];
-          if (rotate) w[k] += (h * ii[k]) * t[k];
+          kick(k);
           x[k] += dt * v[k];
           maxd2 = std::max(maxd2, (x[k] - xb[k]).squaredNorm());
         }

@@ -80,6 +80,12 @@ struct IntegratorOptions {
   // overlaps (the damping ratio grows as ξ^{1/4}) or for β far above 1; it changes the transient, never
   // the static state (the dashpots vanish at rest). Reported in the summary. 0 = no limiter.
   double dashpot_stability = 0.15;
+  // Background viscous drag, off by default: the kicks use F − m v/τ and T − I ω/τ (τ = drag_time
+  // [s], 0 = off). It vanishes at rest, so it never changes a static state; it removes the motions the
+  // contacts cannot dissipate — pure rolling on a free surface, and the slow creep that sets off small
+  // avalanches (local damping of the Cundall type, ∝ |F|, does not: a rolling sphere has F = 0).
+  // Used by `generate` once the poured bed has formed; residuals always report the net force without it.
+  double drag_time = 0.0;
   std::vector<contact::Wall> walls;  // container walls acting on the mobile spheres (none by default)
   int threads = 1;                // OpenMP threads for the force loop; 0 = OpenMP default (omp_get_max_threads)
   std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the loops run serially
@@ -143,6 +149,8 @@ class DemSystem {
   // step or accept that the next half-kick uses the stored forces.
   void set_velocity(std::size_t i, const Vec3& v);
   void set_spin(std::size_t i, const Vec3& w);
+  // Switch the background drag on (τ > 0) or off (0) between steps (IntegratorOptions::drag_time).
+  void set_drag_time(double tau);
 
   std::int64_t steps() const { return steps_; }
   double time() const { return time_; }

@@ -240,3 +240,29 @@ TEST(WallDem, InvalidWallsAreRejected) {
   o.walls = {contact::Wall{contact::WallKind::Plane, Vec3::Zero(), Vec3(0, 0, 2), 0}};
   EXPECT_THROW(o.validate(), InputError);
 }
+
+TEST(WallDem, ASpherePressedOnTheCylinderWallRollsDownIt) {
+  // Gravity tilted into the wall (g_x = 5, g_z = −1 m/s²), no floor contact. Friction cannot hold a
+  // free sphere on a single wall: with μ ≥ (2/7) g_z/g_x it rolls without slipping at a = (5/7) g_z
+  // (solid sphere, I = (2/5) m R²); below that it slides while spinning up, at a = g_z − μ g_x.
+  const double gx = 5.0, gz = 1.0;
+  for (const double mu : {0.28, 0.02}) {
+    Material m = Material::preset("acrylic");
+    m.friction = mu;
+    const double rc = 8 * kD;
+    IntegratorOptions o;
+    o.gravity = Vec3(gx, 0, -gz);
+    // No tangential dashpot: the law adds it on top of the capped spring (paper eqs. 3 and 6), so while
+    // sliding it would raise the friction above μ F_n.
+    o.damping.tangential_ratio = 0.0;
+    o.walls = {contact::Wall::floor(0.0), contact::Wall::cylinder(0, 0, rc)};
+    DemSystem s(mobile_packing({Vec3(rc - kR - 1e-7, 0, 20 * kD)}), m, o);
+    s.step(20000);  // the normal contact settles (damped), the rolling/sliding motion starts
+    const double t1 = s.time(), v1 = s.velocity(0).z();
+    s.step(20000);
+    const double a = -(s.velocity(0).z() - v1) / (s.time() - t1);
+    const double expected = mu >= 2.0 / 7.0 * gz / gx ? 5.0 / 7.0 * gz : gz - mu * gx;
+    EXPECT_NEAR(a / expected, 1.0, 1e-3) << "mu " << mu;
+    EXPECT_GT(s.position(0).z(), kR);  // still above the floor
+  }
+}

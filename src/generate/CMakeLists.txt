@@ -1,0 +1,1 @@
+packrelax_module(generate DEPS packrelax_explicit packrelax_geometry nlohmann_json::nlohmann_json)

@@ -1,0 +1,1 @@
+packrelax_test(generate DEPS packrelax_generate)
