@@ -11,6 +11,9 @@ Inputs (all optional; every figure whose data are absent is skipped with a note)
                   (alpha vs phi, z_c vs phi, near contacts vs phi); repeatable
   --tables FILE   combined table (one row per sample, columns of tables.csv plus optional
                   sample/name, alpha, alpha_ci_low, alpha_ci_high); repeatable
+  --spheres FILE  spheres .vtp for the paper's Figure 1 (fig00: mobile spheres coloured by
+                  total force, fixed ones faint, a quarter cut away); default RELAXED/spheres.vtp,
+                  else RUN/state.vtp (a relax run directory)
 
 Writes <out>/<figure>.png and .pdf (vector) and prints the list of files written.
 Exit status: 0 on success (also when figures were skipped), 2 on a malformed input file
@@ -232,10 +235,11 @@ class Plotter:
         self.skipped.append((fig_name, why))
         print("plot_figures: skipping %s: %s" % (fig_name, why))
 
-    def save(self, fig, name):
+    def save(self, fig, name, tight=True):
         import matplotlib.pyplot as plt
         os.makedirs(self.out_dir, exist_ok=True)
-        fig.tight_layout()
+        if tight:  # 3D axes with a shared colour bar lay themselves out
+            fig.tight_layout()
         for ext in self.formats:
             p = os.path.join(self.out_dir, "%s.%s" % (name, ext))
             fig.savefig(p, dpi=self.dpi)
@@ -247,6 +251,135 @@ def subplots(ncols=1, nrows=1, w=5.0, h=3.8):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(nrows, ncols, figsize=(w * ncols, h * nrows), squeeze=False)
     return fig, [a for row in axes for a in row]
+
+
+# Point arrays fig00 needs in a spheres .vtp (packrelax's io/vtk.hpp writes them).
+VTP_REQUIRED = ("radius", "mobile", "quarter_cut")
+
+
+class Spheres:
+    """Points, point arrays and field data of an ASCII VTK PolyData file (.vtp) as packrelax
+    writes it (io/vtk.hpp): validated when read, so a malformed file stops before any drawing."""
+
+    def __init__(self, path):
+        import numpy as np
+        import xml.etree.ElementTree as ET
+        self.path = path
+        try:
+            root = ET.parse(path).getroot()
+        except (OSError, ET.ParseError) as exc:
+            raise InputError("%s: not a readable VTK XML file: %s" % (path, exc))
+        piece = root.find("PolyData/Piece")
+        if root.tag != "VTKFile" or root.get("type") != "PolyData" or piece is None:
+            raise InputError("%s: not a VTK PolyData file (VTKFile type=\"PolyData\" with a Piece)"
+                             % path)
+        try:
+            n = int(piece.get("NumberOfPoints", ""))
+        except ValueError:
+            raise InputError("%s: Piece has no valid NumberOfPoints" % path)
+
+        def values(da, rows):
+            name = da.get("Name", "?")
+            if da.get("format", "ascii") != "ascii":
+                raise InputError("%s: array %s is not ASCII (only packrelax's ASCII .vtp is read)"
+                                 % (path, name))
+            try:
+                a = np.array((da.text or "").split(), dtype=float)
+            except ValueError:
+                raise InputError("%s: array %s has a value that is not a number" % (path, name))
+            k = int(da.get("NumberOfComponents", "1"))
+            if rows is not None and a.size != rows * k:
+                raise InputError("%s: array %s has %d values for %d points x %d components"
+                                 % (path, name, a.size, rows, k))
+            return a.reshape(-1, k) if k > 1 else a
+
+        pts = piece.find("Points/DataArray")
+        if pts is None:
+            raise InputError("%s: no Points" % path)
+        self.points = values(pts, n).reshape(n, 3)
+        self.arrays = {da.get("Name"): values(da, n) for da in piece.findall("PointData/DataArray")}
+        self.field = {da.get("Name"): values(da, None)
+                      for da in root.findall("PolyData/FieldData/DataArray")}
+        missing = [a for a in VTP_REQUIRED if a not in self.arrays]
+        if missing:
+            raise InputError("%s: missing point array(s) %s (has: %s)"
+                             % (path, ", ".join(missing), ", ".join(sorted(self.arrays))))
+        self.n = n
+
+
+def fig_packing(P, sph, colour="total_force"):
+    """The paper's Figure 1: the whole sample (left) and one quarter removed (right); mobile
+    spheres coloured by their total force, fixed ones as faint translucent points."""
+    import numpy as np
+    import matplotlib.pyplot as plt
+    name = "fig00_packing_cutaway"
+    if sph is None:
+        return P.skip(name, "no spheres .vtp (analysis_relaxed/spheres.vtp of `packrelax run`, "
+                            "state.vtp of a relax run directory, or --spheres)")
+    if sph.n == 0:
+        return P.skip(name, "%s has no spheres" % sph.path)
+    a = sph.arrays
+    mobile = a["mobile"] > 0.5
+    cut = a["quarter_cut"] > 0.5
+    d = sph.field.get("diameter_m")
+    d = float(d.ravel()[0]) if d is not None and d.size and d.ravel()[0] > 0 else \
+        2.0 * float(np.median(a["radius"]))
+    if not d > 0:
+        d = 1.0
+    c = sph.field.get("quarter_cut_centre")
+    if c is None or c.size != 3:
+        lo, hi = sph.points.min(axis=0), sph.points.max(axis=0)
+        c = 0.5 * (lo + hi)
+    x = (sph.points - np.asarray(c, dtype=float).ravel()) / d  # in d, about the cut centre
+    force = a.get(colour)
+    if force is None:
+        print("plot_figures: note: %s: no %s in %s (a raw state has no forces); mobile spheres "
+              "drawn in one colour" % (name, colour, sph.path))
+    ext = np.maximum(x.max(axis=0) - x.min(axis=0), 1.0)
+    panel_pt = 4.4 * 72.0  # drawn width of one 3D panel [pt], about
+    diam_pt = 0.75 * panel_pt / (1.45 * float(ext.max()))  # one d on screen, after projection
+    size = float(np.clip(diam_pt ** 2, 0.5, 400.0))
+    vmin = vmax = None
+    if force is not None and mobile.any():
+        fm = force[mobile]
+        fm = fm[np.isfinite(fm)]
+        if fm.size:
+            vmin, vmax = float(fm.min()), float(fm.max())
+    fig = plt.figure(figsize=(10.5, 5.6))
+    sc = None
+    axes = []
+    for k, (title, keep) in enumerate((("whole sample", np.ones(sph.n, dtype=bool)),
+                                        ("one quarter removed", ~cut))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        axes.append(ax)
+        f, m = keep & ~mobile, keep & mobile
+        # Rasterised: 10^4 markers stay a few seconds to draw and a small PDF.
+        ax.scatter(x[f, 0], x[f, 1], x[f, 2], s=size, c="0.5", alpha=0.1, linewidths=0,
+                   depthshade=False, rasterized=True)
+        if force is not None:
+            sc = ax.scatter(x[m, 0], x[m, 1], x[m, 2], s=size, c=force[m], cmap="viridis",
+                            vmin=vmin, vmax=vmax, alpha=0.95, linewidths=0, rasterized=True)
+        else:
+            ax.scatter(x[m, 0], x[m, 1], x[m, 2], s=size, c="tab:blue", alpha=0.95,
+                       linewidths=0, rasterized=True)
+        ax.view_init(elev=20, azim=45)  # from x > 0, y > 0: into the removed quarter
+        ax.set_box_aspect(tuple(ext))
+        ax.set_xlabel("$x$ [d]", fontsize=8)
+        ax.set_ylabel("$y$ [d]", fontsize=8)
+        ax.zaxis.set_rotate_label(False)  # else it reads upside down at this azimuth
+        ax.set_zlabel("$z$ [d]", fontsize=8, rotation=90)
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.pane.fill = False
+        ax.tick_params(labelsize=6)
+        ax.set_title("%s (%d mobile, %d fixed shown)" % (title, int(m.sum()), int(f.sum())),
+                     fontsize=9)
+    if sc is not None:
+        cb = fig.colorbar(sc, ax=axes, shrink=0.6, pad=0.02)
+        cb.set_label(r"total force $\sum_c |F_c|$ [N]" if colour == "total_force" else colour,
+                     fontsize=8)
+    fig.suptitle("mobile spheres coloured, fixed boundary spheres translucent (paper Fig. 1)",
+                 fontsize=9)
+    P.save(fig, name, tight=False)
 
 
 # ----------------------------------------------------------------------------- figures
@@ -855,6 +988,9 @@ def parse_args(argv):
                     help="analysis folder of one sample for the cross-sample figures")
     ap.add_argument("--tables", metavar="FILE", action="append", default=[],
                     help="combined table, one row per sample (columns of tables.csv)")
+    ap.add_argument("--spheres", metavar="FILE",
+                    help="spheres .vtp for fig00 (default: RELAXED/spheres.vtp, else "
+                         "RUN/state.vtp)")
     ap.add_argument("-o", "--out", metavar="DIR", default="figures",
                     help="output folder (default: ./figures)")
     ap.add_argument("--formats", default="png,pdf",
@@ -886,6 +1022,14 @@ def resolve(args):
         p = os.path.join(os.path.dirname(os.path.abspath(args.relaxed)), "traces.csv")
         if os.path.isfile(p):
             args.traces = p
+    if args.spheres is None:
+        for d, f in ((args.relaxed, "spheres.vtp"), (args.run, "state.vtp"),
+                     (args.run, os.path.join("relaxed", "state.vtp"))):
+            if d and os.path.isfile(os.path.join(d, f)):
+                args.spheres = os.path.join(d, f)
+                break
+    elif not os.path.isfile(args.spheres):
+        raise InputError("%s: spheres file not found" % args.spheres)
 
 
 def main(argv=None):
@@ -915,6 +1059,7 @@ def main(argv=None):
                         traces.col(c)
             else:
                 print("plot_figures: note: %s not found" % args.traces)
+        spheres = Spheres(args.spheres) if args.spheres else None
         samples = []
         for spec in args.sample:
             if "=" not in spec:
@@ -930,9 +1075,9 @@ def main(argv=None):
         sys.stderr.write("plot_figures: nothing written\n")
         return 2
 
-    if not states and traces is None and not samples:
+    if not states and traces is None and not samples and spheres is None:
         sys.stderr.write("plot_figures: nothing to plot: give --relaxed, --input, --run, "
-                         "--sample or --tables (see --help)\n")
+                         "--sample, --tables or --spheres (see --help)\n")
         return 2
 
     if not samples and states:
@@ -945,6 +1090,7 @@ def main(argv=None):
     P = Plotter(args.out, formats, args.dpi)
     relaxed = dict(states).get("relaxed")
     try:
+        fig_packing(P, spheres)
         fig_barycentre(P, args.traces, traces)
         if states:
             fig_gr(P, states)

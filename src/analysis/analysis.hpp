@@ -24,6 +24,7 @@
 // Quantities that need forces (q, z_iso, l*, all force curves) are NaN/empty without has_forces and
 // are listed in AnalysisResult::unavailable with the reason.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -159,5 +160,20 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options 
 // tables.md and tables.csv in the paper's form. Every file is written to a temporary name in the
 // same directory and renamed into place, so a reader never sees a half-written file.
 void write_analysis(const std::string& dir, const AnalysisResult& result);
+
+// Writes into `dir` (created if needed) the state's spheres and contact network for ParaView
+// (paper Figure 1; io/vtk.hpp lists the fields, all files atomic):
+//   spheres.vtp   the io/vtk.hpp sphere fields of every sphere of `state` (analysed or not, mobile
+//                 or fixed), plus analysed (0/1), local_phi = V_s/V and cell_volume_d3 of the
+//                 analysed spheres' Voronoi/power cells (NaN where there is none: a sphere that is
+//                 not analysed or whose cell is unbounded; ParaView reads it and draws it in its
+//                 NaN colour), depth_d (inside the hull of all centres) and, with forces,
+//                 total_normal_force_rescaled = Σ F_n/⟨F_n⟩ (the analysis' force figures' quantity);
+//   contacts.vtp  the io/vtk.hpp contact fields plus analysed_contact (touches an analysed sphere).
+// `cut_centre` [m] is the centre of the quarter cut (the container axis); default: the middle of
+// the bounding box of the centres. `result` must be analyze(state, ...) (std::invalid_argument if
+// its sizes do not match the state).
+void write_analysis_vtk(const std::string& dir, const StaticState& state, const AnalysisResult& result,
+                        const std::optional<Vec3>& cut_centre = std::nullopt);
 
 }  // namespace packrelax::analysis

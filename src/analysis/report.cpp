@@ -1,14 +1,18 @@
 // write_analysis: analysis.json, one CSV per curve, tables.md and tables.csv (paper's Tables I–III).
+// write_analysis_vtk: spheres.vtp + contacts.vtp with local φ for ParaView (paper Figure 1).
 // Every file goes through io's write_file_atomically (temporary file + rename).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 
 #include "analysis/analysis.hpp"
 #include "io/atomic_file.hpp"
+#include "io/vtk.hpp"
 
 namespace packrelax::analysis {
 namespace {
@@ -166,6 +170,47 @@ void write_analysis(const std::string& dir, const AnalysisResult& r) {
        << fmt(r.z_iso, "%.6f") << "," << fmt(lstar, "%.4f") << "," << fmt(r.z_de(), "%.6f") << ","
        << fmt(r.gz.at_probe, "%.6f") << "," << fmt(r.gz.max, "%.6f") << "\n";
   });
+}
+
+void write_analysis_vtk(const std::string& dir, const StaticState& state, const AnalysisResult& r,
+                        const std::optional<Vec3>& cut_centre) {
+  namespace fs = std::filesystem;
+  const std::size_t n = state.size(), na = r.analysed.size();
+  if (r.n_total != n || r.depth.size() != n || r.local_phi.size() != na || r.cell_volume.size() != na) {
+    throw std::invalid_argument("write_analysis_vtk: the analysis result does not belong to this state (" +
+                                std::to_string(r.n_total) + " spheres analysed, state has " + std::to_string(n) + ")");
+  }
+  const fs::path out(dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw InputError("write_analysis_vtk: cannot create " + dir + ": " + ec.message());
+
+  // NaN marks "no cell" (ParaView 5.11 reads "nan" in ASCII arrays and leaves it out of ranges).
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::int64_t> analysed(n, 0);
+  std::vector<double> phi(n, none), volume(n, none);
+  for (std::size_t a = 0; a < na; ++a) {
+    const auto i = static_cast<std::size_t>(r.analysed[a]);
+    if (i >= n) throw std::invalid_argument("write_analysis_vtk: analysed sphere index out of range");
+    analysed[i] = 1;
+    if (std::isfinite(r.local_phi[a])) phi[i] = r.local_phi[a];
+    if (std::isfinite(r.cell_volume[a])) volume[i] = r.cell_volume[a];
+  }
+  std::vector<VtkField> sphere_extra{{"analysed", analysed}, {"local_phi", phi}, {"cell_volume_d3", volume},
+                                     {"depth_d", r.depth}};
+  if (state.has_forces && std::isfinite(r.mean_normal_force) && r.mean_normal_force > 0) {
+    std::vector<double> f = total_normal_force(state);
+    for (double& v : f) v /= r.mean_normal_force;
+    sphere_extra.push_back({"total_normal_force_rescaled", std::move(f)});
+  }
+  std::vector<std::int64_t> touches(state.contacts.size());
+  for (std::size_t k = 0; k < touches.size(); ++k) {
+    const ContactRecord& c = state.contacts[k];
+    touches[k] = analysed[static_cast<std::size_t>(c.i)] || analysed[static_cast<std::size_t>(c.j)];
+  }
+  const Vec3 cut = cut_centre ? *cut_centre : default_cut_centre(state.positions);
+  write_state_spheres_vtp(out / "spheres.vtp", state, cut, sphere_extra);
+  write_state_contacts_vtp(out / "contacts.vtp", state, cut, {{"analysed_contact", std::move(touches)}});
 }
 
 }  // namespace packrelax::analysis

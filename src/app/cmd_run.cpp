@@ -9,7 +9,9 @@
 //   config.ini               the effective configuration, re-usable with --config
 //   tables.md, tables.csv    one row per sample
 //   <sample>/relaxed/        the route's run directory (summary.json, spheres.csv, ...)
-//   <sample>/analysis_relaxed/, <sample>/analysis_input/   analysis.json, curves, tables
+//   <sample>/analysis_relaxed/, <sample>/analysis_input/   analysis.json, curves, tables;
+//                            analysis_relaxed/ also spheres.vtp + contacts.vtp (ParaView, with local φ)
+//   <sample>/<sample>.pvd    ParaView collection of those two files (paper Figure 1; README)
 //   <sample>/report.md       input vs relaxed
 //   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
 #include <chrono>
@@ -25,6 +27,7 @@
 #include "commands.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json_io.hpp"
+#include "io/vtk.hpp"
 #include "route_runner.hpp"
 
 namespace packrelax::cli {
@@ -226,6 +229,11 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
     t0 = clock::now();
     row.relaxed = analysis::analyze(r.state, aopt);
     analysis::write_analysis((dir / "analysis_relaxed").string(), row.relaxed);
+    // The quarter of Figure 1 is cut about the fitted container axis (fit lengths are in d).
+    analysis::write_analysis_vtk((dir / "analysis_relaxed").string(), r.state, row.relaxed,
+                                 Vec3(fit.centre * fit.diameter));
+    write_pvd(dir / (row.name + ".pvd"), {{"analysis_relaxed/spheres.vtp", "spheres", 0, 0.0},
+                                          {"analysis_relaxed/contacts.vtp", "contacts", 1, 0.0}});
     timing["analysis_relaxed_s"] = seconds_since(t0);
     std::cerr << "run: stage times: input analysis " << timing["analysis_input_s"].get<double>() << " s, relaxation "
               << timing["relax_s"].get<double>() << " s, relaxed analysis " << timing["analysis_relaxed_s"].get<double>()

@@ -4,9 +4,11 @@
 //   summary.json   route summary + the StaticState fields (route, material, diameter_m, gravity)
 //   spheres.csv    per sphere (io/state_io.hpp)
 //   contacts.csv   per contact (io/state_io.hpp)
-//   state.vtp      spheres for ParaView: radius, fixed, displacement, contacts, net force/torque
-//   contacts.vtp   the contact network: a line per contact with normal force, |F_t|, mobilisation,
-//                  sliding flag, fixed partner
+//   state.vtp      spheres for ParaView: radius, fixed, mobile, id, contacts, displacement_d,
+//                  total force Σ|F_c|, total normal force, net force/torque, quarter_cut
+//   contacts.vtp   the contact network: a line per contact with normal force, |F_t| and F_t,
+//                  |F_c|, normal, overlap, mobilisation, sliding flag, fixed partner, quarter_cut
+//                  (fields: io/vtk.hpp; the quarter cut is about the middle of the bounding box)
 // Every file is written atomically (io/atomic_file.hpp).
 #include <filesystem>
 #include <nlohmann/json.hpp>

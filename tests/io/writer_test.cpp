@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <cmath>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -256,6 +258,142 @@ TEST(Vtp, CallerErrorsLeaveNoFile) {
   EXPECT_THROW(write_lines_vtp(dir / "b.vtp", c, {{0, 2}}), std::invalid_argument);
   EXPECT_THROW(write_lines_vtp(dir / "b.vtp", c, {{0, 1}}, {{"fn", std::vector<double>{}}}), std::invalid_argument);
   EXPECT_TRUE(entries(dir).empty());
+}
+
+TEST(Vtp, FieldDataStatesItsTuples) {
+  const auto dir = testing::scratch_dir("vtp_field_data");
+  write_points_vtp(dir / "f.vtp", {Vec3(0, 0, 0)}, {0.5}, {}, {},
+                   {{"diameter_m", std::vector<double>{0.003}}, {"centre", std::vector<Vec3>{Vec3(1, 2, 3)}}});
+  const std::string xml = slurp(dir / "f.vtp");
+  EXPECT_EQ(check_xml(xml), "VTKFile");
+  // <FieldData> belongs to the data set (inside PolyData, before the Piece).
+  const auto fd = xml.find("<FieldData>");
+  ASSERT_NE(fd, std::string::npos);
+  EXPECT_LT(xml.find("<PolyData>"), fd);
+  EXPECT_LT(fd, xml.find("<Piece"));
+  EXPECT_NE(xml.find("Name=\"diameter_m\" NumberOfTuples=\"1\""), std::string::npos) << xml;
+  EXPECT_NE(xml.find("Name=\"centre\" NumberOfComponents=\"3\" NumberOfTuples=\"1\""), std::string::npos);
+  EXPECT_EQ(array_values(xml, "centre"), (std::vector<std::string>{"1", "2", "3"}));
+  EXPECT_THROW(write_points_vtp(dir / "g.vtp", {Vec3::Zero()}, {}, {}, {}, {{"e", std::vector<double>{}}}),
+               std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "g.vtp"));
+}
+
+// Four spheres (two fixed), three contacts; centres about (0, 0): one sphere in the quarter x, y > 0.
+StaticState figure1_state() {
+  StaticState st;
+  st.ids = {10, 11, 12, 13};
+  st.positions = {Vec3(1, 1, 0), Vec3(-1, 1, 0), Vec3(-1, -1, 0), Vec3(1, -1, 2)};
+  st.initial_positions = {Vec3(1, 1, 0), Vec3(-1, 1.5, 0), Vec3(-1, -1, 0), Vec3(1, -1, 0)};
+  st.radii.assign(4, 0.5);
+  st.mobility = {Mobility::Mobile, Mobility::Mobile, Mobility::Fixed, Mobility::Fixed};
+  st.diameter = 0.5;  // lengths in d are twice those in m
+  st.has_forces = true;
+  ContactRecord a;
+  a.i = 0, a.j = 1, a.normal_force = 3, a.tangential_force = Vec3(0, 4, 0), a.sliding = true;  // |F_c| = 5
+  ContactRecord b;
+  b.i = 1, b.j = 2, b.normal_force = 2, b.overlap = 0.01, b.normal = Vec3(0, 1, 0), b.with_fixed = true;
+  ContactRecord c;
+  c.i = 0, c.j = 3, c.normal_force = 1, c.tangential_force = Vec3(0, 0, 1), c.with_fixed = true;
+  st.contacts = {a, b, c};
+  st.net_force.assign(4, Vec3::Zero());
+  st.net_torque.assign(4, Vec3::Zero());
+  return st;
+}
+
+TEST(Vtp, StateSpheresCarryTheFigure1Fields) {
+  const auto dir = testing::scratch_dir("vtp_state_spheres");
+  const StaticState st = figure1_state();
+  write_state_spheres_vtp(dir / "s.vtp", st, Vec3::Zero(), {{"extra", std::vector<double>{1, 2, 3, 4}}});
+  const std::string xml = slurp(dir / "s.vtp");
+  EXPECT_EQ(check_xml(xml), "VTKFile");
+  EXPECT_EQ(array_values(xml, "id"), (std::vector<std::string>{"10", "11", "12", "13"}));
+  EXPECT_EQ(array_values(xml, "mobile"), (std::vector<std::string>{"1", "1", "0", "0"}));
+  EXPECT_EQ(array_values(xml, "fixed"), (std::vector<std::string>{"0", "0", "1", "1"}));
+  EXPECT_EQ(array_values(xml, "contacts"), (std::vector<std::string>{"2", "2", "1", "1"}));
+  EXPECT_EQ(array_values(xml, "quarter_cut"), (std::vector<std::string>{"1", "0", "0", "0"}));
+  // Σ|F_c| per sphere: 0 → 5 + √2, 1 → 5 + 2, 2 → 2, 3 → √2; Σ F_n: 4, 5, 2, 1.
+  EXPECT_EQ(array_values(xml, "total_force"),
+            (std::vector<std::string>{format_double(5 + std::sqrt(2.0)), "7", "2", format_double(std::sqrt(2.0))}));
+  EXPECT_EQ(array_values(xml, "total_normal_force"), (std::vector<std::string>{"4", "5", "2", "1"}));
+  // |x − x0| / d: 0, 0.5/0.5, 0, 2/0.5.
+  EXPECT_EQ(array_values(xml, "displacement_d"), (std::vector<std::string>{"0", "1", "0", "4"}));
+  EXPECT_EQ(array_values(xml, "displacement_vector_d").size(), 12u);
+  EXPECT_EQ(array_values(xml, "net_force").size(), 12u);
+  EXPECT_EQ(array_values(xml, "extra").size(), 4u);
+  EXPECT_EQ(array_values(xml, "diameter_m"), (std::vector<std::string>{"0.5"}));
+  EXPECT_EQ(array_values(xml, "quarter_cut_centre"), (std::vector<std::string>{"0", "0", "0"}));
+  // The cut follows the centre it is given.
+  write_state_spheres_vtp(dir / "t.vtp", st, Vec3(-2, -2, 0));
+  EXPECT_EQ(array_values(slurp(dir / "t.vtp"), "quarter_cut"), (std::vector<std::string>{"1", "1", "1", "1"}));
+  // A repeated standard name is a caller's bug, and nothing is written.
+  EXPECT_THROW(write_state_spheres_vtp(dir / "u.vtp", st, Vec3::Zero(), {{"mobile", std::vector<double>(4, 0.0)}}),
+               std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "u.vtp"));
+}
+
+TEST(Vtp, RawStateHasNoForceFieldsAndTheDefaultCutIsTheBoxMiddle) {
+  StaticState st = figure1_state();
+  st.has_forces = false;
+  st.contacts.clear();
+  st.net_force.clear();
+  st.net_torque.clear();
+  std::set<std::string> names;
+  for (const auto& f : state_sphere_fields(st, Vec3::Zero())) names.insert(f.name);
+  EXPECT_TRUE(names.count("mobile") && names.count("quarter_cut") && names.count("contacts"));
+  EXPECT_FALSE(names.count("total_force") || names.count("net_force"));
+  EXPECT_TRUE(default_cut_centre(st.positions).isApprox(Vec3(0, 0, 1)));
+  EXPECT_TRUE(default_cut_centre({}).isZero());
+}
+
+TEST(Vtp, StateContactsCarryForcesSlidingAndTheCut) {
+  const auto dir = testing::scratch_dir("vtp_state_contacts");
+  const StaticState st = figure1_state();
+  write_state_contacts_vtp(dir / "c.vtp", st, Vec3::Zero());
+  const std::string xml = slurp(dir / "c.vtp");
+  EXPECT_EQ(check_xml(xml), "VTKFile");
+  EXPECT_NE(xml.find("NumberOfLines=\"3\""), std::string::npos);
+  EXPECT_EQ(array_values(xml, "connectivity"), (std::vector<std::string>{"0", "1", "1", "2", "0", "3"}));
+  EXPECT_EQ(array_values(xml, "normal_force"), (std::vector<std::string>{"3", "2", "1"}));
+  EXPECT_EQ(array_values(xml, "tangential_force"), (std::vector<std::string>{"4", "0", "1"}));
+  EXPECT_EQ(array_values(xml, "tangential_force_vector").size(), 9u);
+  EXPECT_EQ(array_values(xml, "force"), (std::vector<std::string>{"5", "2", format_double(std::sqrt(2.0))}));
+  EXPECT_EQ(array_values(xml, "sliding"), (std::vector<std::string>{"1", "0", "0"}));
+  EXPECT_EQ(array_values(xml, "with_fixed"), (std::vector<std::string>{"0", "1", "1"}));
+  EXPECT_EQ(array_values(xml, "overlap_d"), (std::vector<std::string>{"0", "0.02", "0"}));
+  // Midpoints (0, 1), (-1, 0), (1, 0): none strictly inside x, y > 0; about (-0.5, -0.5) the first and last.
+  EXPECT_EQ(array_values(xml, "quarter_cut"), (std::vector<std::string>{"0", "0", "0"}));
+  write_state_contacts_vtp(dir / "d.vtp", st, Vec3(-0.5, -0.5, 0));
+  EXPECT_EQ(array_values(slurp(dir / "d.vtp"), "quarter_cut"), (std::vector<std::string>{"1", "0", "1"}));
+  // A contact index outside the state is a caller's bug.
+  StaticState bad = st;
+  bad.contacts[1].j = 9;
+  EXPECT_THROW(write_state_contacts_vtp(dir / "e.vtp", bad, Vec3::Zero()), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "e.vtp"));
+}
+
+TEST(Pvd, CollectionNamesExistingFilesByRelativePaths) {
+  const auto dir = testing::scratch_dir("pvd_ok");
+  std::filesystem::create_directories(dir / "a b");
+  write_points_vtp(dir / "a b" / "s&.vtp", {Vec3::Zero()}, {0.5}, {});
+  write_lines_vtp(dir / "c.vtp", {Vec3::Zero(), Vec3(1, 0, 0)}, {{0, 1}});
+  write_pvd(dir / "x.pvd", {{std::filesystem::path("a b") / "s&.vtp", "spheres", 0, 0.0}, {"c.vtp", "contacts", 1, 0.0}});
+  const std::string xml = slurp(dir / "x.pvd");
+  EXPECT_EQ(check_xml(xml), "VTKFile");
+  EXPECT_NE(xml.find("type=\"Collection\""), std::string::npos);
+  EXPECT_NE(xml.find("part=\"0\" name=\"spheres\" file=\"a b/s&amp;.vtp\""), std::string::npos) << xml;
+  EXPECT_NE(xml.find("part=\"1\" name=\"contacts\" file=\"c.vtp\""), std::string::npos) << xml;
+  EXPECT_EQ(entries(dir), (std::vector<std::string>{"a b", "c.vtp", "x.pvd"}));
+}
+
+TEST(Pvd, AbsoluteMissingOrNoFilesAreCallerErrors) {
+  const auto dir = testing::scratch_dir("pvd_bad");
+  write_lines_vtp(dir / "c.vtp", {Vec3::Zero(), Vec3(1, 0, 0)}, {{0, 1}});
+  EXPECT_THROW(write_pvd(dir / "x.pvd", {}), std::invalid_argument);
+  EXPECT_THROW(write_pvd(dir / "x.pvd", {{dir / "c.vtp", "contacts"}}), std::invalid_argument);
+  EXPECT_THROW(write_pvd(dir / "x.pvd", {{"c.vtp", "contacts"}, {"missing.vtp", "spheres"}}), std::invalid_argument);
+  EXPECT_THROW(write_pvd(dir / "x.pvd", {{"", "empty"}}), std::invalid_argument);
+  EXPECT_EQ(entries(dir), std::vector<std::string>{"c.vtp"});
 }
 
 }  // namespace

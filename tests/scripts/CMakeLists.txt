@@ -1,5 +1,6 @@
-# Test of scripts/plot_figures.py (matplotlib figures from the analysis CSVs).
-# Registered only when a Python 3 interpreter with matplotlib + numpy is available
+# Tests of scripts/plot_figures.py (matplotlib figures from the analysis CSVs) and of
+# scripts/paraview_figure1.py (the paper's Figure 1 in ParaView).
+# plot_figures: registered only when a Python 3 interpreter with matplotlib + numpy is available
 # (Debian: python3-matplotlib python3-numpy, installed by scripts/setup.sh).
 find_package(Python3 COMPONENTS Interpreter)
 
@@ -21,11 +22,28 @@ foreach(_py IN LISTS _plot_candidates)
   endif()
 endforeach()
 
+# Test names start with scripts_ so that `ctest -R scripts` selects them.
 if(_plot_python)
-  add_test(NAME plot_figures
+  add_test(NAME scripts_plot_figures
            COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_figures.py)
-  set_tests_properties(plot_figures PROPERTIES TIMEOUT 600 LABELS "scripts")
+  set_tests_properties(scripts_plot_figures PROPERTIES TIMEOUT 600 LABELS "scripts")
 else()
   message(STATUS "plot_figures test not registered: no Python 3 with matplotlib and numpy "
                  "(sudo apt-get install python3-matplotlib python3-numpy)")
+endif()
+
+# paraview_figure1: its input checks need only Python 3 (any); its rendering tests run when
+# ParaView's pvpython and a display or xvfb-run are found at test time (Debian: paraview
+# python3-paraview xvfb), on the output of a real `packrelax run` (PACKRELAX_BINARY).
+set(_pv_python "")
+if(Python3_Interpreter_FOUND)
+  set(_pv_python "${Python3_EXECUTABLE}")
+elseif(EXISTS /usr/bin/python3)
+  set(_pv_python /usr/bin/python3)
+endif()
+if(_pv_python)
+  add_test(NAME scripts_paraview_figure1
+           COMMAND "${_pv_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview_figure1.py)
+  set_tests_properties(scripts_paraview_figure1 PROPERTIES TIMEOUT 900 LABELS "scripts"
+                       ENVIRONMENT "PACKRELAX_BINARY=$<TARGET_FILE:packrelax>")
 endif()

@@ -10,10 +10,14 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.normpath(os.path.join(HERE, "..", "..", "scripts", "plot_figures.py"))
+sys.path.insert(0, HERE)
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+import vtp_fixture  # noqa: E402
 
 
 def write_csv(path, header, rows):
@@ -238,6 +242,76 @@ class PlotFiguresTest(unittest.TestCase):
         self.assert_figures(["fig18_convergence"])
         self.assert_figures(["fig01_barycentre_height"], present=False)
         self.assertIn("skipping fig01_barycentre_height", out)
+
+    # ---- fig00: the paper's Figure 1 from a spheres .vtp --------------------------------------
+
+    FIG00 = ["fig00_packing_cutaway"]
+
+    def test_figure1_from_ten_thousand_spheres(self):
+        vtp = os.path.join(self.tmp, "spheres.vtp")
+        vtp_fixture.write_spheres_vtp(vtp, n=10000)
+        t0 = time.time()
+        rc, out, err = self.run_script("--spheres", vtp, "-o", self.out)
+        self.assertEqual(rc, 0, out + err)
+        # Timings are never assertions; printed so that a slow-down is visible in the log.
+        print("\nfig00 with 10 000 spheres (PNG + PDF, script start-up included): %.1f s"
+              % (time.time() - t0))
+        self.assert_figures(self.FIG00)
+        with open(os.path.join(self.out, "fig00_packing_cutaway.pdf"), "rb") as fh:
+            self.assertEqual(fh.read(5), b"%PDF-")
+        with open(os.path.join(self.out, "fig00_packing_cutaway.png"), "rb") as fh:
+            self.assertEqual(fh.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertIn("fig00_packing_cutaway.png", out)
+
+    def test_figure1_found_in_the_relaxed_analysis_folder(self):
+        vtp_fixture.write_spheres_vtp(os.path.join(self.run_dir, "analysis", "spheres.vtp"))
+        rc, out, err = self.run_script("--run", self.run_dir, "-o", self.out)
+        self.assertEqual(rc, 0, out + err)
+        self.assert_figures(self.FIG00 + ALL)
+
+    def test_figure1_without_forces_is_drawn_in_one_colour(self):
+        vtp = os.path.join(self.tmp, "raw.vtp")
+        vtp_fixture.write_spheres_vtp(vtp, forces=False)
+        rc, out, err = self.run_script("--spheres", vtp, "-o", self.out)
+        self.assertEqual(rc, 0, out + err)
+        self.assert_figures(self.FIG00)
+        self.assertIn("no total_force", out)
+
+    def test_figure1_without_a_spheres_file_is_skipped(self):
+        rc, out, err = self.run_script("--run", self.run_dir, "-o", self.out)
+        self.assertEqual(rc, 0, out + err)
+        self.assert_figures(self.FIG00, present=False)
+        self.assertIn("skipping fig00_packing_cutaway", out)
+
+    def _assert_bad_vtp(self, expect, **kw):
+        vtp = os.path.join(self.tmp, "bad.vtp")
+        vtp_fixture.write_spheres_vtp(vtp, **kw)
+        rc, out, err = self.run_script("--spheres", vtp, "--run", self.run_dir, "-o", self.out)
+        self.assertEqual(rc, 2, out + err)
+        self.assertIn("bad.vtp", err)
+        self.assertIn(expect, err)
+        self.assertFalse(os.path.exists(self.out) and os.listdir(self.out),
+                         "figures written despite a malformed spheres file")
+
+    def test_figure1_spheres_file_without_quarter_cut(self):
+        self._assert_bad_vtp("quarter_cut", omit=("quarter_cut",))
+
+    def test_figure1_spheres_file_with_a_short_array(self):
+        self._assert_bad_vtp("has 7 values for 200 points", bad_count=7)
+
+    def test_figure1_spheres_file_not_xml(self):
+        vtp = os.path.join(self.tmp, "bad.vtp")
+        with open(vtp, "w") as fh:
+            fh.write("<VTKFile><PolyData>\n")
+        rc, out, err = self.run_script("--spheres", vtp, "-o", self.out)
+        self.assertEqual(rc, 2, out + err)
+        self.assertIn("not a readable VTK XML file", err)
+
+    def test_figure1_spheres_file_missing(self):
+        rc, out, err = self.run_script("--spheres", os.path.join(self.tmp, "none.vtp"),
+                                       "-o", self.out)
+        self.assertEqual(rc, 2, out + err)
+        self.assertIn("spheres file not found", err)
 
     def test_no_inputs(self):
         rc, out, err = self.run_script("-o", self.out)
