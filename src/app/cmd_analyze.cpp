@@ -45,7 +45,8 @@ int run_analyze(const AnalyzeArgs& a) {
   const analysis::AnalysisResult result = analysis::analyze(state, opt);
   std::filesystem::create_directories(a.out);
   analysis::write_analysis(a.out, result);
-  std::cerr << "analyze: wrote " << a.out << "/analysis.json, tables.md and the curves\n";
+  analysis::write_analysis_vtk(a.out, state, result);
+  std::cerr << "analyze: wrote " << a.out << "/analysis.json, tables.md, the curves and spheres.vtp/contacts.vtp\n";
   return 0;
 }
 

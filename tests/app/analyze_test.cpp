@@ -26,6 +26,7 @@ TEST(CliAnalyze, FinneyCoreHasTheMeasuredPackingFraction) {
   EXPECT_TRUE(j["q"].is_null());                      // no forces in a raw packing
   EXPECT_TRUE(std::filesystem::exists(out / "tables.md"));
   EXPECT_TRUE(std::filesystem::exists(out / "gr.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out / "spheres.vtp"));  // ParaView, with local phi
 }
 
 TEST(CliAnalyze, RawCylinderSampleGivesGeometryAndSaysWhatNeedsForces) {
