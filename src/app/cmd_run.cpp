@@ -266,7 +266,7 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
   write_file_atomically(out / "config.ini", [&](std::ostream& os) { os << config_text; });
   write_json(out / "run_info.json", {{"program", "packrelax"},
                                      {"version", PACKRELAX_VERSION},
-                                     {"command_line", command_line},
+                                     {"reproduce_with", command_line},
                                      {"mode", a.route.mode},
                                      {"samples", samples}});
   const auto tf = std::chrono::steady_clock::now();
@@ -324,7 +324,10 @@ Command add_run_command(CLI::App& app) {
   return [args, cmd] {
     std::string line;
     for (const auto& f : args->files) line += f + " ";
-    return run_run(*args, cmd->config_to_str(true, false), "packrelax run " + line + "--out " + args->out);
+    // Not the literal argv: the command that reproduces the run from its effective configuration
+    // (config.ini holds every option, defaults included).
+    return run_run(*args, cmd->config_to_str(true, false),
+                   "packrelax --config " + args->out + "/config.ini run " + line + "--out " + args->out);
   };
 }
 
