@@ -322,12 +322,15 @@ Command add_run_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("-o,--out", args->out, "Output directory")->required();
   return [args, cmd] {
-    std::string line;
-    for (const auto& f : args->files) line += f + " ";
-    // Not the literal argv: the command that reproduces the run from its effective configuration
-    // (config.ini holds every option, defaults included).
-    return run_run(*args, cmd->config_to_str(true, false),
-                   "packrelax --config " + args->out + "/config.ini run " + line + "--out " + args->out);
+    // The effective configuration, re-readable by the global --config: CLI11 files options of a
+    // subcommand under its section, and an unset optional value (written as "") would not parse
+    // back (a 6-number --box given ""), so those lines are left out: unset stays unset.
+    std::istringstream all(cmd->config_to_str(true, false));
+    std::string config = "[run]\n", cl;
+    while (std::getline(all, cl))
+      if (cl.size() < 3 || cl.compare(cl.size() - 3, 3, "=\"\"") != 0) config += cl + "\n";
+    // Not the literal argv: the command that reproduces the run from that configuration.
+    return run_run(*args, config, "packrelax --config " + args->out + "/config.ini run --out " + args->out);
   };
 }
 

@@ -115,10 +115,21 @@ TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
   char phi[32];
   std::snprintf(phi, sizeof phi, "%.6f", a["phi"].get<double>());
   EXPECT_NE(row.find(phi), std::string::npos) << row << " vs " << phi;
-  // The effective configuration can be fed back.
+  // The effective configuration can be fed back: the run it reproduces is the same, byte for byte
+  // (the DEM is deterministic), although only --out is given on the command line.
   std::ifstream cfg(out / "config.ini");
   std::string text((std::istreambuf_iterator<char>(cfg)), {});
   EXPECT_NE(text.find("mode"), std::string::npos) << text;
+  const auto again = scratch_dir("run_again");
+  auto r2 = run_cli("--config " + (out / "config.ini").string() + " run --figures off --out " + again.string());
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const auto name = sample.filename();
+  EXPECT_EQ(slurp(sample / "relaxed" / "spheres.csv"), slurp(again / name / "relaxed" / "spheres.csv"));
+  EXPECT_EQ(slurp(out / "tables.csv"), slurp(again / "tables.csv"));
   // Figures when matplotlib is present (python3 or Debian's /usr/bin/python3).
   const bool plotting = std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ||
                         std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
