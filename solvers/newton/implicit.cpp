@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <ostream>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "contact/hertz_mindlin.hpp"
 #include "geometry/neighbors.hpp"
 #include "newton/consistent.hpp"
+#include "newton/linear.hpp"
 #include "newton/stage1.hpp"
 
 #include <Eigen/SparseLU>
@@ -50,6 +52,22 @@ void ImplicitOptions::validate() const {
   if (max_polish_iterations < 1) fail("max_polish_iterations must be >= 1");
   if (polish_cooldown < 0) fail("polish_cooldown must be >= 0");
   if (polish_watchdog_steps < 0) fail("polish_watchdog_steps must be >= 0");
+  if (pseudo_transient != PseudoTransient::Off && pseudo_transient != PseudoTransient::On &&
+      pseudo_transient != PseudoTransient::Auto)
+    fail("unknown pseudo_transient mode");
+  if (pseudo_transient == PseudoTransient::On && load_steps != 1)
+    fail("pseudo_transient On is a load path of its own: it needs load_steps = 1");
+  if (!(transient_switch_ratio > 0 && std::isfinite(transient_switch_ratio))) fail("transient_switch_ratio must be > 0");
+  if (max_transient_steps < 0) fail("max_transient_steps must be >= 0");
+  if (transient_stall_steps < 1) fail("transient_stall_steps must be >= 1");
+  pos(transient_initial_drag, "transient_initial_drag");
+  pos(transient_max_step, "transient_max_step");
+  if (!(transient_reject_growth > 1 && std::isfinite(transient_reject_growth))) fail("transient_reject_growth must be > 1");
+  if (!(transient_creep_factor > 0 && transient_creep_factor < 1)) fail("transient_creep_factor must lie in (0, 1)");
+  pos(transient_krylov_tolerance, "transient_krylov_tolerance");
+  if (transient_krylov_iterations < 0) fail("transient_krylov_iterations must be >= 0");
+  if (transient_restarts < 0) fail("transient_restarts must be >= 0");
+  if (!(transient_overshoot >= 0 && std::isfinite(transient_overshoot))) fail("transient_overshoot must be >= 0");
   if (!(polish_max_ratio > 0)) fail("polish_max_ratio must be > 0");
   if (rattlers != RattlerPolicy::FreezeIsolated && rattlers != RattlerPolicy::Error &&
       rattlers != RattlerPolicy::FreezeUnderconstrained)
@@ -96,6 +114,18 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["polish_cooldown"] = polish_cooldown;
   j["polish_watchdog_steps"] = polish_watchdog_steps;
   j["polish_max_ratio"] = polish_max_ratio;
+  j["pseudo_transient"] = pseudo_transient == PseudoTransient::Off ? "off" : pseudo_transient == PseudoTransient::On ? "on" : "auto";
+  j["transient_switch_ratio"] = transient_switch_ratio;
+  j["max_transient_steps"] = max_transient_steps;
+  j["transient_stall_steps"] = transient_stall_steps;
+  j["transient_initial_drag"] = transient_initial_drag;
+  j["transient_max_step_d"] = transient_max_step;
+  j["transient_reject_growth"] = transient_reject_growth;
+  j["transient_creep_factor"] = transient_creep_factor;
+  j["transient_krylov_tolerance"] = transient_krylov_tolerance;
+  j["transient_krylov_iterations"] = transient_krylov_iterations;
+  j["transient_restarts"] = transient_restarts;
+  j["transient_overshoot"] = transient_overshoot;
   j["linear_solver"] = newton.linear_solver == newton::LinearSolver::CholmodSupernodal ? "cholmod_supernodal_llt" : "eigen_simplicial_ldlt";
   j["friction"] = {{"tolerance", friction.tolerance}, {"constraint_tolerance", friction.constraint_tolerance},
                    {"feasibility_threshold", friction.feasibility_threshold}, {"max_iterations", friction.max_iterations},
@@ -154,6 +184,18 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"linear_solver", "eigen_sparse_lu"}
 #endif
   };
+  j["pseudo_transient"] = {{"used", s.transient_used}, {"steps", s.transient_steps}, {"rejected_steps", s.transient_rejections},
+                           {"factorizations", s.transient_factorizations}, {"krylov_iterations", s.transient_krylov_iterations},
+                           {"restarts", s.transient_restarts}, {"overshoot_rejections", s.transient_overshoots},
+                           {"terminations", s.transient_terminations},
+                           {"seconds", s.seconds_transient}};
+  {
+    nlohmann::json w = nlohmann::json::array();
+    for (const auto& q : s.worst_spheres)
+      w.push_back({{"index", q.index}, {"id", q.id}, {"force_ratio", q.force_ratio}, {"torque_ratio", q.torque_ratio},
+                   {"contacts", q.contacts}, {"sliding", q.sliding}});
+    j["worst_spheres"] = w;
+  }
   j["residual_seconds"] = s.residual_seconds;
   j["lag_relaxation_history"] = s.lag_relaxation_history;
   j["newton_residual_history"] = s.newton_residual_history;
@@ -172,6 +214,7 @@ nlohmann::json ImplicitResult::summary_json() const {
                    {"frozen_few_contacts", s.frozen_few_contacts},
                    {"fewer_than_two_contacts", s.underconstrained}};
   j["seconds"] = {{"total", s.seconds_total}, {"stage1", s.seconds_stage1}, {"stage2", s.seconds_stage2},
+                  {"transient", s.seconds_transient},
                   {"newton", s.seconds_newton}, {"factorize", s.seconds_factorize}, {"residual", s.seconds_residual},
                   {"neighbors", s.seconds_neighbors}};
   j["scales"] = {{"force_N", s.force_scale}, {"length_m", s.length_scale}};
@@ -250,6 +293,26 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   auto frozen = [&](std::size_t i) { return isolated[i] || frozen_few[i]; };
   std::vector<NeighborPair> pairs;
 
+  // Contact candidates (pairs within d + skin, fixed–fixed excluded) and isolated rattlers.
+  auto rebuild_pairs = [&]() {
+    pairs.clear();
+    if (n >= 2) {
+      for (const auto& p : find_pairs_within(X, d + opt.skin * d))
+        if (!(fixed[p.i] && fixed[p.j])) pairs.push_back(p);
+    }
+    ++S.neighbor_rebuilds;
+    std::vector<int> partners(n, 0);
+    for (const auto& p : pairs) {
+      ++partners[p.i];
+      ++partners[p.j];
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      isolated[i] = !fixed[i] && partners[i] == 0;
+      if (isolated[i] && opt.rattlers == RattlerPolicy::Error)
+        throw InputError("implicit: mobile sphere " + std::to_string(id_of(i)) + " has no neighbour within reach (rattler)");
+    }
+  };
+
   // The DEM kernel for one pair at the current geometry X, with the history of the step start and
   // the displacements since (fraction `frac` of them for a pair that closed during the step).
   auto pair_input = [&](const NeighborPair& p) {
@@ -326,6 +389,57 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     return count;
   };
 
+  // The static law's residual R (scaled: force/F0, torque/(F0 R) per active sphere block, the
+  // block order of `dof`) and, when `trip` is given, the triplets of K = −∂R/∂z (unknowns u/d, θ),
+  // at the current X, theta with the history of the step start (Xn, springs_n).
+  auto assemble_static = [&](double lambda, const std::vector<int>& dof, std::size_t nblocks, newton::Vector& r,
+                             std::vector<Eigen::Triplet<double>>* trip) {
+    const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
+    const Vec3 w = lambda * mg;
+    const Eigen::Index N = 6 * static_cast<Eigen::Index>(nblocks);
+    r.setZero(N);
+    for (std::size_t b = 0; b < nblocks; ++b) r.segment<3>(6 * b) = fs * w;
+    detail::Mat9x12 J;
+    for (const auto& p : pairs) {
+      const int di = dof[p.i], dj = dof[p.j];
+      if (di < 0 && dj < 0) continue;
+      const auto in = pair_input(p);
+      contact::ContactForce cf;
+      if (trip) {
+        cf = detail::static_pair_jacobian(pp, in, J);
+      } else {
+        Vec3 spring;
+        cf = detail::static_pair_force(pp, in, spring);
+      }
+      if (!cf.in_contact) continue;
+      if (di >= 0) {
+        r.segment<3>(di) += fs * cf.force_on_i;
+        r.segment<3>(di + 3) += ts * cf.torque_on_i;
+      }
+      if (dj >= 0) {
+        r.segment<3>(dj) -= fs * cf.force_on_i;
+        r.segment<3>(dj + 3) += ts * cf.torque_on_j;
+      }
+      if (!trip) continue;
+      // rows: (F on i, τ_i, τ_j); columns: (x_i, θ_i, x_j, θ_j). K = −∂R/∂z.
+      const int cols[4] = {di, di >= 0 ? di + 3 : -1, dj, dj >= 0 ? dj + 3 : -1};
+      const double cscale[4] = {d, 1.0, d, 1.0};
+      struct RowBlock { int row; int src; double scale; };
+      const RowBlock rows[4] = {{di, 0, fs}, {di >= 0 ? di + 3 : -1, 3, ts}, {dj, 0, -fs}, {dj >= 0 ? dj + 3 : -1, 6, ts}};
+      for (const auto& rb : rows) {
+        if (rb.row < 0) continue;
+        for (int cb = 0; cb < 4; ++cb) {
+          if (cols[cb] < 0) continue;
+          for (int a = 0; a < 3; ++a)
+            for (int k = 0; k < 3; ++k) {
+              const double v = -rb.scale * cscale[cb] * J(rb.src + a, 3 * cb + k);
+              if (v != 0.0) trip->emplace_back(rb.row + a, cols[cb] + k, v);
+            }
+        }
+      }
+    }
+  };
+
   // ---- consistent Newton polish -----------------------------------------------------------------
   // Newton on the residual of the static law R(u, θ) = Σ kernel forces/torques + λ m g over the
   // active mobile spheres, with the exact Jacobian of detail::static_pair_jacobian (non-symmetric,
@@ -354,51 +468,8 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       out.termination = "no_active_spheres";
       return out;
     }
-    const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
-    const Vec3 w = lambda * mg;
-    // Residual (and Jacobian triplets) at the current X, theta.
     auto evaluate = [&](newton::Vector& r, std::vector<Eigen::Triplet<double>>* trip) {
-      r.setZero(N);
-      for (std::size_t b = 0; b < sphere_of.size(); ++b) r.segment<3>(6 * b) = fs * w;
-      detail::Mat9x12 J;
-      for (const auto& p : pairs) {
-        const int di = dof[p.i], dj = dof[p.j];
-        if (di < 0 && dj < 0) continue;
-        const auto in = pair_input(p);
-        contact::ContactForce cf;
-        if (trip) {
-          cf = detail::static_pair_jacobian(pp, in, J);
-        } else {
-          Vec3 spring;
-          cf = detail::static_pair_force(pp, in, spring);
-        }
-        if (!cf.in_contact) continue;
-        if (di >= 0) {
-          r.segment<3>(di) += fs * cf.force_on_i;
-          r.segment<3>(di + 3) += ts * cf.torque_on_i;
-        }
-        if (dj >= 0) {
-          r.segment<3>(dj) -= fs * cf.force_on_i;
-          r.segment<3>(dj + 3) += ts * cf.torque_on_j;
-        }
-        if (!trip) continue;
-        // rows: (F on i, τ_i, τ_j); columns: (x_i, θ_i, x_j, θ_j). K = −∂R/∂z.
-        const int cols[4] = {di, di >= 0 ? di + 3 : -1, dj, dj >= 0 ? dj + 3 : -1};
-        const double cscale[4] = {d, 1.0, d, 1.0};
-        struct RowBlock { int row; int src; double scale; };
-        const RowBlock rows[4] = {{di, 0, fs}, {di >= 0 ? di + 3 : -1, 3, ts}, {dj, 0, -fs}, {dj >= 0 ? dj + 3 : -1, 6, ts}};
-        for (const auto& rb : rows) {
-          if (rb.row < 0) continue;
-          for (int cb = 0; cb < 4; ++cb) {
-            if (cols[cb] < 0) continue;
-            for (int a = 0; a < 3; ++a)
-              for (int k = 0; k < 3; ++k) {
-                const double v = -rb.scale * cscale[cb] * J(rb.src + a, 3 * cb + k);
-                if (v != 0.0) trip->emplace_back(rb.row + a, cols[cb] + k, v);
-              }
-          }
-        }
-      }
+      assemble_static(lambda, dof, sphere_of.size(), r, trip);
     };
     auto merit = [&](const newton::Vector& r) { return 0.5 * r.squaredNorm(); };
     const std::vector<Vec3> X_start = X;
@@ -553,26 +624,298 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   std::ostringstream msg;
   newton::Workspace workspace;
   S.stop_reason = "max_outer_iterations";
+
+  // ---- pseudo-transient continuation: the load path from the input (see the header) -------------
+  // Implicit steps of an overdamped motion, one consistent Newton step each,
+  //   (K + D) δ = R,   K = −∂R/∂z at the step start (history committed there, no increment yet),
+  // D = σ_i k_ref per sphere (a drag: k_ref is the median translational diagonal of K at the input),
+  // the step limited per sphere (transient_max_step, max_rotation) and by the continuous-collision
+  // filter for open pairs; the kernel is evaluated at the new geometry and, if ‖R‖₂ did not grow by
+  // more than transient_reject_growth, the step is COMMITTED (its capped springs become the history,
+  // exactly as a DEM step stores them) — else it is discarded without a trace and the drag of the
+  // spheres that got worse is raised 4× (everybody's after three rejections in a row). Drag control
+  // per sphere: switched evolution relaxation σ_i ← σ_i · clamp(r_i'/r_i, 0.1, 4) on the sphere's own
+  // residual, and σ_i ← 0.3 σ_i (transient_creep_factor) for a sphere whose residual did not fall by
+  // 10 %: a sphere that rolls or slides towards its next contact accelerates instead of creeping.
+  // Ends at transient_switch_ratio ("switch"), after max_transient_steps, or when the best ratio has
+  // not improved by 10 % for transient_stall_steps steps ("stalled"); the outer loop then polishes the
+  // state with the history frozen at the last committed step.
+  struct TransientOutcome {
+    int steps = 0, rejections = 0;
+    double r_start = 0, r_end = 0;
+    std::string termination;
+  };
+  auto residual_norm = [&](const StateForces& sf) {
+    double s2 = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (fixed[i] || frozen(i)) continue;
+      s2 += sf.net_force[i].squaredNorm() / (F0 * F0) + sf.net_torque[i].squaredNorm() / (F0 * F0 * R * R);
+    }
+    return std::sqrt(s2);
+  };
+  auto sphere_residual = [&](const StateForces& sf, std::size_t i) {
+    return std::sqrt(sf.net_force[i].squaredNorm() / (F0 * F0) + sf.net_torque[i].squaredNorm() / (F0 * F0 * R * R));
+  };
+  // The kernel's capped springs at the current geometry become the history; the step starts here.
+  auto commit = [&](const StateForces& sf) {
+    springs_n.clear();
+    for (const auto& c : sf.contacts) springs_n[c.key] = c.spring;
+    Xn = X;
+    std::fill(theta.begin(), theta.end(), Vec3::Zero());
+  };
+  newton::StaleLuGmres transient_solver;
+  double k_ref = 0;
+  std::vector<double> drag(n, opt.transient_initial_drag);
+  // record_start: the starting reference is not yet in residual_history (it is after an outer iteration).
+  auto transient = [&](double switch_ratio, int max_steps, bool record_start) {
+    TransientOutcome out;
+    const auto t_tr = Clock::now();
+    const int facts0 = transient_solver.stats.factorizations;
+    const int kry0 = transient_solver.stats.krylov_iterations;
+    rebuild_pairs();
+    std::vector<Vec3> X_list = X;
+    StateForces cur = state_forces(1.0);
+    double rn = residual_norm(cur);
+    out.r_start = out.r_end = cur.ratio();
+    double best = out.r_end;
+    int since_best = 0, rejected_in_row = 0;
+    std::vector<Eigen::Triplet<double>> trip;
+    newton::Vector r, delta, dvec;
+    out.termination = "max_transient_steps";
+    // One residual_history entry and progress report per reference (the final line only prints).
+    auto report = [&](bool record, bool force_line) {
+      if (record) {
+        S.residual_history.push_back(cur.ratio());
+        S.residual_seconds.push_back(since(t_start));
+      }
+      if (!(opt.progress || opt.on_progress)) return;
+      ImplicitProgress pr;
+      pr.transient_step = S.transient_steps;
+      pr.newton_iterations = S.newton_iterations;
+      pr.max_force_ratio = cur.max_force_ratio;
+      pr.max_torque_ratio = cur.max_torque_ratio;
+      pr.mean_force_ratio = cur.mean_force_ratio;
+      pr.target_force_ratio = opt.target_force_ratio;
+      pr.n_contacts = cur.contacts.size();
+      for (std::size_t i = 0; i < n; ++i) pr.n_frozen += frozen(i);
+      pr.elapsed_seconds = since(t_start);
+      if (opt.on_progress && record) opt.on_progress(pr);
+      if (opt.progress && (force_line || S.transient_steps % 10 == 0)) {
+        std::size_t nsl = 0;
+        for (const auto& c : cur.contacts) nsl += c.sliding;
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "implicit: transient %5d (rejected %4d) | force %.3e torque %.3e mean %.3e (switch %.1e) | "
+                      "contacts %zu sliding %zu frozen %zu | %.2f s\n",
+                      S.transient_steps, S.transient_rejections, pr.max_force_ratio, pr.max_torque_ratio, pr.mean_force_ratio,
+                      switch_ratio, pr.n_contacts, nsl, pr.n_frozen, pr.elapsed_seconds);
+        *opt.progress << line << std::flush;
+      }
+    };
+    report(record_start, true);
+    for (int attempt = 0;; ++attempt) {
+      const double ratio = cur.ratio();
+      if (ratio <= switch_ratio) {
+        out.termination = "switch";
+        break;
+      }
+      if (attempt >= max_steps) break;
+      if (since_best >= opt.transient_stall_steps) {
+        out.termination = "stalled";
+        break;
+      }
+      std::vector<int> dof(n, -1);
+      std::vector<Index> sphere_of;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (fixed[i] || frozen(i)) continue;
+        dof[i] = 6 * static_cast<int>(sphere_of.size());
+        sphere_of.push_back(static_cast<Index>(i));
+      }
+      const Eigen::Index N = 6 * static_cast<Eigen::Index>(sphere_of.size());
+      if (N == 0) {
+        out.termination = "no_active_spheres";
+        break;
+      }
+      auto t0 = Clock::now();
+      trip.clear();
+      assemble_static(1.0, dof, sphere_of.size(), r, &trip);
+      newton::SparseMatrix Km(N, N);
+      Km.setFromTriplets(trip.begin(), trip.end());
+      if (k_ref == 0) {
+        // The drag scale: the median translational stiffness at the input, at least the Hertz
+        // stiffness (3/2) k_n ξ^{1/2} of a contact carrying max(⟨|F_c|⟩, m g) (a start without any
+        // overlap has no stiffness at all, and a step that reaches 2 overlaps at once overshoots).
+        const double f_typ = std::max(cur.contacts.empty() ? 0.0 : cur.mean_contact_force, F0) / F0;
+        const double kn_s = pp.kn * std::pow(d, 1.5) / F0;
+        k_ref = 1.5 * kn_s * std::pow(f_typ / kn_s, 1.0 / 3.0);
+        std::vector<double> dg;
+        for (std::size_t b = 0; b < sphere_of.size(); ++b)
+          for (int a = 0; a < 3; ++a) {
+            const double v = Km.coeff(6 * b + a, 6 * b + a);
+            if (v > 0) dg.push_back(v);
+          }
+        if (!dg.empty()) {
+          std::nth_element(dg.begin(), dg.begin() + dg.size() / 2, dg.end());
+          k_ref = std::max(k_ref, dg[dg.size() / 2]);
+        }
+      }
+      dvec.resize(N);
+      {
+        std::vector<Eigen::Triplet<double>> diag;
+        diag.reserve(N);
+        for (Eigen::Index q = 0; q < N; ++q) {
+          dvec[q] = (drag[sphere_of[q / 6]] + 1e-12) * k_ref;
+          diag.emplace_back(q, q, dvec[q]);
+        }
+        newton::SparseMatrix Dg(N, N);
+        Dg.setFromTriplets(diag.begin(), diag.end());
+        Km += Dg;
+      }
+      Km.makeCompressed();
+      S.seconds_residual += since(t0);
+      t0 = Clock::now();
+      const bool solved =
+          transient_solver.solve(Km, r, delta, opt.transient_krylov_tolerance, opt.transient_krylov_iterations) &&
+          delta.allFinite();
+      S.seconds_factorize += since(t0);
+      auto reject = [&](bool everybody, const StateForces* trial) {
+        X = Xn;
+        std::fill(theta.begin(), theta.end(), Vec3::Zero());
+        ++out.rejections;
+        ++S.transient_rejections;
+        ++since_best;
+        if (everybody || ++rejected_in_row >= 3 || !trial) {
+          for (const Index i : sphere_of) drag[i] *= 4.0;
+          rejected_in_row = 0;
+        } else {
+          for (const Index i : sphere_of)
+            if (sphere_residual(*trial, i) > sphere_residual(cur, i)) drag[i] *= 4.0;
+        }
+        for (const Index i : sphere_of) drag[i] = std::min(drag[i], 1e12);
+      };
+      if (!solved) {
+        reject(true, nullptr);
+        continue;
+      }
+      // Per-sphere limits, then the continuous-collision filter for the pairs open at the step start
+      // (a sphere crossing a gap may close it by at most gap + twice a typical overlap).
+      std::vector<double> c(sphere_of.size(), 1.0);
+      const double max_u = std::min(opt.transient_max_step, 0.25 * opt.skin), max_t = opt.max_rotation;
+      for (std::size_t b = 0; b < sphere_of.size(); ++b) {
+        const double du = delta.segment<3>(6 * b).norm(), dt = delta.segment<3>(6 * b + 3).norm();
+        if (du > max_u) c[b] = max_u / du;
+        if (dt > max_t) delta.segment<3>(6 * b + 3) *= max_t / dt;
+      }
+      const double allowed_overlap = 2.0 * std::pow(cur.mean_contact_force / (pp.kn * std::pow(d, 1.5)), 2.0 / 3.0);
+      for (const auto& p : pairs) {
+        const Vec3 dv = (X[p.i] - X[p.j]) / d;
+        const double dist = dv.norm(), gap = dist - 1.0;
+        if (!(gap >= 0)) continue;
+        const int di = dof[p.i], dj = dof[p.j];
+        const Vec3 ui = di >= 0 ? Vec3(c[di / 6] * delta.segment<3>(di)) : Vec3::Zero();
+        const Vec3 uj = dj >= 0 ? Vec3(c[dj / 6] * delta.segment<3>(dj)) : Vec3::Zero();
+        const double approach = -(ui - uj).dot(dv / dist), allowed = gap + allowed_overlap;
+        if (approach > allowed) {
+          const double f = allowed / approach;
+          if (di >= 0) c[di / 6] *= f;
+          if (dj >= 0) c[dj / 6] *= f;
+        }
+      }
+      for (std::size_t b = 0; b < sphere_of.size(); ++b) {
+        const Index i = sphere_of[b];
+        X[i] = Xn[i] + d * c[b] * Vec3(delta.segment<3>(6 * b));
+        theta[i] = Vec3(delta.segment<3>(6 * b + 3));
+      }
+      t0 = Clock::now();
+      const StateForces trial = state_forces(1.0);
+      S.seconds_residual += since(t0);
+      const double rn_t = residual_norm(trial);
+      if (!std::isfinite(rn_t) || rn_t > opt.transient_reject_growth * rn) {
+        reject(!std::isfinite(rn_t), &trial);
+        continue;
+      }
+      // Overshoot: a sphere whose imbalance now points back against its old one by more than
+      // transient_overshoot of it has been pushed past its equilibrium (a step, not the load, did it:
+      // it would unload its springs). The step is discarded and those spheres' drag raised.
+      if (opt.transient_overshoot > 0) {
+        bool overshoot = false;
+        for (const Index i : sphere_of) {
+          const Vec3 f0 = cur.net_force[i] / F0, f1 = trial.net_force[i] / F0;
+          if (f1.dot(f0) < -opt.transient_overshoot * f0.squaredNorm()) {
+            drag[i] *= 4.0;
+            overshoot = true;
+          }
+        }
+        if (overshoot) {
+          X = Xn;
+          std::fill(theta.begin(), theta.end(), Vec3::Zero());
+          ++out.rejections;
+          ++S.transient_rejections;
+          ++since_best;
+          ++S.transient_overshoots;
+          continue;
+        }
+      }
+      rejected_in_row = 0;
+      for (const Index i : sphere_of) {
+        const double r0 = sphere_residual(cur, i), r1 = sphere_residual(trial, i);
+        double f = r0 > 0 ? std::clamp(r1 / r0, 0.1, 4.0) : 1.0;
+        if (r1 > 0.9 * r0 && r1 <= 2.0 * r0) f = std::min(f, opt.transient_creep_factor);
+        drag[i] = std::clamp(drag[i] * f, 1e-14, 1e12);
+      }
+      commit(trial);
+      ++out.steps;
+      ++S.transient_steps;
+      ++S.newton_iterations;
+      bool moved = false;
+      for (const Index i : sphere_of) moved = moved || (X[i] - X_list[i]).norm() > 0.25 * opt.skin * d;
+      if (moved) {
+        t0 = Clock::now();
+        rebuild_pairs();
+        X_list = X;
+        S.seconds_neighbors += since(t0);
+      }
+      t0 = Clock::now();
+      cur = state_forces(1.0);
+      S.seconds_residual += since(t0);
+      rn = residual_norm(cur);
+      if (cur.ratio() < 0.9 * best) {
+        best = cur.ratio();
+        since_best = 0;
+      } else {
+        ++since_best;
+      }
+      report(true, false);
+    }
+    report(false, true);
+    out.r_end = cur.ratio();
+    S.transient_factorizations += transient_solver.stats.factorizations - facts0;
+    S.factorizations += transient_solver.stats.factorizations - facts0;
+    S.transient_krylov_iterations += transient_solver.stats.krylov_iterations - kry0;
+    S.seconds_transient += since(t_tr);
+    S.transient_terminations.push_back(out.termination);
+    return out;
+  };
+  // Auto: the initial transient with friction from the input (no carried-over history); the
+  // restarts also after a carried-over history (hybrid: instead of freezing what the outer loop
+  // cannot balance, the transient resumes from there).
+  const bool frictional_single_step = pp.mu > 0 && K == 1;
+  const bool use_transient =
+      opt.pseudo_transient == PseudoTransient::On ||
+      (opt.pseudo_transient == PseudoTransient::Auto && frictional_single_step && !carry_over);
+  S.transient_used = use_transient;
+  int transient_restarts_left =
+      opt.pseudo_transient == PseudoTransient::On ||
+              (opt.pseudo_transient == PseudoTransient::Auto && frictional_single_step)
+          ? opt.transient_restarts
+          : 0;
+  if (use_transient) transient(opt.transient_switch_ratio, opt.max_transient_steps, true);
+
   for (int outer = 0;; ++outer, ++outer_in_step) {
     const double lambda = static_cast<double>(step) / K;
     // --- contact candidates and isolated rattlers ---
     auto t0 = Clock::now();
-    pairs.clear();
-    if (n >= 2) {
-      for (const auto& p : find_pairs_within(X, d + opt.skin * d))
-        if (!(fixed[p.i] && fixed[p.j])) pairs.push_back(p);
-    }
-    ++S.neighbor_rebuilds;
-    std::vector<int> partners(n, 0);
-    for (const auto& p : pairs) {
-      ++partners[p.i];
-      ++partners[p.j];
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      isolated[i] = !fixed[i] && partners[i] == 0;
-      if (isolated[i] && opt.rattlers == RattlerPolicy::Error)
-        throw InputError("implicit: mobile sphere " + std::to_string(id_of(i)) + " has no neighbour within reach (rattler)");
-    }
+    rebuild_pairs();
     S.seconds_neighbors += since(t0);
 
     // --- true residual at the reference: the DEM kernel ---
@@ -615,8 +958,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         S.converged = true;
         S.stop_reason = "converged";
         msg << "force and torque ratios " << st.max_force_ratio << ", " << st.max_torque_ratio << " <= target "
-            << opt.target_force_ratio << " after " << outer << " outer iterations (" << K << " load step"
-            << (K > 1 ? "s" : "") << ")";
+            << opt.target_force_ratio << " after ";
+        if (S.transient_used)
+          msg << S.transient_steps << " pseudo-transient steps (" << S.transient_rejections << " rejected) and ";
+        msg << outer << " outer iterations (" << K << " load step" << (K > 1 ? "s" : "") << ")";
         break;
       }
       // Commit the load step: the capped springs become the history, the geometry the start.
@@ -653,9 +998,29 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     // Near balance (r ≤ polish_start_ratio) a few local culprits are what is left: there the
     // freeze also follows the 10 % progress test and takes the three-sliding-contact mechanisms.
     const bool near = r_true <= opt.polish_start_ratio;
-    const bool may_freeze = opt.rattlers == RattlerPolicy::FreezeUnderconstrained &&
-                            ((near ? std::max(no_improve, no_progress) : no_improve) >= std::max(2, opt.stall_outer_iterations / 2) ||
-                             (outer_in_step > 0 && outer_in_step % opt.rattler_patience == 0));
+    const bool stuck = (near ? std::max(no_improve, no_progress) : no_improve) >= std::max(2, opt.stall_outer_iterations / 2) ||
+                       (outer_in_step > 0 && outer_in_step % opt.rattler_patience == 0);
+    const bool may_freeze = opt.rattlers == RattlerPolicy::FreezeUnderconstrained && stuck;
+    // Pseudo-transient restart, before any freeze: the outer loop has stopped improving, so the
+    // transient resumes from here (the state reached is a point of the path: its springs are committed).
+    if (transient_restarts_left > 0 && step == K && stuck) {
+      --transient_restarts_left;
+      ++S.transient_restarts;
+      S.transient_used = true;
+      commit(st);
+      std::fill(drag.begin(), drag.end(), opt.transient_initial_drag);  // a damped start again
+      transient(std::min(opt.transient_switch_ratio, 0.1 * best), opt.max_transient_steps, false);
+      polishing = false;
+      slow_count = polish_cool = 0;
+      prev_r = 0;
+      xibar.clear();
+      lag_res_prev.clear();
+      omega = opt.lag_relaxation;
+      best = best_progress = std::numeric_limits<double>::infinity();
+      no_improve = no_progress = 0;
+      --outer;
+      continue;
+    }
     if (may_freeze && freeze_few(st, near) > 0) {
       best = best_progress = std::numeric_limits<double>::infinity();
       no_improve = no_progress = 0;
@@ -868,6 +1233,30 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     else if (ncont[i] < 2) S.underconstrained.push_back(static_cast<Index>(i));
   }
   S.z_mean = S.n_mobile ? zsum / static_cast<double>(S.n_mobile) : 0.0;
+  {
+    std::vector<int> nsl(n, 0);
+    for (const auto& c : st.contacts) {
+      nsl[c.key.first] += c.sliding;
+      nsl[c.key.second] += c.sliding;
+    }
+    std::vector<std::pair<double, std::size_t>> worst;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!fixed[i] && !frozen(i) && i < st.net_force.size())
+        worst.push_back({std::max(st.net_force[i].norm(), st.net_torque[i].norm() / R), i});
+    const std::size_t nw = std::min<std::size_t>(5, worst.size());
+    std::partial_sort(worst.begin(), worst.begin() + nw, worst.end(), std::greater<>());
+    for (std::size_t q = 0; q < nw; ++q) {
+      const std::size_t i = worst[q].second;
+      ImplicitSummary::ResidualSphere w;
+      w.index = static_cast<Index>(i);
+      w.id = id_of(i);
+      w.force_ratio = st.net_force[i].norm() / st.mean_contact_force;
+      w.torque_ratio = st.net_torque[i].norm() / (R * st.mean_contact_force);
+      w.contacts = ncont[i];
+      w.sliding = nsl[i];
+      S.worst_spheres.push_back(w);
+    }
+  }
   res.history.springs = springs;
   S.seconds_stage1 = since(t_start);
 

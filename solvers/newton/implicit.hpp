@@ -1,5 +1,6 @@
 #pragma once
-// The implicit route: stage 1 (lagged sparse Newton on the incremental potential) + stage 2 (Ipopt
+// The implicit route: stage 1 (pseudo-transient continuation from the input with friction, then the
+// lagged sparse Newton on the incremental potential and the consistent Newton polish) + stage 2 (Ipopt
 // friction-constrained forces at the stage-1 geometry).
 //
 // Stage 1 is a sequence of backward-Euler LOAD STEPS (ImplicitOptions::load_steps; gravity is
@@ -58,6 +59,35 @@
 // not halve the residual hands back to the lagged iteration (which makes the large moves robustly)
 // for polish_cooldown outer iterations, with fresh lagged overlaps.
 //
+// Load path from the input: pseudo-transient continuation (ImplicitOptions::pseudo_transient; Auto =
+// on with friction when no history is carried over and load_steps = 1). With friction the one-step
+// path above (the whole relaxation as ONE backward-Euler step, history frozen at the input) is a bad
+// problem: the tangential displacement since the input (~10⁻³ d) is ~10³ times the Coulomb slip
+// distance μN/k_t (~10⁻⁶ d at gravity-level forces), so about half the contacts of its solution slide
+// (the DEM ends with < 1 %), every sphere whose contacts slide is a near-mechanism (no tangential
+// stiffness along the slip, μN/|s| across it), and the iteration cycles through stick/slip flips and
+// contact changes without converging (measured: 6.6e-4 on the shipped tomography bed, 2.8e-2 on the
+// relax suite's case, and 4e-12 on the test cylinder only after freezing 5 spheres that were left
+// unbalanced at 1.5e-3). Instead the route first follows an overdamped quasi-static path, as the DEM
+// does but with implicit steps: each step is one consistent Newton step on the static law with a
+// per-sphere drag, (K + D) δ = R (K = −∂R/∂z from detail::static_pair_jacobian, history committed at
+// the step start), then the kernel is evaluated at the new geometry and its capped springs are
+// COMMITTED exactly as a DEM step stores them — the history is measured from the starting geometry
+// along this path. A step that makes ‖R‖₂ grow more than transient_reject_growth is discarded without a
+// trace. The drag of each sphere follows its own residual (switched evolution relaxation), and drops
+// faster (transient_creep_factor) while the sphere's residual does not fall — a sphere rolling or sliding
+// towards its next contact accelerates instead of creeping under the drag. The linear systems are solved
+// by GMRES preconditioned with the LU of an earlier step (newton/linear.hpp), refactorised when that
+// is not enough. At transient_switch_ratio (1e-4, where the hybrid route hands over from the DEM) the
+// outer loop below takes over with the history frozen there, and its consistent polish converges
+// quadratically; if the outer loop stops improving, the transient resumes from where it is
+// (transient_restarts) before any sphere is frozen — with friction also after a carried-over history
+// (hybrid), whose outer loop used to freeze the few spheres it could not balance. Measured (2-core machine, μ = 0.28): the shipped
+// tomography bed (155 mobile, 460 contacts) 7e-12 in ~1.5 s, the suite case (334 mobile) 8e-12 in
+// ~5 s, every mobile sphere balanced, none frozen. The path is not monotone (a Newton step from below
+// overshoots the convex Hertz law and comes back, unloading springs into stick), so closed forms of a
+// monotone loading path (tests/newton/test_implicit.cpp) are checked with PseudoTransient::Off.
+//
 // Round-off floor: overlaps are differences of O(d) centre distances, so ξ carries an absolute error
 // ≈ ε · |x|; the relative force error is ≈ (3/2) ε |x| / ξ. Positions are therefore handled relative
 // to the centroid of the packing. For acrylic beads at 1 g (ξ/d ~ 1e-5) the floor is ~1e-11·(|x|/d):
@@ -113,6 +143,7 @@ const char* to_string(RattlerPolicy p);
 // One progress report per outer iteration (after the true residual is evaluated).
 struct ImplicitProgress {
   int load_step = 1, load_steps = 1;  // current step k of K
+  int transient_step = -1;            // accepted pseudo-transient steps so far (−1: in the outer loop)
   int outer_iteration = 0;            // total, over all load steps
   int newton_iterations = 0;          // total so far
   double max_force_ratio = 0, max_torque_ratio = 0, mean_force_ratio = 0;
@@ -139,6 +170,15 @@ enum class LagRelaxation : std::uint8_t {
 enum class ConsistentPolish : std::uint8_t {
   Off = 0,   // lagged outer iterations only
   Auto = 1,  // switch to the consistent Newton once the lagged iteration converges slowly (default)
+};
+
+// The load path from the input (see the header comment): pseudo-transient continuation before the
+// outer loop, or the outer loop straight from the input.
+enum class PseudoTransient : std::uint8_t {
+  Off = 0,   // the outer loop from the input: one backward-Euler step per load step; no restarts
+  On = 1,    // pseudo-transient continuation to transient_switch_ratio, then the outer loop (load_steps = 1)
+  Auto = 2,  // with μ > 0 and load_steps == 1: On without a carried-over history, restarts only with
+             // one (hybrid); else Off (default)
 };
 
 struct ImplicitOptions {
@@ -175,6 +215,20 @@ struct ImplicitOptions {
   int polish_cooldown = 4;
   int polish_watchdog_steps = 3;      // full steps tried past a failed line search (0 = none)
   double polish_max_ratio = 1e300;    // never polish above this residual (default: no limit)
+  // Pseudo-transient continuation (the load path from the input, see the header comment).
+  PseudoTransient pseudo_transient = PseudoTransient::Auto;
+  double transient_switch_ratio = 1e-4;  // hand over to the outer loop at this true force-or-torque ratio
+  int max_transient_steps = 2000;        // attempted steps per transient pass (accepted + rejected)
+  int transient_stall_steps = 400;       // end a pass when the best ratio has not fallen 10 % in this many
+  double transient_initial_drag = 1.0;   // σ₀: drag / median translational stiffness at the input
+  double transient_max_step = 0.01;      // [d] largest translation of a sphere per step (≤ skin/4)
+  double transient_reject_growth = 2.0;  // discard a step that multiplies ‖R‖₂ by more than this (> 1)
+  double transient_creep_factor = 0.3;   // drag factor of a sphere whose residual fell by < 10 % (0, 1)
+  double transient_krylov_tolerance = 1e-4;  // GMRES on the stale LU: relative residual of a step
+  int transient_krylov_iterations = 10;      // GMRES iterations before the Jacobian is refactorised
+  double transient_overshoot = 0;        // discard a step after which a sphere's net force points back
+                                         // against its previous one by more than this fraction (0 = off)
+  int transient_restarts = 2;            // transient passes resumed when the outer loop stops improving
   FrictionStage friction_stage = FrictionStage::On;
   friction::FrictionOptions friction;
   double sliding_tolerance = 1e-6;    // Newton sliding flag: |F_t| ≥ μ F_n (1 − tol)
@@ -210,6 +264,21 @@ struct ImplicitSummary {
   std::vector<double> polish_residual_history;  // true ratio after every accepted consistent step
   std::vector<std::string> polish_terminations; // per polish pass
   double seconds_polish = 0;
+  // Pseudo-transient continuation (every accepted step is also in residual_history).
+  bool transient_used = false;
+  int transient_steps = 0, transient_rejections = 0, transient_factorizations = 0, transient_krylov_iterations = 0;
+  int transient_restarts = 0;                   // passes resumed after the outer loop stalled
+  int transient_overshoots = 0;                 // of the rejected steps: discarded as overshoots
+  std::vector<std::string> transient_terminations;  // per pass: "switch", "stalled", "max_transient_steps"
+  double seconds_transient = 0;
+  // Where the final residual sits: the active mobile spheres with the largest imbalance (≤ 5).
+  struct ResidualSphere {
+    Index index = 0;
+    std::int64_t id = 0;
+    double force_ratio = 0, torque_ratio = 0;
+    int contacts = 0, sliding = 0;
+  };
+  std::vector<ResidualSphere> worst_spheres;
   double force_scale = 0, length_scale = 0;     // F0 = m g [N], d [m]
   std::string friction_stage;                   // "off", "run", or "skipped: <why>"
 };

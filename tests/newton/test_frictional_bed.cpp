@@ -1,8 +1,13 @@
-// Frictional beds (acrylic, μ = 0.28): the lagged outer iteration alone converges linearly and
-// stalls there (Coulomb friction is non-associated); the consistent Newton polish
-// (ImplicitOptions::polish) takes them to the target. Implicit from the input and hybrid (DEM
-// transient, then implicit with the DEM springs) on the perturbed shipped cylinder.
-// The DISABLED_ tests are measurement runs (--gtest_also_run_disabled_tests).
+// Frictional beds (acrylic, μ = 0.28). From the input, the frictional implicit route runs the
+// pseudo-transient continuation (committed implicit steps with per-sphere drag, the history measured
+// from the starting geometry along that path) to a force ratio of 1e-4, then the consistent Newton
+// polish with the history frozen there. The one-step path (PseudoTransient::Off: the whole relaxation
+// as a single backward-Euler step) stalls on these beds: the tangential displacement since the input
+// is ~10³ times the Coulomb slip distance μN/k_t, so about half the contacts slide at its solution,
+// spheres on sliding contacts are near-mechanisms, and the iteration cycles. Hybrid: DEM transient,
+// then implicit with the DEM springs. Every frictional case is checked on EVERY mobile sphere (no
+// frozen sphere), from the state itself. The DISABLED_ tests are measurement runs
+// (--gtest_also_run_disabled_tests).
 #include <gtest/gtest.h>
 
 #include "static_equilibrium_suite.hpp"
@@ -11,9 +16,12 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <string>
+#include <utility>
 
 #include "geometry/container.hpp"
 #include "geometry/perturb.hpp"
@@ -118,10 +126,66 @@ void expect_converged(const ImplicitSummary& s) {
   EXPECT_LE(s.max_torque_ratio, 1e-10);
 }
 
+// Force and torque balance on every mobile sphere, recomputed from the state (frozen spheres are not
+// excused), forces inside the Coulomb cone, fixed spheres where they were.
+void expect_every_mobile_sphere_balanced(const StaticState& s, double tol = 1e-10) {
+  ASSERT_FALSE(s.contacts.empty());
+  double fc = 0;
+  for (const ContactRecord& k : s.contacts) {
+    fc += (k.normal_force * k.normal + k.tangential_force).norm();
+    EXPECT_LE(k.tangential_force.norm(), s.material.friction * k.normal_force * (1 + 1e-9));
+  }
+  fc /= static_cast<double>(s.contacts.size());
+  double wf = 0, wt = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.mobility[i] == Mobility::Fixed) {
+      EXPECT_EQ(s.positions[i], s.initial_positions[i]);
+      continue;
+    }
+    wf = std::max(wf, s.net_force[i].norm() / fc);
+    wt = std::max(wt, s.net_torque[i].norm() / (fc * s.radii[i]));
+  }
+  EXPECT_LE(wf, tol);
+  EXPECT_LE(wt, tol);
+  std::printf("  every mobile sphere: max force ratio %.3e, max torque ratio %.3e\n", wf, wt);
+}
+
+// data/voropp_cylinder_tomo.csv as `packrelax relax FILE --length-unit d --diameter 1` reads it
+// (x y z in d, the acrylic bead diameter, default region: 155 mobile spheres).
+Packing shipped_tomography_bed(const Material& m) {
+  const std::filesystem::path file =
+      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_cylinder_tomo.csv";
+  std::ifstream in(file);
+  EXPECT_TRUE(in.good()) << file;
+  std::string line;
+  std::getline(in, line);  // id,x,y,z,r
+  Packing p;
+  const double d = m.bead_diameter;
+  while (std::getline(in, line)) {
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    std::istringstream ls(line);
+    long long id;
+    double x, y, z;
+    if (!(ls >> id >> x >> y >> z)) continue;
+    p.ids.push_back(id);
+    p.centres.emplace_back(x * d, y * d, z * d);
+  }
+  p.nominal_diameter = d;
+  select_region(p, fit_container(p), RegionOptions{});
+  return p;
+}
+
+std::size_t count_mobile(const Packing& p) {
+  return static_cast<std::size_t>(std::count(p.mobility.begin(), p.mobility.end(), Mobility::Mobile));
+}
+
 }  // namespace
 
 // Hybrid on the shipped cylinder (155 mobile), frictional, switching from the DEM at 3e-4: the
 // lagged iteration alone stalled at 4e-7; the consistent polish takes it to the round-off floor.
+// Where the outer loop stopped improving it used to freeze 4 spheres that it could not balance; the
+// pseudo-transient restart now balances them too (every mobile sphere, none frozen).
 TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
@@ -131,30 +195,63 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   expect_converged(r.implicit.summary);
   EXPECT_GT(r.implicit.summary.polish_iterations, 0);
   EXPECT_GT(r.implicit.summary.n_sliding, 0u);  // really frictional, with sliding contacts
+  expect_every_mobile_sphere_balanced(r.implicit.state);
+  EXPECT_TRUE(r.implicit.summary.frozen_few_contacts.empty());
   EXPECT_LT(seconds_since(t0), 30.0);
 }
 
-// The same bed from the perturbed input (one load step, initial force ratio ~7): the lagged
-// iteration alone stalled at ~5e-4; with the polish (and the spheres that cannot be balanced —
-// ≤ 2 contacts, or 3 sliding ones — frozen and reported) it reaches the target.
-TEST(FrictionalBed, ImplicitFromTheInputConvergesWithTheConsistentPolish) {
+// The same bed from the perturbed input (initial force ratio ~7): the pseudo-transient path, then
+// the polish, to the target on every mobile sphere, none frozen. (The one-step path reported 4e-12
+// here only after freezing 5 unbalanced spheres, whose imbalance was 1.5e-3.)
+TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   const auto t0 = std::chrono::steady_clock::now();
   const auto r = run_implicit("cylinder implicit", p, m);
   expect_converged(r.summary);
+  expect_every_mobile_sphere_balanced(r.state);
+  EXPECT_TRUE(r.summary.transient_used);
   EXPECT_GT(r.summary.residual_history.front(), 1.0);
-  EXPECT_GT(r.summary.polish_iterations, 0);
   EXPECT_GT(r.summary.n_sliding, 0u);
-  EXPECT_LE(r.summary.frozen_few_contacts.size(), 10u);  // of 155 mobile; every one reported
-  EXPECT_LT(seconds_since(t0), 30.0);
+  EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
+  EXPECT_TRUE(r.summary.frozen_rattlers.empty());
+  EXPECT_LT(seconds_since(t0), 60.0);
+}
+
+// The bed the CLI relaxes in the README (`packrelax relax data/voropp_cylinder_tomo.csv --length-unit d
+// --diameter 1 --mode implicit`: 155 mobile spheres, ~465 contacts), which the one-step path left at 6.6e-4.
+TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSphere) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_tomography_bed(m);
+  ASSERT_EQ(count_mobile(p), 155u);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run_implicit("tomography bed implicit", p, m);
+  expect_converged(r.summary);
+  expect_every_mobile_sphere_balanced(r.state);
+  EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
+  EXPECT_GT(r.summary.n_sliding, 0u);
+  EXPECT_LT(seconds_since(t0), 60.0);
 }
 
 TEST(FrictionalBed, DISABLED_ImplicitWithoutPolishStalls) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
   o.polish = ConsistentPolish::Off;
+  o.pseudo_transient = PseudoTransient::Off;
   run_implicit("cylinder implicit, no polish", shipped_cylinder(m), m, o);
+}
+
+// The one-step path (the route before the pseudo-transient continuation) on the three beds.
+TEST(FrictionalBed, DISABLED_OneStepPathFromTheInput) {
+  const Material m = Material::preset("acrylic");
+  ImplicitOptions o = options();
+  o.pseudo_transient = PseudoTransient::Off;
+  for (const auto& [what, p] : {std::pair<const char*, Packing>{"cylinder one-step", shipped_cylinder(m)},
+                                {"tomography bed one-step", shipped_tomography_bed(m)},
+                                {"suite case one-step", suite_case(m)}}) {
+    const auto r = run_implicit(what, p, m, o);
+    expect_every_mobile_sphere_balanced(r.state, 1e300);  // prints the all-sphere residual
+  }
 }
 
 TEST(FrictionalBed, DISABLED_HybridOnTheCylinderAtSeveralSwitchRatios) {
@@ -178,5 +275,23 @@ TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   ImplicitOptions o = options();
   if (const char* v = std::getenv("PACKRELAX_POLISH_MAX")) o.polish_max_ratio = std::atof(v);
   if (const char* v = std::getenv("PACKRELAX_POLISH_COOLDOWN")) o.polish_cooldown = std::atoi(v);
-  run_implicit("suite implicit", suite_case(m), m, o);
+  const auto r = run_implicit("suite implicit", suite_case(m), m, o);
+  expect_every_mobile_sphere_balanced(r.state);
+}
+
+// Robustness: the suite construction with other perturbation seeds and friction coefficients.
+TEST(FrictionalBed, DISABLED_SuiteConstructionAtOtherSeedsAndFrictions) {
+  for (const double mu : {0.1, 0.28, 0.5, 1.0}) {
+    Material m = Material::preset("acrylic");
+    m.friction = mu;
+    for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6, 2024}) {
+      if (mu != 0.28 && seed != 2024) continue;
+      const Packing p = packrelax::suite::perturbed_cylinder_packing(seed);
+      char what[64];
+      std::snprintf(what, sizeof what, "suite construction, seed %llu, mu %.2f", static_cast<unsigned long long>(seed), mu);
+      const auto r = run_implicit(what, p, m);
+      expect_converged(r.summary);
+      expect_every_mobile_sphere_balanced(r.state);
+    }
+  }
 }

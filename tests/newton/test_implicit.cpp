@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <cstdio>
 #include <sstream>
 #include <algorithm>
 #include <chrono>
@@ -246,13 +247,17 @@ void expect_friction_holds_up(const ImplicitResult& r) {
 // Slip on the loading path (μ = 0.28 < (k_t/k_n) tan β ≈ 0.94: every contact slips while the sphere
 // descends from first touch). Closed form: F_t = μ F_n and vertical balance 3 F_n (cos β + μ sin β) = W.
 // The lagging path leaves no trace (history frozen within a load step): the same answer with 1 and
-// with 4 load steps of the gravity ramp.
+// with 4 load steps of the gravity ramp. This is the closed form of a MONOTONE descent, which the
+// backward-Euler load steps are; the pseudo-transient path (the default with friction) is not
+// monotone (its Newton steps overshoot the Hertz equilibrium and come back, unloading the springs
+// into stick), so it is off here and checked with path-independent assertions below.
 void check_slip_closed_form(int load_steps) {
   const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
   const Material m = acrylic(mu);
   const double W = weight(m);
   ImplicitOptions o = nest_options();
   o.load_steps = load_steps;
+  o.pseudo_transient = PseudoTransient::Off;
   auto r = relax_implicit(nest_packing(a, 0.0), m, o);
   expect_balanced(r);
   ASSERT_EQ(r.state.contacts.size(), 3u);
@@ -276,6 +281,61 @@ void check_slip_closed_form(int load_steps) {
 
 TEST(ImplicitNest, SlipFromFirstTouchGivesTheClosedForm) { check_slip_closed_form(1); }
 TEST(ImplicitNest, SlipWithFourLoadStepsGivesTheSameClosedForm) { check_slip_closed_form(4); }
+
+// The same nest on the pseudo-transient path (the default with friction from the input): a true
+// static state of the law whatever the path — balanced, the three contacts equivalent (the path is
+// symmetric), inside the cone, friction holding the sphere up, the vertical balance
+// 3 (F_n cos β + |F_t| sin β) = W — reached by committed implicit steps, then the polish.
+TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone) {
+  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const Material m = acrylic(mu);
+  const double W = weight(m);
+  ImplicitOptions o = nest_options();
+  ASSERT_EQ(o.pseudo_transient, PseudoTransient::Auto);
+  int calls = 0, transient_calls = 0;
+  o.on_progress = [&](const ImplicitProgress& p) {
+    ++calls;
+    transient_calls += p.transient_step >= 0;
+  };
+  std::ostringstream lines;
+  o.progress = &lines;
+  auto r = relax_implicit(nest_packing(a, 0.0), m, o);
+  expect_balanced(r);
+  EXPECT_TRUE(r.summary.transient_used);
+  EXPECT_GT(r.summary.transient_steps, 0);
+  EXPECT_EQ(r.summary.residual_history.size(), r.summary.residual_seconds.size());
+  EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
+  EXPECT_EQ(transient_calls, r.summary.transient_steps + 1);  // the start and every accepted step
+  EXPECT_NE(lines.str().find("implicit: transient"), std::string::npos) << lines.str();
+  EXPECT_EQ(r.summary.transient_terminations.size(), 1u);
+  ASSERT_EQ(r.state.contacts.size(), 3u);
+  const auto cs = nest_contacts(r);
+  double vertical = 0;
+  for (const auto& c : cs) {
+    // Equivalent up to the round-off of the path (the nest is statically indeterminate with friction:
+    // the tangential forces follow the springs, which record every asymmetric 1e-13 d of the path).
+    EXPECT_NEAR(c.fn / cs[0].fn, 1.0, 1e-6);
+    EXPECT_NEAR(c.ft / cs[0].ft, 1.0, 1e-5);
+    EXPECT_LE(c.ft, mu * c.fn * (1 + 1e-12));
+    vertical += c.fn * c.cb + c.ft * c.sb;
+  }
+  EXPECT_NEAR(vertical / W, 1.0, 1e-9);
+  expect_friction_holds_up(r);
+  std::printf("pseudo-transient nest: |F_t|/(mu F_n) = %.4f (one-step path: 1), %d steps (%d rejected)\n",
+              cs[0].ft / (mu * cs[0].fn), r.summary.transient_steps, r.summary.transient_rejections);
+  const auto j = r.summary_json();
+  EXPECT_EQ(j["pseudo_transient"]["used"], true);
+  EXPECT_EQ(j["pseudo_transient"]["steps"], r.summary.transient_steps);
+  EXPECT_EQ(j["options"]["pseudo_transient"], "auto");
+  // Off gives the closed form of the monotone one-step path (above): a different, equally static state.
+  o.pseudo_transient = PseudoTransient::Off;
+  o.on_progress = nullptr;
+  o.progress = nullptr;
+  const auto r_off = relax_implicit(nest_packing(a, 0.0), m, o);
+  expect_balanced(r_off);
+  EXPECT_FALSE(r_off.summary.transient_used);
+  EXPECT_EQ(r_off.summary.transient_steps, 0);
+}
 
 // Slip, hybrid-style start: the sphere is half as deep as its frictionless depth, touching, with
 // carried-over springs beyond the Coulomb cap pointing the way a descending sphere loads them. The
@@ -398,6 +458,7 @@ TEST(ImplicitApi, NeverReportsAnUnconvergedStateAsConverged) {
   const double a = kD / std::sqrt(3.0) * 1.05;
   ImplicitOptions o;
   o.max_outer_iterations = 1;
+  o.max_transient_steps = 1;
   o.friction_stage = FrictionStage::Off;
   auto r = relax_implicit(nest_packing(a, 1e-3 * kD), acrylic(0.28), o);
   EXPECT_FALSE(r.summary.converged);
@@ -421,6 +482,19 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   q.mobility.push_back(Mobility::Mobile);
   q.ids.push_back(999);
   EXPECT_THROW(relax_implicit(q, acrylic(0.3), o), InputError);
+  o = {};
+  o.pseudo_transient = PseudoTransient::On;
+  o.load_steps = 2;  // the transient is a load path of its own
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.transient_creep_factor = 1.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.transient_reject_growth = 1.0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.transient_switch_ratio = 0;
+  EXPECT_THROW(o.validate(), InputError);
 }
 
 // What the CLI writes: summary.json fields (issues 3 and 4), a complete StaticState, progress reports.
@@ -474,7 +548,7 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
   for (const char* k : {"route", "converged", "stop_reason", "message", "iterations", "residual", "residual_history",
                         "residual_seconds", "n_mobile", "n_fixed", "n_contacts", "z_mean", "sliding_fraction", "q",
                         "rattlers", "seconds", "options", "material", "friction_stage", "newton_terminations",
-                        "lag_relaxation_history"})
+                        "lag_relaxation_history", "pseudo_transient", "worst_spheres"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["route"], "implicit");
   EXPECT_EQ(j["stop_reason"], "converged");
@@ -498,6 +572,7 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
 TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
   ImplicitOptions o;
   o.max_outer_iterations = 1;
+  o.max_transient_steps = 1;
   auto r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_FALSE(r.friction.has_value());
@@ -511,7 +586,7 @@ TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
 // The shipped cylinder sample (2300 spheres, 155 mobile 4 d inside the fitted cylinder), made
 // tomography-like (S = 0.02, E = 0.001 d: initial overlaps up to ~5e-3 d, forces ~1e3 m g),
 // frictionless: contact-set changes, large initial unbalance, force and torque balance to 1e-10.
-// (The frictional bed does not reach the target yet: see benchmarks/bench_implicit.cpp.)
+// (The frictional beds: tests/newton/test_frictional_bed.cpp.)
 TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
   const std::filesystem::path file =
       std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt";

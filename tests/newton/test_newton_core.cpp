@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/types.hpp"
+#include "newton/linear.hpp"
 #include "newton/newton.hpp"
 
 using namespace packrelax;
@@ -183,4 +184,64 @@ TEST(NewtonCore, OptionsAreValidated) {
   o = {};
   o.backtrack = 1.0;
   EXPECT_THROW(o.validate(), InputError);
+}
+
+namespace {
+
+// A non-symmetric sparse matrix with the block structure of a contact network: n nodes of 3 dofs on
+// a ring, each coupled to its two neighbours by a non-symmetric 3×3 block, plus `diag` on the diagonal.
+StaleLuGmres::Matrix ring_matrix(int nodes, double diag, double skew) {
+  std::vector<Eigen::Triplet<double>> t;
+  const int n = 3 * nodes;
+  for (int a = 0; a < nodes; ++a) {
+    const int b = (a + 1) % nodes;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double k = (i == j ? 1.0 : 0.2) + skew * (i - j);  // non-symmetric coupling
+        t.emplace_back(3 * a + i, 3 * a + j, k);
+        t.emplace_back(3 * b + i, 3 * b + j, k);
+        t.emplace_back(3 * a + i, 3 * b + j, -k);
+        t.emplace_back(3 * b + i, 3 * a + j, -k);
+      }
+  }
+  for (int q = 0; q < n; ++q) t.emplace_back(q, q, diag * (1.0 + 0.01 * q));
+  StaleLuGmres::Matrix m(n, n);
+  m.setFromTriplets(t.begin(), t.end());
+  m.makeCompressed();
+  return m;
+}
+
+}  // namespace
+
+// The pseudo-transient solver: the first solve factorises; a slightly different matrix is solved by
+// GMRES on the stale LU to the requested tolerance without a factorisation; a very different one
+// (or one of another size) is refactorised and solved directly. Every answer is checked on the true
+// residual of its own matrix.
+TEST(NewtonCore, StaleLuGmresReusesTheFactorisationWhileTheMatrixDriftsSlowly) {
+  const int nodes = 60;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(3 * nodes, -1.0, 2.0);
+  StaleLuGmres s;
+  Eigen::VectorXd x;
+  const auto A = ring_matrix(nodes, 0.5, 0.1);
+  ASSERT_TRUE(s.solve(A, b, x, 1e-10, 20));
+  EXPECT_EQ(s.stats.factorizations, 1);
+  EXPECT_EQ(s.stats.krylov_solves, 0);
+  EXPECT_LT((A * x - b).norm(), 1e-12 * b.norm());
+  const auto A2 = ring_matrix(nodes, 0.52, 0.11);  // a few per cent away
+  ASSERT_TRUE(s.solve(A2, b, x, 1e-10, 20));
+  EXPECT_EQ(s.stats.factorizations, 1);
+  EXPECT_EQ(s.stats.krylov_solves, 1);
+  EXPECT_GT(s.stats.krylov_iterations, 0);
+  EXPECT_LE((A2 * x - b).norm(), 1e-10 * b.norm());
+  const auto A3 = ring_matrix(nodes, 50.0, -0.3);  // far away: two iterations are not enough
+  ASSERT_TRUE(s.solve(A3, b, x, 1e-10, 2));
+  EXPECT_EQ(s.stats.factorizations, 2);
+  EXPECT_LT((A3 * x - b).norm(), 1e-12 * b.norm());
+  const auto A4 = ring_matrix(nodes + 1, 0.5, 0.1);  // another size: factorised
+  const Eigen::VectorXd b4 = Eigen::VectorXd::Ones(3 * (nodes + 1));
+  ASSERT_TRUE(s.solve(A4, b4, x, 1e-10, 20));
+  EXPECT_EQ(s.stats.factorizations, 3);
+  EXPECT_LT((A4 * x - b4).norm(), 1e-12 * b4.norm());
+  ASSERT_TRUE(s.solve(A4, Eigen::VectorXd::Zero(3 * (nodes + 1)), x));  // zero right-hand side
+  EXPECT_EQ(x.norm(), 0.0);
 }

@@ -22,11 +22,8 @@ std::string route_name(Route r) {
   return "unknown";
 }
 
-SuiteCase perturbed_cylinder_case(Friction friction) {
-  SuiteCase c;
-  c.material = Material::preset("acrylic");
-  if (friction == Friction::None) c.material.friction = 0.0;
-  const double d = c.material.bead_diameter;
+Packing perturbed_cylinder_packing(std::uint64_t seed) {
+  const double d = Material::preset("acrylic").bead_diameter;
   std::ifstream in(packrelax::testing::source_dir() / "data" / "voropp_pack_cylinder.txt");
   EXPECT_TRUE(in.good()) << "data/voropp_pack_cylinder.txt not found";
   Packing ideal;
@@ -47,8 +44,15 @@ SuiteCase perturbed_cylinder_case(Friction friction) {
   PerturbOptions po;
   po.polydispersity = 0.02;
   po.position_noise = 0.001;
-  po.seed = 2024;
-  c.packing = perturb(ideal, po);
+  po.seed = seed;
+  return perturb(ideal, po);
+}
+
+SuiteCase perturbed_cylinder_case(Friction friction) {
+  SuiteCase c;
+  c.material = Material::preset("acrylic");
+  if (friction == Friction::None) c.material.friction = 0.0;
+  c.packing = perturbed_cylinder_packing(2024);
   return c;
 }
 

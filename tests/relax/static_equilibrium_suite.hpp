@@ -8,6 +8,7 @@
 // z < 8.5 d, perturbed like tomography data (geometry/perturb: 2 % polydispersity, 0.1 % d position
 // noise per axis), acrylic beads of d = 1.59 mm; mobile = centres with r ≤ 4 d and 1.5 d ≤ z ≤ 7 d
 // (~300 spheres), every other sphere fixed (a shell ≥ 1.5 d thick).
+#include <cstdint>
 #include <ostream>
 #include <string>
 
@@ -32,6 +33,8 @@ struct SuiteCase {
 // friction (acrylic, μ = 0.28) or, for `Friction::None`, μ = 0.
 enum class Friction { Material, None };
 SuiteCase perturbed_cylinder_case(Friction friction = Friction::Material);
+// The case's packing alone, with another perturbation seed (the case uses 2024): robustness runs.
+Packing perturbed_cylinder_packing(std::uint64_t seed = 2024);
 
 struct RouteOutcome {
   StaticState state;

@@ -5,8 +5,8 @@
 
 using namespace packrelax::suite;
 
-// Frictional (acrylic, μ = 0.28): every route that reaches it. The implicit route from the input
-// does not yet converge on this case (README, known limitations); it runs the frictionless case.
+// Frictional (acrylic, μ = 0.28): all three routes (the implicit one from the input by its
+// pseudo-transient path, newton/implicit.hpp), every mobile sphere to the route's own tolerance.
 class StaticEquilibrium : public ::testing::TestWithParam<Route> {};
 // Frictionless (μ = 0): the same assertions on all three routes.
 class StaticEquilibriumFrictionless : public ::testing::TestWithParam<Route> {};
@@ -30,7 +30,7 @@ TEST_P(StaticEquilibrium, PerturbedCylinderRelaxesToBalancedForcesAndTorques) {
   if (tight.tolerance < c.tolerance) expect_static_equilibrium(out, tight);
 }
 
-INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit, Route::Hybrid),
+INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit, Route::Implicit, Route::Hybrid),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
 // The explicit route runs the frictionless case in test_route_agreement.cpp, with these same
 // assertions, beside the implicit route it is compared with (one DEM run of that case, not two).
