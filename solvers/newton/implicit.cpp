@@ -158,6 +158,25 @@ struct StateForces {
   double ratio() const { return std::max(max_force_ratio, max_torque_ratio); }
 };
 
+// The unknowns of a Newton system: 6 per active sphere (mobile, not frozen), in index order.
+// dof[i] is the first unknown of sphere i (-1 if inactive); sphere_of[b] the sphere of block b.
+struct ActiveDofs {
+  std::vector<int> dof;
+  std::vector<Index> sphere_of;
+  Eigen::Index size() const { return 6 * static_cast<Eigen::Index>(sphere_of.size()); }
+};
+template <class Inactive>
+ActiveDofs number_active_spheres(std::size_t n, Inactive inactive) {
+  ActiveDofs a;
+  a.dof.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (inactive(i)) continue;
+    a.dof[i] = 6 * static_cast<int>(a.sphere_of.size());
+    a.sphere_of.push_back(static_cast<Index>(i));
+  }
+  return a;
+}
+
 }  // namespace
 
 nlohmann::json ImplicitResult::summary_json() const {
@@ -291,6 +310,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   if (carry_over) springs_n = carry_over->springs;
   std::vector<bool> isolated(n, false), frozen_few(n, false);
   auto frozen = [&](std::size_t i) { return isolated[i] || frozen_few[i]; };
+  auto inactive = [&](std::size_t i) { return fixed[i] || frozen(i); };
   std::vector<NeighborPair> pairs;
 
   // Contact candidates (pairs within d + skin, fixed–fixed excluded) and isolated rattlers.
@@ -456,14 +476,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   auto polish = [&](double lambda, double target, double r_start) {
     PolishOutcome out;
     out.r_start = out.r_end = r_start;
-    std::vector<int> dof(n, -1);
-    std::vector<Index> sphere_of;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (fixed[i] || frozen(i)) continue;
-      dof[i] = 6 * static_cast<int>(sphere_of.size());
-      sphere_of.push_back(static_cast<Index>(i));
-    }
-    const Eigen::Index N = 6 * static_cast<Eigen::Index>(sphere_of.size());
+    const ActiveDofs active = number_active_spheres(n, inactive);
+    const std::vector<int>& dof = active.dof;
+    const std::vector<Index>& sphere_of = active.sphere_of;
+    const Eigen::Index N = active.size();
     if (N == 0) {
       out.termination = "no_active_spheres";
       return out;
@@ -724,14 +740,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         out.termination = "stalled";
         break;
       }
-      std::vector<int> dof(n, -1);
-      std::vector<Index> sphere_of;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (fixed[i] || frozen(i)) continue;
-        dof[i] = 6 * static_cast<int>(sphere_of.size());
-        sphere_of.push_back(static_cast<Index>(i));
-      }
-      const Eigen::Index N = 6 * static_cast<Eigen::Index>(sphere_of.size());
+      const ActiveDofs active = number_active_spheres(n, inactive);
+      const std::vector<int>& dof = active.dof;
+      const std::vector<Index>& sphere_of = active.sphere_of;
+      const Eigen::Index N = active.size();
       if (N == 0) {
         out.termination = "no_active_spheres";
         break;
@@ -1080,14 +1092,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
 
     // --- the lagged potential of this outer iteration ---
     Stage1 obj;
-    std::vector<int> dof(n, -1);
-    std::vector<Index> sphere_of;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (fixed[i] || frozen(i)) continue;
-      dof[i] = 6 * static_cast<int>(sphere_of.size());
-      sphere_of.push_back(static_cast<Index>(i));
-      obj.weight.push_back(lambda * mg / F0);
-    }
+    const ActiveDofs active = number_active_spheres(n, inactive);
+    const std::vector<int>& dof = active.dof;
+    const std::vector<Index>& sphere_of = active.sphere_of;
+    obj.weight.assign(sphere_of.size(), lambda * mg / F0);
     obj.kn = pp.kn * std::pow(d, 1.5) / F0;
     obj.rsum = 1.0;
     obj.lever = R / d;
