@@ -41,6 +41,7 @@ void ImplicitOptions::validate() const {
   if (!(lag_relaxation_min > 0 && lag_relaxation_min <= lag_relaxation)) fail("lag_relaxation_min must lie in (0, lag_relaxation]");
   if (skin > 1.0) fail("skin must be <= 1 (in units of d)");
   if (max_outer_iterations < 0) fail("max_outer_iterations must be >= 0");
+  if (!(std::isfinite(max_wall_seconds) && max_wall_seconds >= 0)) fail("max_wall_seconds must be finite and >= 0");
   if (max_newton_iterations < 1) fail("max_newton_iterations must be >= 1");
   if (stall_outer_iterations < 1) fail("stall_outer_iterations must be >= 1");
   if (load_steps < 1) fail("load_steps must be >= 1");
@@ -92,6 +93,7 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["load_steps"] = load_steps;
   j["load_step_tolerance"] = load_step_tolerance;
   j["max_outer_iterations"] = max_outer_iterations;
+  j["max_wall_seconds"] = max_wall_seconds;
   j["max_newton_iterations"] = max_newton_iterations;
   j["inner_relative_tolerance"] = inner_relative_tolerance;
   j["skin_d"] = skin;
@@ -311,6 +313,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   std::vector<bool> isolated(n, false), frozen_few(n, false);
   auto frozen = [&](std::size_t i) { return isolated[i] || frozen_few[i]; };
   auto inactive = [&](std::size_t i) { return fixed[i] || frozen(i); };
+  auto out_of_time = [&] { return opt.max_wall_seconds > 0 && since(t_start) >= opt.max_wall_seconds; };
   std::vector<NeighborPair> pairs;
 
   // Contact candidates (pairs within d + skin, fixed–fixed excluded) and isolated rattlers.
@@ -740,6 +743,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         out.termination = "stalled";
         break;
       }
+      if (out_of_time()) {
+        out.termination = "wall_time_limit";
+        break;
+      }
       const ActiveDofs active = number_active_spheres(n, inactive);
       const std::vector<int>& dof = active.dof;
       const std::vector<Index>& sphere_of = active.sphere_of;
@@ -992,6 +999,12 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       best = best_progress = std::numeric_limits<double>::infinity();
       no_improve = no_progress = 0;
       continue;
+    }
+    if (out_of_time()) {
+      S.stop_reason = "wall_time_limit";
+      msg << "reached max_wall_seconds = " << opt.max_wall_seconds << " with residual " << r_true << " after "
+          << S.transient_steps << " pseudo-transient steps and " << outer << " outer iterations";
+      break;
     }
     if (r_true < best * (1.0 - 1e-3)) {
       best = r_true;

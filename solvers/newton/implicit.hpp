@@ -186,6 +186,9 @@ struct ImplicitOptions {
   int load_steps = 1;                 // K backward-Euler load steps, gravity ramped g·k/K (≥ 1)
   double load_step_tolerance = 0;     // force ratio ending an intermediate load step (0 = target)
   int max_outer_iterations = 300;     // total over all load steps
+  double max_wall_seconds = 0;        // wall-time limit of the whole solve (0 = none): checked at every
+                                      // pseudo-transient step and outer iteration; the state reached is
+                                      // returned, not converged, stop_reason "wall_time_limit"
   int max_newton_iterations = 100;    // per outer iteration
   newton::NewtonOptions newton;       // residual_tolerance is set per outer iteration (inexact outer loop)
   double inner_relative_tolerance = 0.1;  // inner tol = max(0.1 target, this × current true residual)

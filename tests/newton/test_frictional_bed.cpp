@@ -233,6 +233,25 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
   EXPECT_LT(seconds_since(t0), 60.0);
 }
 
+// A wall-time limit stops the solve where it is and returns that state (what bench_routes needs to
+// compare routes at a budget): not converged, said so, every sphere still in the state.
+TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_tomography_bed(m);
+  ImplicitOptions o = options();
+  o.max_wall_seconds = 1e-3;  // far less than the ~1 s the bed needs
+  const auto r = run_implicit("tomography bed, 1 ms wall limit", p, m, o);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
+  EXPECT_GT(r.summary.max_force_ratio, o.target_force_ratio);
+  EXPECT_NE(r.summary.message.find("max_wall_seconds"), std::string::npos) << r.summary.message;
+  EXPECT_EQ(r.state.positions.size(), p.centres.size());
+  EXPECT_EQ(r.state.net_force.size(), p.centres.size());
+  EXPECT_FALSE(r.state.contacts.empty());
+  EXPECT_EQ(r.summary_json()["converged"], false);
+  EXPECT_EQ(r.summary_json()["options"]["max_wall_seconds"], 1e-3);
+}
+
 TEST(FrictionalBed, DISABLED_ImplicitWithoutPolishStalls) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();

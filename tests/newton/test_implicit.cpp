@@ -495,6 +495,9 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   o = {};
   o.transient_switch_ratio = 0;
   EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.max_wall_seconds = -1;
+  EXPECT_THROW(o.validate(), InputError);
 }
 
 // What the CLI writes: summary.json fields (issues 3 and 4), a complete StaticState, progress reports.
