@@ -57,6 +57,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--hybrid-switch-ratio", o.hybrid_switch_ratio,
                  "Hybrid: run the DEM until this max force ratio (or --max-steps), then the implicit stages")
       ->capture_default_str();
+  cmd.add_option("--hybrid-switch-hold", o.hybrid_switch_hold,
+                 "Hybrid: the switch ratio must hold at this many successive DEM residual checks")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 namespace {
@@ -135,6 +139,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   ho.dem = explicit_options(a, gravity, out);
   ho.implicit = io;
   ho.switch_ratio = a.hybrid_switch_ratio;
+  ho.switch_hold_checks = a.hybrid_switch_hold;
   ho.validate();
   relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
   outcome.converged = result.converged;

@@ -33,6 +33,7 @@ struct RouteCliOptions {
   // beds it does not converge within its iteration budget yet (see README, known limitations).
   std::string friction_stage = "off";
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
+  int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

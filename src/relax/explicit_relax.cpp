@@ -159,6 +159,7 @@ void ExplicitOptions::validate() const {
   if (stop.max_steps <= 0) bad("stop.max_steps must be > 0");
   if (!(stop.max_simulated_time >= 0 && std::isfinite(stop.max_simulated_time))) bad("stop.max_simulated_time must be >= 0");
   if (stop.check_every <= 0) bad("stop.check_every must be > 0 steps");
+  if (stop.consecutive_checks < 1) bad("stop.consecutive_checks must be >= 1");
   if (!(divergence.max_overlap > 0 && divergence.max_overlap < 1)) bad("divergence.max_overlap must lie in (0, 1) diameters");
   if (!(divergence.runaway_factor > 1)) bad("divergence.runaway_factor must be > 1");
   if (trace_every <= 0) bad("trace_every must be > 0 steps");
@@ -280,6 +281,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
     if (sink) sink->event("checkpoint", sys.steps());
   };
 
+  int checks_held = 0;  // successive checks meeting the criteria
   while (!done) {
     // Chunk: up to the next check, never past the step limit.
     const std::int64_t chunk = std::min(opt.stop.check_every, opt.stop.max_steps - sys.steps());
@@ -315,9 +317,11 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
       break;
     }
     // Equilibrium.
-    const bool eq = res.n_contacts > 0 && res.max_force_ratio <= opt.stop.max_force_ratio &&
+    const bool criteria_met = res.n_contacts > 0 && res.max_force_ratio <= opt.stop.max_force_ratio &&
                     res.mean_force_ratio <= opt.stop.mean_force_ratio && res.max_torque_ratio <= opt.stop.max_force_ratio &&
                     ke_ratio <= opt.stop.kinetic_energy_ratio;
+    checks_held = criteria_met ? checks_held + 1 : 0;
+    const bool eq = checks_held >= opt.stop.consecutive_checks;
     if (sys.steps() >= next_trace || eq) {
       ds.traces.push_back(sample(sys, res, ds.z0));
       next_trace = (sys.steps() / opt.trace_every + 1) * opt.trace_every;

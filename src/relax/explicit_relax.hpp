@@ -48,6 +48,9 @@ struct StopCriteria {
   std::int64_t max_steps = 20'000'000; // limit ⇒ converged = false
   double max_simulated_time = 0.0;     // [s]; 0 = none; limit ⇒ converged = false
   std::int64_t check_every = 100;      // steps between residual checks
+  int consecutive_checks = 1;          // the criteria must hold at this many successive checks: the DEM
+                                       // residual oscillates, and one check below a threshold can be a
+                                       // balanced instant of a moving bed
 };
 
 struct DivergenceCriteria {

@@ -20,6 +20,12 @@ struct HybridOptions {
   ExplicitOptions dem;                 // dem.stop.max_force_ratio is replaced by switch_ratio
   implicit::ImplicitOptions implicit;
   double switch_ratio = 1e-4;          // DEM until max|F_i + m g| / ⟨|F_c|⟩ ≤ this (or its step limit)
+  int switch_hold_checks = 10;         // ... at this many successive DEM checks (dem.stop.check_every
+                                       // steps apart): a single check below the switch can be a balanced
+                                       // instant of a bed still moving, whose velocities the implicit
+                                       // stage does not see
+  double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
+                                       // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError
 };
 

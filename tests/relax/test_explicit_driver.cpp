@@ -70,6 +70,40 @@ TEST(ExplicitDriver, ReachesEquilibriumAndReportsIt) {
   EXPECT_GT(r.summary.n_mobile, 30u);
 }
 
+namespace {
+// Every residual check's max force ratio (progress() is called at every check when the progress
+// interval is ~0).
+struct RatioRecorder : ProgressSink {
+  std::vector<std::pair<std::int64_t, double>> checks;
+  void progress(const ProgressLine& l) override { checks.emplace_back(l.step, l.max_force_ratio); }
+  void message(const std::string&) override {}
+};
+}  // namespace
+
+// stop.consecutive_checks: the criteria must hold at that many successive checks (the hybrid switch
+// uses it). Same trajectory as the one-check stop, so it stops at least 19 checks later, and the last
+// 20 checks are all below the target.
+TEST(ExplicitDriver, ConsecutiveChecksHoldTheCriteria) {
+  const Packing p = small_block(1);
+  const Material m = Material::preset("acrylic");
+  ExplicitOptions o = quiet();
+  const RelaxResult once = relax_explicit(p, m, o);
+  ASSERT_TRUE(once.summary.converged) << once.summary.message;
+  o.stop.consecutive_checks = 20;
+  o.progress_every_seconds = 1e-300;
+  RatioRecorder rec;
+  const RelaxResult held = relax_explicit(p, m, o, &rec);
+  ASSERT_TRUE(held.summary.converged) << held.summary.message;
+  EXPECT_GE(held.summary.steps, once.summary.steps + 19 * o.stop.check_every);
+  EXPECT_LE(held.summary.residual.max_force_ratio, o.stop.max_force_ratio);
+  // The recorder sees every check but the last (the stop is taken before the progress line).
+  ASSERT_GE(rec.checks.size(), 19u);
+  for (std::size_t k = rec.checks.size() - 19; k < rec.checks.size(); ++k)
+    EXPECT_LE(rec.checks[k].second, o.stop.max_force_ratio) << "check at step " << rec.checks[k].first;
+  o.stop.consecutive_checks = 0;
+  EXPECT_THROW(relax_explicit(p, m, o), InputError);
+}
+
 TEST(ExplicitDriver, StepLimitIsNeverConverged) {
   const Packing p = small_block(2);
   ExplicitOptions o = quiet();
