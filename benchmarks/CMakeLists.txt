@@ -7,3 +7,8 @@ foreach(_b ${_benches})
   target_link_libraries(${_n} PRIVATE packrelax_relax packrelax_analysis packrelax_io packrelax_geometry
     benchmark::benchmark packrelax_warnings)
 endforeach()
+
+# bench_routes reads its beds with the CLI's own packing/region options and loader
+# (src/app/cli_common.cpp, compiled in: the app is an executable, not a library).
+target_sources(bench_routes PRIVATE ${PROJECT_SOURCE_DIR}/src/app/cli_common.cpp)
+target_link_libraries(bench_routes PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
