@@ -233,6 +233,32 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
   EXPECT_LT(seconds_since(t0), 60.0);
 }
 
+// The hybrid switch holds: the DEM hands over only after the switch ratio has held at
+// switch_hold_checks successive checks, so with a hold of 10 its transient is at least 9 checks
+// longer than with a hold of 1 (same deterministic DEM path), and it still converges.
+TEST(FrictionalBed, HybridSwitchHoldsForSuccessiveChecks) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_tomography_bed(m);
+  relax::HybridOptions ho;
+  ho.dem.progress_every_seconds = 0;
+  ho.dem.handle_signals = false;
+  ho.implicit = options();
+  ho.switch_hold_checks = 1;
+  const auto once = relax::relax_hybrid(p, m, ho, nullptr);
+  ho.switch_hold_checks = 10;
+  const auto held = relax::relax_hybrid(p, m, ho, nullptr);
+  ASSERT_EQ(once.dem.summary.stop_reason, relax::StopReason::Equilibrium);
+  ASSERT_EQ(held.dem.summary.stop_reason, relax::StopReason::Equilibrium);
+  EXPECT_GE(held.dem.summary.steps, once.dem.summary.steps + 9 * ho.dem.stop.check_every);
+  EXPECT_LE(held.dem.summary.residual.max_force_ratio, ho.switch_ratio);
+  EXPECT_TRUE(held.converged) << held.message;
+  ho.switch_hold_checks = 0;
+  EXPECT_THROW(relax::relax_hybrid(p, m, ho, nullptr), InputError);
+  ho.switch_hold_checks = 10;
+  ho.max_wall_seconds = -1;
+  EXPECT_THROW(relax::relax_hybrid(p, m, ho, nullptr), InputError);
+}
+
 // A wall-time limit stops the solve where it is and returns that state (what bench_routes needs to
 // compare routes at a budget): not converged, said so, every sphere still in the state.
 TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
