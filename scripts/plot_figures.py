@@ -853,20 +853,36 @@ def _cell(t, name, i):
     return v if math.isfinite(v) else None
 
 
-def sample_from_state(name, s):
+def _z_de(meta):
+    """z_DE of an analysis, None unless its erf fit converged."""
+    fit = meta.get("z_de_fit") if isinstance(meta.get("z_de_fit"), dict) else {}
+    return num(meta.get("z_de")) if fit.get("status", "converged") == "converged" else None
+
+
+def sample_from_state(name, s, input_state=None):
+    """One point of the cross-sample figures. z_DE is the paper's deconvolution of the
+    experiment-like INPUT geometry (Table III): taken from input_state when given (for a relaxed
+    state, z(r < d) only counts the tiny relaxed overlaps and its erf fit means nothing)."""
     t = s.get("tables.csv")
     m = s.meta
     phi = num(m.get("phi"))
     zc = num(m.get("z_c"))
     near = num(m.get("gz_at_0004"))
     gzmax = num(m.get("gz_max"))
-    zde = num(m.get("z_de"))
+    if input_state is not None:
+        zde = _z_de(input_state.meta)
+        t_in = input_state.get("tables.csv")
+        if zde is None and t_in is not None:
+            zde = _cell(t_in, "z_DE", 0)
+    else:
+        zde = _z_de(m)
     if t is not None:
         phi = phi if phi is not None else _cell(t, "phi", 0)
         zc = zc if zc is not None else _cell(t, "z_c", 0)
         near = near if near is not None else _cell(t, t.find("gz_at_"), 0)
         gzmax = gzmax if gzmax is not None else _cell(t, "max_gz", 0)
-        zde = zde if zde is not None else _cell(t, "z_DE", 0)
+        if input_state is None:
+            zde = zde if zde is not None else _cell(t, "z_DE", 0)
     al = m.get("alpha") if isinstance(m.get("alpha"), dict) else {}
     alpha = num(al.get("value")) if al.get("status", "converged") == "converged" else None
     return Sample(name, phi, zc, alpha, num(al.get("ci_low")), num(al.get("ci_high")),
@@ -945,7 +961,7 @@ def fig_zc_vs_phi(P, samples):
     de = [s for s in pts if s.z_de is not None]
     if de:
         a.plot([s.phi for s in de], [s.z_de for s in de], ls="none", marker="^", mfc="none",
-               color="tab:blue", label=r"$z_{DE}$ (erf deconvolution)")
+               color="tab:blue", label=r"$z_{DE}$ (erf deconvolution of the input)")
     _song_line(a, pts)
     _annotate(a, pts, "z_c")
     a.set_xlabel(r"packing fraction $\Phi$")
@@ -1065,7 +1081,12 @@ def main(argv=None):
             if "=" not in spec:
                 raise InputError("--sample %r: expected NAME=DIR" % spec)
             nm, d = spec.split("=", 1)
-            samples.append(sample_from_state(nm, State(nm, d)))
+            # A run directory's <sample>/analysis_relaxed: z_DE comes from its analysis_input.
+            sib = os.path.join(os.path.dirname(os.path.normpath(d)), "analysis_input")
+            inp = (State(nm + " input", sib)
+                   if os.path.basename(os.path.normpath(d)) == "analysis_relaxed"
+                   and os.path.isfile(os.path.join(sib, "analysis.json")) else None)
+            samples.append(sample_from_state(nm, State(nm, d), inp))
         for tp in args.tables:
             if not os.path.isfile(tp):
                 raise InputError("%s: table not found" % tp)
@@ -1083,7 +1104,8 @@ def main(argv=None):
     if not samples and states:
         # One point per analysed state: the relaxed run (and the input for g_z / z_DE).
         key, st = states[0]  # the relaxed state if given, else the input
-        samples = [sample_from_state(STATE_NAME[key], st)]
+        inp = dict(states).get("input") if key != "input" else None
+        samples = [sample_from_state(STATE_NAME[key], st, inp)]
         print("plot_figures: note: no --sample/--tables given; the cross-sample figures "
               "show the %s state only" % key)
 

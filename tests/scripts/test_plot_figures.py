@@ -177,6 +177,36 @@ class PlotFiguresTest(unittest.TestCase):
         self.assert_figures(CROSS)
         self.assert_figures(PER_STATE + FORCE, present=False)
 
+    def test_z_de_of_a_relaxed_sample_comes_from_its_input(self):
+        # The paper's z_DE (Table III) deconvolves the experiment-like INPUT geometry; a relaxed
+        # state's z(r < d) only counts its tiny overlaps, so the cross-sample figures must not use it.
+        import importlib.util
+        import json
+        spec = importlib.util.spec_from_file_location("plot_figures", SCRIPT)
+        pf = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(pf)
+        root = os.path.join(self.tmp, "sampleX")
+        rel, inp = os.path.join(root, "analysis_relaxed"), os.path.join(root, "analysis_input")
+        make_analysis(rel, zc=4.2)
+        make_analysis(inp, forces=False, zc=3.4)  # z_de = zc + 1.5 = 4.9
+        with open(os.path.join(rel, "analysis.json")) as fh:
+            meta = json.load(fh)
+        meta["z_de"] = 0.53
+        with open(os.path.join(rel, "analysis.json"), "w") as fh:
+            json.dump(meta, fh)
+        s = pf.sample_from_state("X", pf.State("X", rel), pf.State("X input", inp))
+        self.assertAlmostEqual(s.z_de, 4.9)
+        self.assertAlmostEqual(s.z_c, 4.2)
+        # Without an input, a state's own z_DE is used only when its fit converged.
+        meta["z_de_fit"] = {"status": "not_converged"}
+        with open(os.path.join(rel, "analysis.json"), "w") as fh:
+            json.dump(meta, fh)
+        os.remove(os.path.join(rel, "tables.csv"))
+        self.assertIsNone(pf.sample_from_state("X", pf.State("X", rel)).z_de)
+        # Through --sample NAME=.../analysis_relaxed the sibling analysis_input is found.
+        rc, out, err = self.run_script("--sample", "X=" + rel, "-o", self.out)
+        self.assertEqual(rc, 0, out + err)
+
     def test_raw_state_skips_force_figures(self):
         rc, out, err = self.run_script("--input", os.path.join(self.run_dir, "analysis_input"),
                                        "-o", self.out)
