@@ -14,8 +14,8 @@ tomo() {  # tomography-like: 2 % radius spread, 0.1 % d position noise
   "$bin" perturb "$1" --length-unit d --diameter 1 --polydispersity 0.02 --position-noise 0.001 --seed 1 -o "$2"
 }
 # The shipped sample: 10 000 acrylic beads, mu = 0.28, cylinder of 22 d.
-"$bin" generate -n 10000 --container-diameter 22 --seed 1 --threads "$threads" -o "$out/pour_10k_mu0.28.csv"
-tomo "$out/pour_10k_mu0.28.csv" "$out/poured_cylinder_10k_tomo.csv"
+"$bin" generate -n 10000 --container-diameter 22 --seed 1 --friction 0.1 --threads "$threads" -o "$out/pour_10k_mu0.1.csv"
+tomo "$out/pour_10k_mu0.1.csv" "$out/poured_cylinder_10k_tomo.csv"
 # Pours of 5000 beads in a cylinder of 18 d at three pour frictions (lower friction packs denser).
 for mu in 0.02 0.1 0.6; do
   "$bin" generate -n 5000 --container-diameter 18 --seed 2 --friction "$mu" --threads "$threads" -o "$out/pour_5k_mu$mu.csv"
