@@ -139,6 +139,46 @@ TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
   }
 }
 
+// `run` on the same small sample through the implicit and hybrid routes: every output file there
+// and parseable, the relaxation converged to the implicit target, and the combined table, the
+// analysis and the relaxation summary tell the same story.
+class CliRunRoutes : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
+  const std::string mode = GetParam();
+  const auto out = scratch_dir("run_" + mode);
+  auto r = run_cli("run " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode " + mode +
+                   " --figures off --progress-every 0 -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto sample = out / "cylinder_perturbed";
+  for (const auto& f : {out / "tables.md", out / "tables.csv", out / "run_info.json", out / "config.ini",
+                        sample / "report.md", sample / "relaxed" / "summary.json", sample / "relaxed" / "spheres.csv",
+                        sample / "relaxed" / "contacts.csv", sample / "analysis_relaxed" / "analysis.json",
+                        sample / "analysis_input" / "analysis.json", sample / "analysis_relaxed" / "spheres.vtp"})
+    EXPECT_TRUE(std::filesystem::exists(f)) << f;
+  const auto summary = read_json(sample / "relaxed" / "summary.json");
+  EXPECT_EQ(summary["route"], mode);
+  EXPECT_EQ(summary["converged"], true) << summary["message"];
+  EXPECT_LE(summary["residual"]["max_force_ratio"].get<double>(), 1e-10);
+  const auto a = read_json(sample / "analysis_relaxed" / "analysis.json");
+  EXPECT_EQ(a["route"], mode);
+  EXPECT_EQ(a["n_mobile"].get<int>(), summary["n_mobile"].get<int>());
+  std::ifstream csv(out / "tables.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(row.rfind("cylinder_perturbed,", 0), 0u) << row;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ",%.6f,%.6f,%.6f,", a["phi"].get<double>(), a["z_c"].get<double>(), a["q"].get<double>());
+  EXPECT_NE(row.find(buf), std::string::npos) << row << " vs " << buf;
+  EXPECT_EQ(row.substr(row.size() - 2), ",1") << row;  // the converged column
+  std::ifstream report(sample / "report.md");
+  std::string text((std::istreambuf_iterator<char>(report)), {});
+  EXPECT_NE(text.find("Route: " + mode + "; converged"), std::string::npos) << text.substr(0, 300);
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));
+
 TEST(CliRun, BadInputIsAClearError) {
   const auto out = scratch_dir("run_bad");
   const auto bad = out / "bad.txt";
