@@ -507,6 +507,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     std::vector<Vec3> wd_X, wd_th;
     out.termination = "max_polish_iterations";
     for (int it = 0; it < opt.max_polish_iterations; ++it) {
+      if (out_of_time()) {
+        out.termination = "wall_time_limit";
+        break;
+      }
       trip.clear();
       evaluate(r, &trip);
       newton::SparseMatrix K(N, N);
@@ -1179,6 +1183,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     no.residual_tolerance = std::max(0.1 * opt.target_force_ratio, opt.inner_relative_tolerance * r_true);
     newton::Vector x = newton::Vector::Zero(obj.size());
     t0 = Clock::now();
+    if (opt.max_wall_seconds > 0) obj.out_of_time = out_of_time;
     const newton::NewtonSummary ns = newton::minimize(obj, x, no, &workspace);
     S.seconds_newton += since(t0);
     S.seconds_factorize += ns.seconds_factorize;

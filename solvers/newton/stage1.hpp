@@ -2,6 +2,7 @@
 // Internal to the implicit route, exposed for tests: the stage-1 lagged potential of one outer
 // iteration in scaled unknowns (u/d, θ) per active sphere (6-blocks), see newton/implicit.hpp.
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <vector>
 
@@ -30,6 +31,7 @@ class Stage1 final : public newton::Objective {
   bool project_psd = true;    // PSD-projected Hertz blocks (false only for finite-difference tests)
   double allowed_overlap = 1e-4;  // [d] how far a step may push an open pair into overlap (clip_step)
   double damping = 0.0;       // per-sphere Levenberg–Marquardt factor (0 = exact Hessian; see eval)
+  std::function<bool()> out_of_time;  // the route's wall-time limit: ends the Newton solve early
 
   Eigen::Index size() const override { return 6 * static_cast<Eigen::Index>(weight.size()); }
 
@@ -95,6 +97,7 @@ class Stage1 final : public newton::Objective {
     return a;
   }
   bool interrupt(const newton::Vector& x) override {
+    if (out_of_time && out_of_time()) return true;
     for (std::size_t b = 0; b < weight.size(); ++b)
       if (x.segment<3>(6 * b).norm() > rebuild_u) return true;
     return false;

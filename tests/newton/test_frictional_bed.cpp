@@ -233,6 +233,24 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
   EXPECT_LT(seconds_since(t0), 60.0);
 }
 
+// The limit also ends a lagged Newton solve and a consistent polish in progress (they may take
+// minutes on a large bed): the frictionless route has no pseudo-transient path, so its time is spent
+// there, and a Newton solve cut short by the limit reports "interrupted".
+TEST(FrictionalBed, WallTimeLimitEndsTheNewtonSolveInProgress) {
+  Material m = Material::preset("acrylic");
+  m.friction = 0;
+  const Packing p = shipped_tomography_bed(m);
+  ImplicitOptions o = options();
+  o.max_wall_seconds = 0.05;  // the route needs ~0.5 s
+  const auto r = run_implicit("tomography bed frictionless, 50 ms wall limit", p, m, o);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
+  if (!r.summary.newton_terminations.empty()) {
+    const std::string& last = r.summary.newton_terminations.back();
+    EXPECT_TRUE(last == "interrupted" || last == "consistent: wall_time_limit") << last;
+  }
+}
+
 // The hybrid switch holds: the DEM hands over only after the switch ratio has held at
 // switch_hold_checks successive checks, so with a hold of 10 its transient is at least 9 checks
 // longer than with a hold of 1 (same deterministic DEM path), and it still converges.
