@@ -686,6 +686,19 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     Xn = X;
     std::fill(theta.begin(), theta.end(), Vec3::Zero());
   };
+  // The fields of a progress report common to the pseudo-transient steps and the outer iterations.
+  auto progress_at = [&](const StateForces& sf) {
+    ImplicitProgress pr;
+    pr.newton_iterations = S.newton_iterations;
+    pr.max_force_ratio = sf.max_force_ratio;
+    pr.max_torque_ratio = sf.max_torque_ratio;
+    pr.mean_force_ratio = sf.mean_force_ratio;
+    pr.target_force_ratio = opt.target_force_ratio;
+    pr.n_contacts = sf.contacts.size();
+    for (std::size_t i = 0; i < n; ++i) pr.n_frozen += frozen(i);
+    pr.elapsed_seconds = since(t_start);
+    return pr;
+  };
   newton::StaleLuGmres transient_solver;
   double k_ref = 0;
   std::vector<double> drag(n, opt.transient_initial_drag);
@@ -712,16 +725,8 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         S.residual_seconds.push_back(since(t_start));
       }
       if (!(opt.progress || opt.on_progress)) return;
-      ImplicitProgress pr;
+      ImplicitProgress pr = progress_at(cur);
       pr.transient_step = S.transient_steps;
-      pr.newton_iterations = S.newton_iterations;
-      pr.max_force_ratio = cur.max_force_ratio;
-      pr.max_torque_ratio = cur.max_torque_ratio;
-      pr.mean_force_ratio = cur.mean_force_ratio;
-      pr.target_force_ratio = opt.target_force_ratio;
-      pr.n_contacts = cur.contacts.size();
-      for (std::size_t i = 0; i < n; ++i) pr.n_frozen += frozen(i);
-      pr.elapsed_seconds = since(t_start);
       if (opt.on_progress && record) opt.on_progress(pr);
       if (opt.progress && (force_line || S.transient_steps % 10 == 0)) {
         std::size_t nsl = 0;
@@ -950,18 +955,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     S.residual_seconds.push_back(since(t_start));
     S.outer_iterations = outer;
     if (opt.progress || opt.on_progress) {
-      ImplicitProgress pr;
+      ImplicitProgress pr = progress_at(st);
       pr.load_step = step;
       pr.load_steps = K;
       pr.outer_iteration = outer;
-      pr.newton_iterations = S.newton_iterations;
-      pr.max_force_ratio = st.max_force_ratio;
-      pr.max_torque_ratio = st.max_torque_ratio;
-      pr.mean_force_ratio = st.mean_force_ratio;
-      pr.target_force_ratio = opt.target_force_ratio;
-      pr.n_contacts = st.contacts.size();
-      for (std::size_t i = 0; i < n; ++i) pr.n_frozen += frozen(i);
-      pr.elapsed_seconds = since(t_start);
       if (opt.on_progress) opt.on_progress(pr);
       if (opt.progress) {
         char line[256];
