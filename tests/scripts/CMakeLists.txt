@@ -27,6 +27,9 @@ if(_plot_python)
   add_test(NAME scripts_plot_figures
            COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_figures.py)
   set_tests_properties(scripts_plot_figures PROPERTIES TIMEOUT 600 LABELS "scripts")
+  add_test(NAME scripts_plot_routes
+           COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_routes.py)
+  set_tests_properties(scripts_plot_routes PROPERTIES TIMEOUT 300 LABELS "scripts")
 else()
   message(STATUS "plot_figures test not registered: no Python 3 with matplotlib and numpy "
                  "(sudo apt-get install python3-matplotlib python3-numpy)")
