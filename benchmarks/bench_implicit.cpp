@@ -7,6 +7,7 @@
 // Usage: bench_implicit [FILE] [--target R] [--no-friction-stage] [--mu MU] [--json] [--quiet]
 //                       [--noise E] [--poly S] [--load-steps K] [--max-step D] [--damping C]
 //                       [--inner-rel R] [--relax 0|1|2 (none, fixed, aitken)] [--omega W]
+//                       [--ipopt-print-level L] [--ipopt-cold-start] [--ipopt-tol T]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -27,10 +28,11 @@ using namespace packrelax;
 int main(int argc, char** argv) {
   std::string file = (std::filesystem::path(__FILE__).parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt").string();
   double target = 1e-10, mu = -1, noise = 0.001, poly = 0.02;
-  bool stage2 = true, json = false, quiet = false;
+  bool stage2 = true, json = false, quiet = false, ipopt_cold = false;
   int load_steps = -1;
   double max_step = -1, damping = -1, inner_rel = -1, omega = -1;
-  int relax_mode = -1;
+  int relax_mode = -1, ipopt_print = 0;
+  double ipopt_tol = -1;
   for (int a = 1; a < argc; ++a) {
     const std::string s = argv[a];
     auto next = [&]() -> const char* {
@@ -51,6 +53,9 @@ int main(int argc, char** argv) {
     else if (s == "--omega") omega = std::atof(next());
     else if (s == "--inner-rel") inner_rel = std::atof(next());
     else if (s == "--no-friction-stage") stage2 = false;
+    else if (s == "--ipopt-print-level") ipopt_print = std::atoi(next());
+    else if (s == "--ipopt-cold-start") ipopt_cold = true;
+    else if (s == "--ipopt-tol") ipopt_tol = std::atof(next());
     else if (s == "--json") json = true;
     else if (s == "--quiet") quiet = true;
     else file = s;
@@ -98,6 +103,9 @@ int main(int argc, char** argv) {
     if (relax_mode >= 0) o.lag_relaxation_mode = static_cast<implicit::LagRelaxation>(relax_mode);
     if (omega > 0) o.lag_relaxation = omega, o.lag_relaxation_min = std::min(o.lag_relaxation_min, omega);
     if (inner_rel > 0) o.inner_relative_tolerance = inner_rel;
+    o.friction.print_level = ipopt_print;
+    if (ipopt_cold) o.friction.warm_start = friction::WarmStart::None;
+    if (ipopt_tol > 0) o.friction.tolerance = ipopt_tol;
     if (!quiet) o.progress = &std::cout;
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = implicit::relax_implicit(p, m, o);

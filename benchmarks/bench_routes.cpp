@@ -302,7 +302,7 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   i.target_force_ratio = target;
   i.max_outer_iterations = o.max_outer;
   i.max_wall_seconds = o.budget;
-  i.friction_stage = implicit::FrictionStage::Off;  // the CLI's default (README: stage 2 not converging yet)
+  i.friction_stage = implicit::FrictionStage::Off;  // timed to force ratios: stage 1 only (stage 2 is reported by relax)
   return i;
 }
 

@@ -85,6 +85,14 @@ struct Scaled {
   double eps = 1e-8;
 };
 
+// The Coulomb cone as a concave function (the hyperbolic form of the second-order cone):
+//   g = μ f_n − |f_t|² / (μ f_n) ≥ 0   ⇔   |f_t| ≤ μ f_n   for f_n > 0.
+// |f_t|²/f_n is the perspective of a square, hence convex: the constraint set is convex and so is
+// its contribution to the Lagrangian. (The quadratic form μ² f_n² − |f_t|² ≥ 0 describes the same
+// set with a non-concave function: Ipopt then needed large inertia corrections and did not converge
+// on a 465-contact bed within 1000 iterations.)
+double cone(double mu, const double* f) { return mu * f[0] - (f[1] * f[1] + f[2] * f[2]) / (mu * f[0]); }
+
 double phi(double f, double eps) {  // smooth-safe f^{5/3}
   return std::pow(f * f + eps * eps, 5.0 / 6.0) - std::pow(eps, 5.0 / 3.0);
 }
@@ -96,21 +104,29 @@ double d2phi(double f, double eps) {
 
 class FrictionNlp : public Ipopt::TNLP {
  public:
-  FrictionNlp(const Scaled& s, bool elastic) : s_(s), elastic_(elastic) {}
+  enum class Mode : std::uint8_t { Forces, ElasticL1, ElasticL2 };
+  FrictionNlp(const Scaled& s, Mode mode)
+      : s_(s), elastic_(mode != Mode::Forces), l1_(mode == Mode::ElasticL1), per_row_(l1_ ? 2 : 1) {}
 
   std::vector<double> x_out, lambda_out;
   Ipopt::SolverReturn solver_return = Ipopt::INTERNAL_ERROR;
   double objective = 0;
 
-  int n_var() const { return static_cast<int>(3 * s_.nc + (elastic_ ? s_.n_bal_rows : 0)); }
+  // Elastic problems. ElasticL1: per balance row two slacks p, n ≥ 0 (B f + p − n = rhs), objective
+  // Σ (p + n) + w J(f), an exact ℓ1 penalty: it decides feasibility. ElasticL2: one free slack per row,
+  // ½ Σ s² + w J(f): the least Euclidean imbalance, reported once infeasibility is established. (The
+  // squared form alone is degenerate at a feasible optimum, where the barrier leaves slacks of ~√μ: it
+  // certified a feasible bed infeasible at 4e-6.)
+  int n_var() const { return static_cast<int>(3 * s_.nc + (elastic_ ? per_row_ * s_.n_bal_rows : 0)); }
   int n_con() const { return static_cast<int>(s_.n_bal_rows + s_.n_cone); }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = n_var();
     m = n_con();
-    nnz_jac = static_cast<int>(s_.bal_entries.size() + 3 * s_.n_cone + (elastic_ ? s_.n_bal_rows : 0));
-    nnz_h = static_cast<int>(3 * s_.nc + (elastic_ ? s_.n_bal_rows : 0));
+    nnz_jac = static_cast<int>(s_.bal_entries.size() + 3 * s_.n_cone + (elastic_ ? per_row_ * s_.n_bal_rows : 0));
+    // lower triangle of a 3×3 block per contact, then the ℓ2 slacks' diagonal
+    nnz_h = static_cast<int>(6 * s_.nc + (elastic_ && !l1_ ? s_.n_bal_rows : 0));
     style = C_STYLE;
     return true;
   }
@@ -127,7 +143,7 @@ class FrictionNlp : public Ipopt::TNLP {
       }
     }
     for (int k = 3 * static_cast<int>(s_.nc); k < n; ++k) {
-      xl[k] = -inf;
+      xl[k] = l1_ ? 0.0 : -inf;
       xu[k] = inf;
     }
     for (std::size_t r = 0; r < s_.n_bal_rows; ++r) gl[r] = gu[r] = s_.rhs[r];
@@ -153,9 +169,9 @@ class FrictionNlp : public Ipopt::TNLP {
       e += 0.6 * s_.a[c] * phi(v[0], s_.eps) + 0.5 * s_.b[c] * (v[1] * v[1] + v[2] * v[2]);
     }
     if (elastic_) {
-      double r2 = 0;
-      for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r2 += x[k] * x[k];
-      e = 0.5 * r2 + kElasticEnergyWeight * e;
+      double r = 0;
+      for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r += l1_ ? x[k] : 0.5 * x[k] * x[k];
+      e = r + kElasticEnergyWeight * e;
     }
     f = e;
     return true;
@@ -169,7 +185,7 @@ class FrictionNlp : public Ipopt::TNLP {
       g[3 * c + 1] = w * s_.b[c] * v[1];
       g[3 * c + 2] = w * s_.b[c] * v[2];
     }
-    for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) g[k] = x[k];
+    for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) g[k] = l1_ ? 1.0 : x[k];
     return true;
   }
 
@@ -177,11 +193,13 @@ class FrictionNlp : public Ipopt::TNLP {
     std::fill(g, g + m, 0.0);
     for (const auto& e : s_.bal_entries) g[e.row] += e.v * x[e.col];
     if (elastic_)
-      for (std::size_t r = 0; r < s_.n_bal_rows; ++r) g[r] += x[3 * s_.nc + r];
+      for (std::size_t r = 0; r < s_.n_bal_rows; ++r)
+        g[r] += l1_ ? x[3 * s_.nc + 2 * r] - x[3 * s_.nc + 2 * r + 1] : x[3 * s_.nc + r];
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
       const double* v = x + 3 * c;
-      g[s_.cone_row_of[c]] = s_.mu[c] * s_.mu[c] * v[0] * v[0] - v[1] * v[1] - v[2] * v[2];
+      if (!(v[0] > 0)) return false;
+      g[s_.cone_row_of[c]] = cone(s_.mu[c], v);
     }
     return true;
   }
@@ -196,11 +214,12 @@ class FrictionNlp : public Ipopt::TNLP {
         ++k;
       }
       if (elastic_)
-        for (std::size_t q = 0; q < s_.n_bal_rows; ++q) {
-          r[k] = static_cast<int>(q);
-          col[k] = static_cast<int>(3 * s_.nc + q);
-          ++k;
-        }
+        for (std::size_t q = 0; q < s_.n_bal_rows; ++q)
+          for (int pn = 0; pn < per_row_; ++pn) {
+            r[k] = static_cast<int>(q);
+            col[k] = static_cast<int>(3 * s_.nc + per_row_ * q + pn);
+            ++k;
+          }
       for (std::size_t c = 0; c < s_.nc; ++c) {
         if (s_.cone_row_of[c] < 0) continue;
         for (int q = 0; q < 3; ++q) {
@@ -213,13 +232,18 @@ class FrictionNlp : public Ipopt::TNLP {
     }
     for (const auto& e : s_.bal_entries) v[k++] = e.v;
     if (elastic_)
-      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[k++] = 1.0;
+      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) {
+        v[k++] = 1.0;
+        if (l1_) v[k++] = -1.0;
+      }
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
       const double* f = x + 3 * c;
-      v[k++] = 2.0 * s_.mu[c] * s_.mu[c] * f[0];
-      v[k++] = -2.0 * f[1];
-      v[k++] = -2.0 * f[2];
+      if (!(f[0] > 0)) return false;  // outside the domain of the cone function: Ipopt cuts the step
+      const double mu = s_.mu[c], t2 = f[1] * f[1] + f[2] * f[2];
+      v[k++] = mu + t2 / (mu * f[0] * f[0]);
+      v[k++] = -2.0 * f[1] / (mu * f[0]);
+      v[k++] = -2.0 * f[2] / (mu * f[0]);
     }
     return true;
   }
@@ -227,21 +251,44 @@ class FrictionNlp : public Ipopt::TNLP {
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number sigma, Ipopt::Index,
               const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* r, Ipopt::Index* col,
               Ipopt::Number* v) override {
-    const int nf = 3 * static_cast<int>(s_.nc);
-    const int ns = elastic_ ? static_cast<int>(s_.n_bal_rows) : 0;
+    // Per contact the lower triangle (n,n) (t1,n) (t1,t1) (t2,n) (t2,t1) (t2,t2).
     if (v == nullptr) {
-      for (int k = 0; k < nf + ns; ++k) r[k] = col[k] = k;
+      int k = 0;
+      for (int c = 0; c < static_cast<int>(s_.nc); ++c)
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b <= a; ++b) {
+            r[k] = 3 * c + a;
+            col[k] = 3 * c + b;
+            ++k;
+          }
+      if (elastic_ && !l1_)
+        for (int q = 0; q < static_cast<int>(s_.n_bal_rows); ++q, ++k) r[k] = col[k] = 3 * static_cast<int>(s_.nc) + q;
       return true;
     }
     const double w = elastic_ ? kElasticEnergyWeight : 1.0;
+    if (elastic_ && !l1_)
+      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[6 * s_.nc + q] = sigma;
     for (std::size_t c = 0; c < s_.nc; ++c) {
       const double* f = x + 3 * c;
-      const double lam = s_.cone_row_of[c] >= 0 ? lambda[s_.cone_row_of[c]] : 0.0;
-      v[3 * c] = sigma * w * 0.6 * s_.a[c] * d2phi(f[0], s_.eps) + lam * 2.0 * s_.mu[c] * s_.mu[c];
-      v[3 * c + 1] = sigma * w * s_.b[c] - 2.0 * lam;
-      v[3 * c + 2] = sigma * w * s_.b[c] - 2.0 * lam;
+      double* h = v + 6 * c;
+      h[0] = sigma * w * 0.6 * s_.a[c] * d2phi(f[0], s_.eps);
+      h[1] = 0.0;
+      h[2] = sigma * w * s_.b[c];
+      h[3] = 0.0;
+      h[4] = 0.0;
+      h[5] = sigma * w * s_.b[c];
+      if (s_.cone_row_of[c] < 0) continue;
+      if (!(f[0] > 0)) return false;
+      // λ ∇²g with g = μ f_n − |f_t|²/(μ f_n); Ipopt's multiplier of a ≥ constraint is ≤ 0, and
+      // ∇²g is negative semi-definite, so this block is positive semi-definite.
+      const double lam = lambda[s_.cone_row_of[c]], mu = s_.mu[c], fn = f[0];
+      const double t2 = f[1] * f[1] + f[2] * f[2];
+      h[0] -= lam * 2.0 * t2 / (mu * fn * fn * fn);
+      h[1] -= lam * (-2.0 * f[1] / (mu * fn * fn));
+      h[2] -= lam * 2.0 / (mu * fn);
+      h[3] -= lam * (-2.0 * f[2] / (mu * fn * fn));
+      h[5] -= lam * 2.0 / (mu * fn);
     }
-    for (int k = nf; k < nf + ns; ++k) v[k] = sigma;
     return true;
   }
 
@@ -259,7 +306,8 @@ class FrictionNlp : public Ipopt::TNLP {
 
  private:
   const Scaled& s_;
-  bool elastic_;
+  bool elastic_, l1_;
+  int per_row_;
 };
 
 struct IpoptRun {
@@ -267,17 +315,28 @@ struct IpoptRun {
   int iterations = 0;
 };
 
-IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm) {
+enum class Purpose : std::uint8_t { Forces, LeastImbalance };
+
+IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, Purpose purpose) {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto opts = app->Options();
   opts->SetIntegerValue("print_level", o.print_level);
   opts->SetStringValue("sb", "yes");
-  opts->SetNumericValue("tol", o.tolerance);
   opts->SetNumericValue("constr_viol_tol", o.constraint_tolerance);
-  opts->SetNumericValue("acceptable_tol", std::max(1e3 * o.tolerance, 1e-8));
-  opts->SetNumericValue("acceptable_constr_viol_tol", o.feasibility_threshold);
+  if (purpose == Purpose::Forces) {
+    opts->SetNumericValue("tol", o.tolerance);
+    opts->SetNumericValue("acceptable_tol", std::max(1e3 * o.tolerance, 1e-8));
+    opts->SetNumericValue("acceptable_constr_viol_tol", o.feasibility_threshold);
+  } else {
+    // The least imbalance is a certificate only if it is accurate well below the threshold it is
+    // compared with: the slacks' error is ~ the dual tolerance (the slack term has unit curvature),
+    // and an "acceptable" stop at 1e3 tol once certified a feasible bed as infeasible (4e-6).
+    opts->SetNumericValue("tol", std::min(o.tolerance, 1e-2 * o.feasibility_threshold));
+    opts->SetIntegerValue("acceptable_iter", 0);  // no acceptable-level stop
+  }
   opts->SetIntegerValue("max_iter", o.max_iterations);
+  if (o.max_seconds > 0) opts->SetNumericValue("max_cpu_time", o.max_seconds);
   opts->SetStringValue("hessian_approximation", "exact");
   opts->SetStringValue("jac_c_constant", "no");  // the cone rows are nonlinear
   opts->SetStringValue("nlp_scaling_method", "none");  // the program is scaled by construction
@@ -341,6 +400,7 @@ void FrictionOptions::validate() const {
   pos(feasibility_threshold, "feasibility_threshold");
   pos(normal_smoothing, "normal_smoothing");
   pos(warm_start_mu_init, "warm_start_mu_init");
+  if (!(std::isfinite(max_seconds) && max_seconds >= 0)) fail("max_seconds must be >= 0 and finite");
   if (normal_smoothing > 1e-2) fail("normal_smoothing must be <= 1e-2 (it biases small normal forces)");
   if (constraint_tolerance > feasibility_threshold) fail("constraint_tolerance must not exceed feasibility_threshold");
   if (max_iterations < 1) fail("max_iterations must be >= 1");
@@ -409,6 +469,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     }
   sum.n_balanced_spheres = nb;
   f0 = (nb > 0 && f0 > 0) ? f0 / static_cast<double>(nb) : 1.0;
+  // The scale of the solution: the history-free network carries the load and no self-stress, so its
+  // forces are of the order of the weights even where the stage-1 network (and so the warm start)
+  // holds ~10³ times more, trapped by the noise behind the fixed boundary. (Scaling by the warm start's
+  // ⟨|F_c|⟩ instead made the warm start fail on 2 of 4 beds.)
   double l0 = prob.length_scale;
   if (l0 == 0) {
     double s = 0;
@@ -481,24 +545,21 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   sum.n_rows = s.n_bal_rows + s.n_cone;
   sum.n_variables = 3 * nc;
 
-  const bool warm = opt.warm_start == WarmStart::Primal && !prob.initial_forces.empty();
-  sum.warm_started = warm;
-  for (std::size_t c = 0; c < nc; ++c) {
-    if (warm) {
-      const Vec3 F = prob.initial_forces[c] / f0;
-      double fn = std::max(F.dot(frame[c][0]), 1e-6);
-      double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
-      double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
-      const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
-      if (ft > cap && ft > 0) {
-        ft1 *= cap / ft;
-        ft2 *= cap / ft;
-      }
-      s.start[c] = Vec3(fn, ft1, ft2);
-    } else {
-      s.start[c] = Vec3(0.5, 0.0, 0.0);
+  const bool have_warm = opt.warm_start == WarmStart::Primal && !prob.initial_forces.empty();
+  std::vector<Vec3> cold_start(nc, Vec3(0.5, 0.0, 0.0)), warm_start(nc);
+  for (std::size_t c = 0; c < nc && have_warm; ++c) {
+    const Vec3 F = prob.initial_forces[c] / f0;
+    double fn = std::max(F.dot(frame[c][0]), 1e-6);
+    double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
+    double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
+    const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
+    if (ft > cap && ft > 0) {
+      ft1 *= cap / ft;
+      ft2 *= cap / ft;
     }
+    warm_start[c] = Vec3(fn, ft1, ft2);
   }
+  s.start = have_warm ? warm_start : cold_start;
 
   // Physical forces and per-sphere imbalance from a scaled solution vector.
   auto extract = [&](const std::vector<double>& x, const std::vector<double>& lambda, std::vector<ContactForceResult>& out) {
@@ -513,7 +574,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       r.mobilisation = cap > 0 ? std::hypot(r.t1, r.t2) / cap : 0.0;
       if (s.cone_row_of[c] >= 0 && !lambda.empty()) {
         r.cone_multiplier = std::abs(lambda[s.cone_row_of[c]]);
-        r.slip_ratio = 2.0 * r.cone_multiplier / s.b[c];
+        // Stationarity in f_t: b f_t + λ ∂g/∂f_t = (b + 2|λ|/(μ f_n)) f_t = 0 → the plastic part of the
+        // tangential displacement is 2|λ|/(μ f_n) f_t against the elastic b f_t.
+        const double fn = x[3 * c];
+        r.slip_ratio = fn > 0 ? 2.0 * r.cone_multiplier / (s.mu[c] * fn * s.b[c]) : 0.0;
       }
       r.sliding = s.frictional[c] && r.mobilisation >= 1.0 - opt.mobilisation_tolerance &&
                   r.slip_ratio > opt.slip_ratio_threshold;
@@ -562,13 +626,33 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
 
   // --- main solve ---
   IpoptRun run;
-  Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, false);
+  Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, FrictionNlp::Mode::Forces);
   if (nb == 0 && nc == 0) {
     run.status = Ipopt::Solve_Succeeded;  // nothing to balance, nothing to solve
   } else if (static_cast<std::size_t>(3 * nc) == 0) {
     run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
   } else {
-    run = run_ipopt(nlp, opt, warm);
+    run = run_ipopt(nlp, opt, have_warm, Purpose::Forces);
+    sum.warm_started = have_warm;
+    sum.attempts = 1;
+    const bool solved = run.status == Ipopt::Solve_Succeeded || run.status == Ipopt::Solved_To_Acceptable_Level;
+    if (have_warm && !solved) {
+      // The barrier path from a warm start near the cone boundary can stall (small mu_init, iterates
+      // pinned near the apex of cones whose contacts the optimum opens); the default start is the other
+      // well-tested path. Both are reported.
+      s.start = cold_start;
+      Ipopt::SmartPtr<FrictionNlp> cold = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+      const IpoptRun rc = run_ipopt(cold, opt, false, Purpose::Forces);
+      sum.attempts = 2;
+      sum.first_attempt_status = ipopt_status_name(run.status);
+      sum.first_attempt_iterations = run.iterations;
+      const bool cold_solved = rc.status == Ipopt::Solve_Succeeded || rc.status == Ipopt::Solved_To_Acceptable_Level;
+      if (cold_solved || nlp->x_out.empty()) {  // else the warm attempt's last iterate is reported
+        nlp = cold;
+        run = rc;
+        sum.warm_started = false;
+      }
+    }
   }
   sum.ipopt_status = static_cast<int>(run.status);
   sum.ipopt_status_name = ipopt_status_name(run.status);
@@ -585,20 +669,34 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
     sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
     msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
-        << " iterations, max imbalance " << im.ratio << " of the mean load)";
+        << " iterations, max imbalance " << im.ratio << " F0, F0 = " << f0 << " N)";
   } else {
     sum.status = FrictionStatus::Failed;
     msg << "Ipopt ended with " << sum.ipopt_status_name;
     if (ipopt_ok) msg << " but the balance residual " << im.ratio << " exceeds " << opt.feasibility_threshold;
     if (opt.diagnose_infeasibility && nb > 0) {
-      Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, true);
-      IpoptRun er = run_ipopt(el, opt, false);
+      s.start = cold_start;
+      Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
+      IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance);
       sum.diagnosed = true;
-      if (!el->x_out.empty() &&
-          (er.status == Ipopt::Solve_Succeeded || er.status == Ipopt::Solved_To_Acceptable_Level)) {
+      if (!el->x_out.empty() && er.status == Ipopt::Solve_Succeeded) {
         std::vector<ContactForceResult> ef;
         extract(el->x_out, {}, ef);
-        const Imbalance eim = imbalance(ef);
+        Imbalance eim = imbalance(ef);
+        if (eim.ratio > opt.feasibility_threshold) {
+          // Infeasible: the least Euclidean imbalance (a distance, the physically meaningful one) is
+          // reported from the ℓ2 problem, far from its degenerate feasible case here.
+          Ipopt::SmartPtr<FrictionNlp> e2 = new FrictionNlp(s, FrictionNlp::Mode::ElasticL2);
+          const IpoptRun r2 = run_ipopt(e2, opt, false, Purpose::LeastImbalance);
+          if (!e2->x_out.empty() && (r2.status == Ipopt::Solve_Succeeded || r2.status == Ipopt::Solved_To_Acceptable_Level)) {
+            extract(e2->x_out, {}, ef);
+            const Imbalance e2im = imbalance(ef);
+            if (e2im.ratio > opt.feasibility_threshold) eim = e2im;
+            else extract(el->x_out, {}, ef);  // keep the ℓ1 network if the ℓ2 solve is not conclusive
+          } else {
+            extract(el->x_out, {}, ef);
+          }
+        }
         sum.least_imbalance_ratio = eim.ratio;
         if (eim.ratio > opt.feasibility_threshold) {
           sum.status = FrictionStatus::Infeasible;
@@ -610,7 +708,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           msg.str("");
           msg << "infeasible: no admissible static force network exists within the Coulomb cones; the least "
                  "possible imbalance is "
-              << eim.ratio << " of the mean load, worst on sphere " << eim.worst << " (unbalanced force "
+              << eim.ratio << " F0 (F0 = " << f0 << " N), worst on sphere " << eim.worst << " (unbalanced force "
               << eim.wf.norm() << " N, torque " << eim.wt.norm() << " N m)";
         } else {
           msg << "; the least-imbalance problem finds an imbalance of only " << eim.ratio

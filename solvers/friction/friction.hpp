@@ -6,7 +6,9 @@
 //
 //   * every balanced sphere is in static equilibrium: Σ_c F_c + F_ext = 0 (3 rows) and, for
 //     BalanceMode::ForceAndTorque, Σ_c (p_c − x_i) × F_c + T_ext = 0 (3 more rows);
-//   * Coulomb:  μ² f_n² − f_t1² − f_t2² ≥ 0  and  f_n ≥ 0  (f_t ≡ 0 when μ = 0 or K_t = 0);
+//   * Coulomb:  μ f_n − (f_t1² + f_t2²)/(μ f_n) ≥ 0  and  f_n ≥ 0  (f_t ≡ 0 when μ = 0 or K_t = 0):
+//     |f_t| ≤ μ f_n written with a concave function (hyperbolic form of the second-order cone), so
+//     that the whole program is convex;
 //
 // minimising the complementary elastic energy of the contacts
 //
@@ -20,12 +22,15 @@
 // The minimiser is the history-free ("stiff-elastic") network: its stationarity conditions say
 // that the elastic displacements (ξ_c, s_c) are those of a rigid-body motion of each sphere, plus a
 // plastic slip along f_t at contacts where the cone is active. The plastic slip, relative to the
-// elastic tangential displacement, is 2|λ_c| / b_c (λ_c the cone multiplier in the scaled
+// elastic tangential displacement, is 2|λ_c| / (μ f̂_n b_c) (λ_c the cone multiplier in the scaled
 // problem, b_c the scaled tangential compliance): this is the multiplier-based sliding
 // classification. The mobilisation |f_t| / (μ f_n) gives the complementarity-based one.
 //
 // Smooth-safe normal term: f^{5/3} is replaced by (f² + ε²)^{5/6} − ε^{5/3} in the scaled
-// variables (ε = FrictionOptions::normal_smoothing, forces scaled by the mean external force).
+// variables (ε = FrictionOptions::normal_smoothing).
+//
+// Scales: forces in units of F0 = the mean external force on the balanced spheres (the weight), the
+// scale of the solution; torques in units of F0 L0.
 // It is convex and C², its curvature is bounded by (5/3)ε^{-1/3}, and the relative change of the
 // gradient is ≈ ε²/(6 f²) (1e-10 at f = 1e-3 of the mean load with the default ε = 1e-8).
 //
@@ -91,21 +96,22 @@ enum class WarmStart : std::uint8_t {
 };
 
 struct FrictionOptions {
-  // Ipopt `tol` on the scaled problem (forces in units of the mean external force).
-  double tolerance = 1e-11;
-  // Ipopt `constr_viol_tol`, scaled balance rows (units of the mean external force / torque).
+  // Ipopt `tol` on the scaled problem (forces in units of F0, see the header comment).
+  double tolerance = 1e-9;
+  // Ipopt `constr_viol_tol`, scaled balance rows (units of F0 / F0 L0).
   double constraint_tolerance = 1e-12;
   // A solution whose scaled balance violation is below this is accepted as feasible; the elastic
   // (diagnosis) problem's least imbalance above it certifies infeasibility.
   double feasibility_threshold = 1e-7;
   int max_iterations = 1000;
-  // ε of the smooth-safe normal term, in units of the mean external force (see header comment).
+  double max_seconds = 120;  // Ipopt max_cpu_time per solve (main, retry, each diagnosis); 0 = none
+  // ε of the smooth-safe normal term, in units of F0 (see header comment).
   double normal_smoothing = 1e-8;
   WarmStart warm_start = WarmStart::Primal;  // used only when initial_forces are given
   double warm_start_mu_init = 1e-5;          // Ipopt mu_init for a warm start
   // Sliding classifications reported (counts per threshold):
   std::vector<double> mobilisation_tolerances{1e-2, 1e-4, 1e-6};  // |f_t| ≥ μ f_n (1 − ε)
-  std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // 2|λ|/b > τ
+  std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // 2|λ|/(μ f̂_n b) > τ
   // Thresholds used for the per-contact `sliding` flag.
   double mobilisation_tolerance = 1e-4;
   double slip_ratio_threshold = 1e-4;
@@ -130,7 +136,7 @@ struct ContactForceResult {
   double t1 = 0, t2 = 0;           // f_t in the contact frame (tangent_frame(normal))
   double mobilisation = 0;         // |f_t| / (μ f_n), 0 when μ f_n = 0
   double cone_multiplier = 0;      // |λ_c| in the scaled problem
-  double slip_ratio = 0;           // plastic / elastic tangential displacement = 2|λ_c| / b_c
+  double slip_ratio = 0;           // plastic / elastic tangential displacement = 2|λ_c| / (μ f̂_n b_c)
   bool sliding = false;            // mobilisation ≥ 1 − tol  AND  slip_ratio > threshold
 };
 
@@ -145,7 +151,10 @@ struct FrictionSummary {
   std::string ipopt_status_name;
   int iterations = 0;
   double seconds = 0;            // wall time including the diagnosis
-  bool warm_started = false;
+  bool warm_started = false;     // the reported solution started from initial_forces
+  int attempts = 0;              // Ipopt solves of the main problem (2: the warm start failed, retried cold)
+  std::string first_attempt_status;  // Ipopt status of the failed first attempt (attempts == 2)
+  int first_attempt_iterations = 0;
   std::size_t n_contacts = 0, n_balanced_spheres = 0, n_rows = 0, n_variables = 0;
   double force_scale = 0;        // F0 [N]
   double length_scale = 0;       // L0 [m]

@@ -253,6 +253,15 @@ nlohmann::json ImplicitResult::summary_json() const {
     fj["iterations"] = f.iterations;
     fj["seconds"] = f.seconds;
     fj["warm_started"] = f.warm_started;
+    fj["attempts"] = f.attempts;
+    if (f.attempts > 1) fj["first_attempt"] = {{"ipopt_status", f.first_attempt_status}, {"iterations", f.first_attempt_iterations}};
+    fj["force_scale_N"] = f.force_scale;
+    fj["complementary_energy_J"] = f.complementary_energy;
+    {  // the history-free network carries no trapped (self-)stress: compare with the stage-1 forces
+      double fn = 0;
+      for (const auto& c : friction->forces) fn += c.normal;
+      fj["mean_normal_force_N"] = friction->forces.empty() ? 0.0 : fn / static_cast<double>(friction->forces.size());
+    }
     fj["max_imbalance_ratio"] = f.max_imbalance_ratio;
     fj["n_sliding"] = f.n_sliding;
     fj["sliding_fraction"] = f.n_contacts ? static_cast<double>(f.n_sliding) / static_cast<double>(f.n_contacts) : 0.0;

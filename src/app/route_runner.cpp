@@ -1,6 +1,7 @@
 #include "route_runner.hpp"
 
 #include <iostream>
+#include <sstream>
 
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
@@ -97,6 +98,24 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
 
 }  // namespace
 
+namespace {
+
+// One line on stage 2 for the terminal (summary.json has the full report).
+std::string friction_stage_line(const std::optional<friction::FrictionResult>& f) {
+  if (!f) return "";
+  const auto& s = f->summary;
+  double fn = 0;
+  for (const auto& c : f->forces) fn += c.normal;
+  std::ostringstream os;
+  os << "\nfriction stage (Ipopt): " << friction::to_string(s.status) << ": " << s.message << "; " << s.n_sliding << " of "
+     << s.n_contacts << " contacts sliding; mean normal force "
+     << (f->forces.empty() ? 0.0 : fn / static_cast<double>(f->forces.size()))
+     << " N (the history-free network: no trapped stress)";
+  return os.str();
+}
+
+}  // namespace
+
 RelaxOutcome relax_to_directory(const Packing& p, const Material& material, const RouteCliOptions& a,
                                 const std::filesystem::path& out) {
   const Route route = parse_route(a.mode);
@@ -129,7 +148,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
     relax::write_run_directory(out, result.state, summary);
     write_residual_history(out / "traces.csv", result.summary);
     outcome.converged = result.summary.converged;
-    outcome.message = result.summary.stop_reason + ": " + result.summary.message;
+    outcome.message = result.summary.stop_reason + ": " + result.summary.message + friction_stage_line(result.friction);
     outcome.summary = summary;
     outcome.state = std::move(result.state);
     return outcome;
@@ -143,7 +162,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   ho.validate();
   relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
   outcome.converged = result.converged;
-  outcome.message = result.message;
+  outcome.message = result.message + friction_stage_line(result.implicit.friction);
   outcome.summary = result.summary_json();
   if (result.dem_failed) {
     relax::write_explicit_run(out, result.dem);

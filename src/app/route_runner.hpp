@@ -31,7 +31,7 @@ struct RouteCliOptions {
   std::vector<double> gravity = {0, 0, -9.81};
   // Ipopt stage 2 (friction-constrained force network). Off by default in the CLI: on the shipped
   // beds it does not converge within its iteration budget yet (see README, known limitations).
-  std::string friction_stage = "off";
+  std::string friction_stage = "on";
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks
 };

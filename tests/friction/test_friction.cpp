@@ -230,6 +230,11 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   o.mobilisation_tolerances = {1.5};
   EXPECT_THROW(o.validate(), InputError);
   o = {};
+  o.max_seconds = -1;
+  EXPECT_THROW(o.validate(), InputError);
+  o.max_seconds = std::nan("");
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
   EXPECT_NO_THROW(o.validate());
   Slope s = make_slope(0.1, 0.3, BalanceMode::ForceOnly);
   auto p = s.p;

@@ -180,6 +180,25 @@ std::size_t count_mobile(const Packing& p) {
   return static_cast<std::size_t>(std::count(p.mobility.begin(), p.mobility.end(), Mobility::Mobile));
 }
 
+// Stage 2's program at a relaxed state, built through the public API (build_friction_problem), warm
+// start = the state's own contact forces (force on the problem's sphere i).
+friction::FrictionProblem stage2_problem(const StaticState& s, const Material& m) {
+  std::vector<friction::BalanceMode> balance(s.size(), friction::BalanceMode::Fixed);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.mobility[i] == Mobility::Mobile) balance[i] = friction::BalanceMode::ForceAndTorque;
+  std::vector<std::pair<Index, Index>> pairs;
+  for (const auto& c : s.contacts) pairs.emplace_back(c.i, c.j);
+  friction::FrictionProblem fp = friction::build_friction_problem(s.positions, s.radii, balance, pairs, m, s.gravity);
+  EXPECT_EQ(fp.contacts.size(), s.contacts.size());
+  for (std::size_t c = 0; c < fp.contacts.size() && c < s.contacts.size(); ++c) {
+    const auto& k = s.contacts[c];
+    EXPECT_EQ(fp.contacts[c].i, k.i);
+    const double sign = fp.contacts[c].normal.dot(k.normal) > 0 ? 1.0 : -1.0;
+    fp.initial_forces.push_back(sign * (k.normal_force * k.normal + k.tangential_force));
+  }
+  return fp;
+}
+
 }  // namespace
 
 // Hybrid on the shipped cylinder (155 mobile), frictional, switching from the DEM at 3e-4: the
@@ -355,6 +374,115 @@ TEST(FrictionalBed, DISABLED_SuiteConstructionAtOtherSeedsAndFrictions) {
       const auto r = run_implicit(what, p, m);
       expect_converged(r.summary);
       expect_every_mobile_sphere_balanced(r.state);
+    }
+  }
+}
+
+// Stage 2 (Ipopt) at the stage-1 geometry of the shipped tomography bed (155 mobile, ~465
+// contacts): it used to end at its 1000-iteration limit (forces were scaled by the bead weight while
+// the trapped stress makes them ~10³ times larger, and the quadratic cone μ²f_n² − |f_t|² ≥ 0 is not
+// a concave function). Checked from the returned forces, not from the solver's report: balance on
+// every balanced sphere, every force inside its cone, and optimality against a known admissible
+// network — the stage-1 forces themselves — whose complementary energy it must not exceed.
+TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_tomography_bed(m);
+  const auto r = run_implicit("tomography bed implicit (for stage 2)", p, m);
+  expect_converged(r.summary);
+  const StaticState& s = r.state;
+
+  const friction::FrictionProblem fp = stage2_problem(s, m);
+  ASSERT_EQ(fp.contacts.size(), s.contacts.size());
+  auto energy = [&](const std::vector<Vec3>& forces) {
+    double e = 0;
+    for (std::size_t c = 0; c < forces.size(); ++c) {
+      const auto& k = fp.contacts[c];
+      const double fn = forces[c].dot(k.normal);
+      const Vec3 ft = forces[c] - fn * k.normal;
+      e += 0.6 * std::pow(k.normal_stiffness, -2.0 / 3.0) * std::pow(std::max(fn, 0.0), 5.0 / 3.0) +
+           ft.squaredNorm() / (2.0 * k.tangential_stiffness);
+    }
+    return e;
+  };
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const friction::FrictionResult res = friction::solve_friction(fp);
+  std::printf("  stage 2 warm: %s | %s | %.2f s\n", friction::to_string(res.summary.status), res.summary.message.c_str(),
+              seconds_since(t0));
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  EXPECT_EQ(res.summary.status, friction::FrictionStatus::Solved);
+
+  std::vector<Vec3> F(s.size(), Vec3::Zero()), T(s.size(), Vec3::Zero()), stage2(fp.contacts.size());
+  double mean_stage1 = 0, mean_stage2 = 0;
+  for (std::size_t c = 0; c < fp.contacts.size(); ++c) {
+    const auto& k = fp.contacts[c];
+    const auto& f = res.forces[c];
+    EXPECT_GE(f.normal, 0.0);
+    EXPECT_LE(f.tangential.norm(), k.friction * f.normal * (1 + 1e-9)) << "contact " << c << " outside its cone";
+    EXPECT_LT(std::abs(f.tangential.dot(k.normal)), 1e-12 * (f.normal + f.tangential.norm()) + 1e-300);
+    stage2[c] = f.normal * k.normal + f.tangential;
+    F[k.i] += stage2[c];
+    F[k.j] -= stage2[c];
+    T[k.i] += (k.point - fp.centres[k.i]).cross(stage2[c]);
+    T[k.j] -= (k.point - fp.centres[k.j]).cross(stage2[c]);
+    mean_stage1 += fp.initial_forces[c].norm();
+    mean_stage2 += stage2[c].norm();
+  }
+  mean_stage1 /= static_cast<double>(fp.contacts.size());
+  mean_stage2 /= static_cast<double>(fp.contacts.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (fp.balance[i] == friction::BalanceMode::Fixed) continue;
+    const double w = fp.external_force[i].norm();  // the bead weight: the scale of this network
+    worst = std::max(worst, (F[i] + fp.external_force[i]).norm() / w);
+    worst = std::max(worst, T[i].norm() / (w * s.radii[i]));
+  }
+  EXPECT_LE(worst, 1e-9);
+  const double e1 = energy(fp.initial_forces), e2 = energy(stage2);
+  EXPECT_LE(e2, e1 * (1 + 1e-9));
+  EXPECT_NEAR(res.summary.complementary_energy, e2, 1e-9 * e1);
+  // The history-free minimiser carries no self-stress: the stress that the noise traps behind the
+  // fixed boundary (stage 1: ~10³ bead weights per contact) is gone, leaving the weight-carrying network.
+  std::printf("  max imbalance %.2e of the bead weight; complementary energy %.4e J vs stage 1 %.4e J; mean |F_c| %.4e vs "
+              "%.4e N; sliding %zu of %zu\n",
+              worst, e2, e1, mean_stage2, mean_stage1, res.summary.n_sliding, res.forces.size());
+
+  // Without the warm start the barrier path may fail on this bed, but it must never certify a
+  // feasible problem infeasible (the squared-slack diagnosis once did, at an imbalance of 4e-6).
+  friction::FrictionOptions cold;
+  cold.warm_start = friction::WarmStart::None;
+  const friction::FrictionResult rc = friction::solve_friction(fp, cold);
+  std::printf("  stage 2 cold: %s | %s\n", friction::to_string(rc.summary.status), rc.summary.message.c_str());
+  EXPECT_NE(rc.summary.status, friction::FrictionStatus::Infeasible) << rc.summary.message;
+  if (!rc.ok()) {
+    EXPECT_TRUE(rc.summary.diagnosed);
+    EXPECT_LE(rc.summary.least_imbalance_ratio, cold.feasibility_threshold);
+  } else {
+    EXPECT_NEAR(rc.summary.complementary_energy / e2, 1.0, 1e-6);
+  }
+}
+
+TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
+  const Material m = Material::preset("acrylic");
+  std::vector<std::pair<std::string, StaticState>> states;
+  {
+    const Packing p = shipped_tomography_bed(m);
+    states.emplace_back("tomo implicit", run_implicit("tomo implicit", p, m).state);
+    states.emplace_back("tomo hybrid", run_hybrid("tomo hybrid", p, m, 1e-4).implicit.state);
+    const Packing q = shipped_cylinder(m);
+    states.emplace_back("cyl implicit", run_implicit("cyl implicit", q, m).state);
+    const Packing sc = suite_case(m);
+    states.emplace_back("suite implicit", run_implicit("suite implicit", sc, m).state);
+  }
+  for (const auto& [name, s] : states) {
+    const friction::FrictionProblem fp = stage2_problem(s, m);
+    for (int start = 0; start < 2; ++start) {
+      friction::FrictionOptions o;
+      o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
+      const auto r = friction::solve_friction(fp, o);
+      std::printf("%-16s %s: %s attempts %d (first %s %d) it %d %.2f s | %s\n", name.c_str(), start ? "warm" : "cold",
+                  friction::to_string(r.summary.status), r.summary.attempts, r.summary.first_attempt_status.c_str(),
+                  r.summary.first_attempt_iterations, r.summary.iterations, r.summary.seconds, r.summary.message.c_str());
     }
   }
 }

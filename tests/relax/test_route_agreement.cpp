@@ -1,7 +1,8 @@
 // Explicit and implicit routes from the same perturbed input reach the same static state: the
-// contact sets and the forces agree (issue 4). Frictionless, where both routes converge (the
-// frictional implicit stage does not converge on this case yet: README, known limitations) and
-// where the static state is unique for a given contact set (no history dependence).
+// contact sets and the forces agree (issue 4). Frictionless, where the static state is unique for a
+// given contact set. With friction both routes converge, but to different static states of the same
+// law: the state depends on the load path (history), and the implicit path is not the DEM's (92 % of
+// the contacts in common on the shipped cylinder; README).
 #include <gtest/gtest.h>
 
 #include <cstdio>
