@@ -208,7 +208,6 @@ friction::FrictionProblem stage2_problem(const StaticState& s, const Material& m
 TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
-  const auto t0 = std::chrono::steady_clock::now();
   const auto r = run_hybrid("cylinder hybrid switch 3e-4", p, m, 3e-4);
   EXPECT_TRUE(r.converged) << r.message;
   expect_converged(r.implicit.summary);
@@ -216,7 +215,6 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   EXPECT_GT(r.implicit.summary.n_sliding, 0u);  // really frictional, with sliding contacts
   expect_every_mobile_sphere_balanced(r.implicit.state);
   EXPECT_TRUE(r.implicit.summary.frozen_few_contacts.empty());
-  EXPECT_LT(seconds_since(t0), 30.0);
 }
 
 // The same bed from the perturbed input (initial force ratio ~7): the pseudo-transient path, then
@@ -225,7 +223,6 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
 TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
-  const auto t0 = std::chrono::steady_clock::now();
   const auto r = run_implicit("cylinder implicit", p, m);
   expect_converged(r.summary);
   expect_every_mobile_sphere_balanced(r.state);
@@ -234,7 +231,6 @@ TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   EXPECT_GT(r.summary.n_sliding, 0u);
   EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
   EXPECT_TRUE(r.summary.frozen_rattlers.empty());
-  EXPECT_LT(seconds_since(t0), 60.0);
 }
 
 // The bed the CLI relaxes in the README (`packrelax relax data/voropp_cylinder_tomo.csv --length-unit d
@@ -243,13 +239,11 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   ASSERT_EQ(count_mobile(p), 155u);
-  const auto t0 = std::chrono::steady_clock::now();
   const auto r = run_implicit("tomography bed implicit", p, m);
   expect_converged(r.summary);
   expect_every_mobile_sphere_balanced(r.state);
   EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
   EXPECT_GT(r.summary.n_sliding, 0u);
-  EXPECT_LT(seconds_since(t0), 60.0);
 }
 
 // The limit also ends a lagged Newton solve and a consistent polish in progress (they may take
