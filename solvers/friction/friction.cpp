@@ -171,14 +171,14 @@ class FrictionNlp : public Ipopt::TNLP {
     if (elastic_) {
       double r = 0;
       for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r += l1_ ? x[k] : 0.5 * x[k] * x[k];
-      e = r + kElasticEnergyWeight * e;
+      e = r + energy_weight() * e;
     }
     f = e;
     return true;
   }
 
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
-    const double w = elastic_ ? kElasticEnergyWeight : 1.0;
+    const double w = elastic_ ? energy_weight() : 1.0;
     for (std::size_t c = 0; c < s_.nc; ++c) {
       const double* v = x + 3 * c;
       g[3 * c] = w * 0.6 * s_.a[c] * dphi(v[0], s_.eps);
@@ -265,7 +265,7 @@ class FrictionNlp : public Ipopt::TNLP {
         for (int q = 0; q < static_cast<int>(s_.n_bal_rows); ++q, ++k) r[k] = col[k] = 3 * static_cast<int>(s_.nc) + q;
       return true;
     }
-    const double w = elastic_ ? kElasticEnergyWeight : 1.0;
+    const double w = elastic_ ? energy_weight() : 1.0;
     if (elastic_ && !l1_)
       for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[6 * s_.nc + q] = sigma;
     for (std::size_t c = 0; c < s_.nc; ++c) {
@@ -292,6 +292,22 @@ class FrictionNlp : public Ipopt::TNLP {
     return true;
   }
 
+  // ElasticL1: a feasible network needs no optimality to be a certificate of feasibility, so the
+  // solve stops as soon as the slacks (bounded by the objective, whose energy term is ≥ 0) and the
+  // constraint violation are below stop_below. (Polishing the tiny energy term to `tol` took the
+  // whole CPU budget on a 334-mobile bed.)
+  double stop_below = -1;
+  bool stopped_feasible = false;
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index, Ipopt::Number obj_value, Ipopt::Number inf_pr,
+                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    if (l1_ && stop_below > 0 && mode == Ipopt::RegularMode && obj_value <= stop_below && inf_pr <= stop_below) {
+      stopped_feasible = true;
+      return false;
+    }
+    return true;
+  }
+
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
                          const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*,
                          const Ipopt::Number* lambda, Ipopt::Number obj, const Ipopt::IpoptData*,
@@ -302,7 +318,10 @@ class FrictionNlp : public Ipopt::TNLP {
     objective = obj;
   }
 
-  static constexpr double kElasticEnergyWeight = 1e-10;
+  // The energy term only makes the elastic problems strictly convex. In ℓ1 it must also stay below the
+  // feasibility stop (the objective bounds the slacks only up to it): the ℓ1 feasible networks of a
+  // failed solve can carry 10⁴ scaled energy units.
+  double energy_weight() const { return l1_ ? 1e-16 : 1e-10; }
 
  private:
   const Scaled& s_;
@@ -546,20 +565,25 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   sum.n_variables = 3 * nc;
 
   const bool have_warm = opt.warm_start == WarmStart::Primal && !prob.initial_forces.empty();
-  std::vector<Vec3> cold_start(nc, Vec3(0.5, 0.0, 0.0)), warm_start(nc);
-  for (std::size_t c = 0; c < nc && have_warm; ++c) {
-    const Vec3 F = prob.initial_forces[c] / f0;
-    double fn = std::max(F.dot(frame[c][0]), 1e-6);
-    double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
-    double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
-    const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
-    if (ft > cap && ft > 0) {
-      ft1 *= cap / ft;
-      ft2 *= cap / ft;
+  // A start strictly inside every cone from forces on i [N] (world frame), scaled, contact frames.
+  auto start_from = [&](const std::vector<Vec3>& forces) {
+    std::vector<Vec3> x(nc);
+    for (std::size_t c = 0; c < nc; ++c) {
+      const Vec3 F = forces[c] / f0;
+      const double fn = std::max(F.dot(frame[c][0]), 1e-6);
+      double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
+      double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
+      const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
+      if (ft > cap && ft > 0) {
+        ft1 *= cap / ft;
+        ft2 *= cap / ft;
+      }
+      x[c] = Vec3(fn, ft1, ft2);
     }
-    warm_start[c] = Vec3(fn, ft1, ft2);
-  }
-  s.start = have_warm ? warm_start : cold_start;
+    return x;
+  };
+  const std::vector<Vec3> cold_start(nc, Vec3(0.5, 0.0, 0.0));
+  s.start = have_warm ? start_from(prob.initial_forces) : cold_start;
 
   // Physical forces and per-sphere imbalance from a scaled solution vector.
   auto extract = [&](const std::vector<double>& x, const std::vector<double>& lambda, std::vector<ContactForceResult>& out) {
@@ -677,9 +701,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     if (opt.diagnose_infeasibility && nb > 0) {
       s.start = cold_start;
       Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
+      el->stop_below = 1e-2 * opt.feasibility_threshold;
       IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance);
       sum.diagnosed = true;
-      if (!el->x_out.empty() && er.status == Ipopt::Solve_Succeeded) {
+      if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
         std::vector<ContactForceResult> ef;
         extract(el->x_out, {}, ef);
         Imbalance eim = imbalance(ef);
@@ -711,8 +736,37 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
               << eim.ratio << " F0 (F0 = " << f0 << " N), worst on sphere " << eim.worst << " (unbalanced force "
               << eim.wf.norm() << " N, torque " << eim.wt.norm() << " N m)";
         } else {
-          msg << "; the least-imbalance problem finds an imbalance of only " << eim.ratio
-              << " (not certified infeasible: numerical failure)";
+          // A feasible network exists (the ℓ1 one): start the main problem from it, strictly inside
+          // the cones — a phase-1 / phase-2 start, which the barrier path from the default start lacks.
+          std::vector<Vec3> feasible(nc);
+          for (std::size_t c = 0; c < nc; ++c) feasible[c] = ef[c].normal * frame[c][0] + ef[c].tangential;
+          s.start = start_from(feasible);
+          Ipopt::SmartPtr<FrictionNlp> p2 = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+          const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces);
+          ++sum.attempts;
+          std::vector<ContactForceResult> f2;
+          const bool ok2 = !p2->x_out.empty() && (r2.status == Ipopt::Solve_Succeeded || r2.status == Ipopt::Solved_To_Acceptable_Level);
+          if (ok2) extract(p2->x_out, p2->lambda_out, f2);
+          const Imbalance im2 = ok2 ? imbalance(f2) : Imbalance{};
+          if (ok2 && im2.ratio <= opt.feasibility_threshold) {
+            sum.first_attempt_status = sum.ipopt_status_name;
+            sum.first_attempt_iterations = sum.iterations;
+            sum.ipopt_status = static_cast<int>(r2.status);
+            sum.ipopt_status_name = ipopt_status_name(r2.status);
+            sum.iterations = r2.iterations;
+            sum.warm_started = false;
+            sum.status = r2.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
+            res.forces = std::move(f2);
+            im = im2;
+            msg.str("");
+            msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << r2.iterations
+                << " iterations from the l1 feasible network after " << sum.first_attempt_status
+                << ", max imbalance " << im.ratio << " F0, F0 = " << f0 << " N)";
+          } else {
+            msg << "; the least-imbalance problem finds an imbalance of only " << eim.ratio
+                << " (not certified infeasible: numerical failure; restarting from that network ended with "
+                << ipopt_status_name(r2.status) << ")";
+          }
         }
       } else {
         msg << "; the infeasibility diagnosis also failed (" << ipopt_status_name(er.status) << ")";

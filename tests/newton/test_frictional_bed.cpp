@@ -456,6 +456,8 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   }
 }
 
+// Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
+// relaxed beds. PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
 TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
   const Material m = Material::preset("acrylic");
   std::vector<std::pair<std::string, StaticState>> states;
@@ -472,6 +474,8 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
     const friction::FrictionProblem fp = stage2_problem(s, m);
     for (int start = 0; start < 2; ++start) {
       friction::FrictionOptions o;
+      if (const char* pl = std::getenv("PACKRELAX_IPOPT_PRINT")) o.print_level = std::atoi(pl);
+      if (const char* ms = std::getenv("PACKRELAX_IPOPT_SECONDS")) o.max_seconds = std::atof(ms);
       o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
       const auto r = friction::solve_friction(fp, o);
       std::printf("%-16s %s: %s attempts %d (first %s %d) it %d %.2f s | %s\n", name.c_str(), start ? "warm" : "cold",
