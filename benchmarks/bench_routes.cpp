@@ -505,6 +505,11 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
       r.final_force = S.max_force_ratio;
       r.final_torque = S.max_torque_ratio;
       r.n_frozen = S.frozen_rattlers.size() + S.frozen_few_contacts.size();
+      if (res.final_state == relax::HybridFinalState::Dem) {  // the route discarded its implicit stage
+        r.final_force = D.residual.max_force_ratio;
+        r.final_torque = D.residual.max_torque_ratio;
+        r.stop += " (DEM state kept)";
+      }
       r.state = std::move(res.implicit.state);
     }
     r.summary = res.summary_json();

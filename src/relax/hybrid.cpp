@@ -15,11 +15,24 @@ void HybridOptions::validate() const {
   implicit.validate();
 }
 
+const char* to_string(HybridFinalState s) {
+  switch (s) {
+    case HybridFinalState::Implicit: return "implicit";
+    case HybridFinalState::Dem: return "dem_transient";
+  }
+  return "?";
+}
+
 nlohmann::json HybridResult::summary_json() const {
-  nlohmann::json j = dem_failed ? dem.summary.to_json() : implicit.summary_json();
+  // The top-level fields describe the state that was written: the DEM's when the implicit stage
+  // was discarded (its own summary then sits under "implicit_attempt").
+  const bool dem_state = dem_failed || final_state == HybridFinalState::Dem;
+  nlohmann::json j = dem_state ? dem.summary.to_json() : implicit.summary_json();
+  if (!dem_failed && final_state == HybridFinalState::Dem) j["implicit_attempt"] = implicit.summary_json();
   j["route"] = "hybrid";
   j["converged"] = converged;
   j["message"] = message;
+  j["final_state"] = dem_failed ? "dem_transient" : to_string(final_state);
   j["dem_transient"] = dem.summary.to_json();
   return j;
 }
@@ -56,10 +69,20 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   out.implicit.state.initial_positions = out.dem.state.initial_positions;
   out.implicit.state.route = "hybrid";
   out.converged = out.implicit.summary.converged;
+  out.implicit_end_force_ratio = out.implicit.summary.max_force_ratio;
+  const double dem_ratio = out.dem.summary.residual.max_force_ratio;
   char buf[160];
   std::snprintf(buf, sizeof buf, "hybrid: DEM %lld steps to force ratio %.3e, then implicit ",
-                static_cast<long long>(out.dem.summary.steps), out.dem.summary.residual.max_force_ratio);
+                static_cast<long long>(out.dem.summary.steps), dem_ratio);
   out.message = buf + out.implicit.summary.stop_reason + ": " + out.implicit.summary.message;
+  if (!out.converged && !(out.implicit_end_force_ratio <= dem_ratio)) {
+    out.final_state = HybridFinalState::Dem;
+    out.implicit.state = out.dem.state;
+    out.implicit.state.route = "hybrid";
+    std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, above the DEM's %.3e: the DEM's state is returned",
+                  out.implicit_end_force_ratio, dem_ratio);
+    out.message += buf;
+  }
   return out;
 }
 

@@ -9,6 +9,8 @@
 // consistent Newton polish (solvers/newton/consistent.hpp) also converges from earlier switches
 // (measured on the perturbed shipped cylinder: 1e-3 and 3e-4 both reach ~1e-11, in ~2 s instead of
 // 0.03 s), but the later switch is the cheaper and the better tested one.
+#include <cstdint>
+
 #include <nlohmann/json.hpp>
 
 #include "newton/implicit.hpp"
@@ -29,9 +31,21 @@ struct HybridOptions {
   void validate() const;               // throws InputError
 };
 
+// Which state the route returns. An implicit stage that does not converge can end further from
+// balance than the DEM left the bed (measured on the 10 000-sphere sample: 1.1e-4 → 1.75e-3); the
+// route then returns the DEM's state, never a worse one, and says so.
+enum class HybridFinalState : std::uint8_t {
+  Implicit = 0,  // the implicit stage's state (converged, or not converged but closer to balance)
+  Dem = 1,       // the DEM's state at the switch: the implicit stage did not converge and ended worse
+};
+const char* to_string(HybridFinalState s);
+
 struct HybridResult {
   RelaxResult dem;                     // the transient (its traces feed traces.csv)
-  implicit::ImplicitResult implicit;   // the final state: route "hybrid", displacements from the input
+  implicit::ImplicitResult implicit;   // its state is the final one: route "hybrid", displacements from
+                                       // the input (the DEM's state when final_state is Dem)
+  HybridFinalState final_state = HybridFinalState::Implicit;
+  double implicit_end_force_ratio = 0; // max force ratio the implicit stage itself ended at
   bool converged = false;
   bool dem_failed = false;             // the DEM diverged or was interrupted: no implicit stage ran
   std::string message;

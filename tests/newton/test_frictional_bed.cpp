@@ -75,6 +75,15 @@ ImplicitOptions options() {
   return o;
 }
 
+// The hybrid route for the suite: silent DEM, no signal handling, the implicit options above.
+relax::HybridOptions hybrid_options() {
+  relax::HybridOptions ho;
+  ho.dem.progress_every_seconds = 0;
+  ho.dem.handle_signals = false;
+  ho.implicit = options();
+  return ho;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -270,10 +279,7 @@ TEST(FrictionalBed, WallTimeLimitEndsTheNewtonSolveInProgress) {
 TEST(FrictionalBed, HybridSwitchHoldsForSuccessiveChecks) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
-  relax::HybridOptions ho;
-  ho.dem.progress_every_seconds = 0;
-  ho.dem.handle_signals = false;
-  ho.implicit = options();
+  relax::HybridOptions ho = hybrid_options();
   ho.switch_hold_checks = 1;
   const auto once = relax::relax_hybrid(p, m, ho, nullptr);
   ho.switch_hold_checks = 10;
@@ -483,4 +489,32 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
                   r.summary.first_attempt_iterations, r.summary.iterations, r.summary.seconds, r.summary.message.c_str());
     }
   }
+}
+
+// The hybrid never returns a state further from balance than the DEM left it (on the 10 000-sphere
+// sample the implicit stage ended at 1.75e-3 from the DEM's 1.1e-4; too slow for the suite). Here
+// the implicit stage is made to fail by construction: it is given twice the DEM's gravity and 1 ms,
+// so it stops where it starts, unbalanced by the extra weight. The route must report not converged,
+// return the DEM's state (positions and contacts) and say so in its message and summary.
+TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_tomography_bed(m);
+  relax::HybridOptions ho = hybrid_options();
+  ho.implicit.gravity = 2.0 * ho.dem.integrator.gravity;
+  ho.implicit.max_wall_seconds = 1e-3;
+  const auto r = relax::relax_hybrid(p, m, ho, nullptr);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_FALSE(r.dem_failed);
+  const double dem_ratio = r.dem.summary.residual.max_force_ratio;
+  EXPECT_FALSE(r.converged);
+  EXPECT_GT(r.implicit_end_force_ratio, dem_ratio);  // the premise: the implicit stage made it worse
+  EXPECT_EQ(r.final_state, relax::HybridFinalState::Dem);
+  EXPECT_EQ(r.implicit.state.positions, r.dem.state.positions);
+  ASSERT_EQ(r.implicit.state.contacts.size(), r.dem.state.contacts.size());
+  EXPECT_EQ(r.implicit.state.route, "hybrid");
+  EXPECT_NE(r.message.find("the DEM's state is returned"), std::string::npos);
+  const nlohmann::json j = r.summary_json();
+  EXPECT_EQ(j.at("final_state"), "dem_transient");
+  EXPECT_FALSE(j.at("converged").get<bool>());
+  EXPECT_TRUE(j.contains("implicit_attempt"));
 }
