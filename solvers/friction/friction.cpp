@@ -332,6 +332,7 @@ class FrictionNlp : public Ipopt::TNLP {
 struct IpoptRun {
   Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
   int iterations = 0;
+  bool succeeded() const { return status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level; }
 };
 
 enum class Purpose : std::uint8_t { Forces, LeastImbalance };
@@ -659,8 +660,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     run = run_ipopt(nlp, opt, have_warm, Purpose::Forces);
     sum.warm_started = have_warm;
     sum.attempts = 1;
-    const bool solved = run.status == Ipopt::Solve_Succeeded || run.status == Ipopt::Solved_To_Acceptable_Level;
-    if (have_warm && !solved) {
+    if (have_warm && !run.succeeded()) {
       // The barrier path from a warm start near the cone boundary can stall (small mu_init, iterates
       // pinned near the apex of cones whose contacts the optimum opens); the default start is the other
       // well-tested path. Both are reported.
@@ -670,8 +670,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       sum.attempts = 2;
       sum.first_attempt_status = ipopt_status_name(run.status);
       sum.first_attempt_iterations = run.iterations;
-      const bool cold_solved = rc.status == Ipopt::Solve_Succeeded || rc.status == Ipopt::Solved_To_Acceptable_Level;
-      if (cold_solved || nlp->x_out.empty()) {  // else the warm attempt's last iterate is reported
+      if (rc.succeeded() || nlp->x_out.empty()) {  // else the warm attempt's last iterate is reported
         nlp = cold;
         run = rc;
         sum.warm_started = false;
@@ -688,7 +687,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     res.forces.assign(nc, {});
   }
   Imbalance im = imbalance(res.forces);
-  const bool ipopt_ok = run.status == Ipopt::Solve_Succeeded || run.status == Ipopt::Solved_To_Acceptable_Level;
+  const bool ipopt_ok = run.succeeded();
   std::ostringstream msg;
   if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
     sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
@@ -713,7 +712,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           // reported from the ℓ2 problem, far from its degenerate feasible case here.
           Ipopt::SmartPtr<FrictionNlp> e2 = new FrictionNlp(s, FrictionNlp::Mode::ElasticL2);
           const IpoptRun r2 = run_ipopt(e2, opt, false, Purpose::LeastImbalance);
-          if (!e2->x_out.empty() && (r2.status == Ipopt::Solve_Succeeded || r2.status == Ipopt::Solved_To_Acceptable_Level)) {
+          if (!e2->x_out.empty() && r2.succeeded()) {
             extract(e2->x_out, {}, ef);
             const Imbalance e2im = imbalance(ef);
             if (e2im.ratio > opt.feasibility_threshold) eim = e2im;
@@ -745,7 +744,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces);
           ++sum.attempts;
           std::vector<ContactForceResult> f2;
-          const bool ok2 = !p2->x_out.empty() && (r2.status == Ipopt::Solve_Succeeded || r2.status == Ipopt::Solved_To_Acceptable_Level);
+          const bool ok2 = !p2->x_out.empty() && r2.succeeded();
           if (ok2) extract(p2->x_out, p2->lambda_out, f2);
           const Imbalance im2 = ok2 ? imbalance(f2) : Imbalance{};
           if (ok2 && im2.ratio <= opt.feasibility_threshold) {
