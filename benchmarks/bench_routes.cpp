@@ -253,6 +253,10 @@ struct Options {
   std::int64_t check_every = 100;
   double switch_ratio = 1e-4;
   int switch_hold = 10;
+  implicit::PseudoTransient transient = implicit::PseudoTransient::Auto;
+  bool implicit_log = false;  // the implicit stages' own progress lines on stderr
+  implicit::PolishBranches polish_branches = implicit::ImplicitOptions{}.polish_branches;
+  double polish_start_ratio = implicit::ImplicitOptions{}.polish_start_ratio;
   bool quiet = false;
 };
 
@@ -303,6 +307,10 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   i.max_outer_iterations = o.max_outer;
   i.max_wall_seconds = o.budget;
   i.friction_stage = implicit::FrictionStage::Off;  // timed to force ratios: stage 1 only (stage 2 is reported by relax)
+  i.pseudo_transient = o.transient;
+  i.polish_branches = o.polish_branches;
+  i.polish_start_ratio = o.polish_start_ratio;
+  if (o.implicit_log) i.progress = &std::cerr;
   return i;
 }
 
@@ -762,6 +770,16 @@ int main(int argc, char** argv) try {
   app.add_option("--hybrid-switch-hold", o.switch_hold, "Hybrid: ... held at this many successive DEM checks")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--implicit-transient", o.transient,
+                 "Implicit stages: pseudo-transient path (auto: from the input with friction; on: also after the DEM)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, implicit::PseudoTransient>{
+          {"auto", implicit::PseudoTransient::Auto}, {"on", implicit::PseudoTransient::On}, {"off", implicit::PseudoTransient::Off}}));
+  app.add_option("--polish-branches", o.polish_branches, "Implicit stages: stick/slip in the consistent polish")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, implicit::PolishBranches>{
+          {"kernel", implicit::PolishBranches::Kernel}, {"active-set", implicit::PolishBranches::ActiveSet}}));
+  app.add_option("--polish-start-ratio", o.polish_start_ratio, "Implicit stages: polish straight away below this ratio")
+      ->capture_default_str();
+  app.add_flag("--implicit-log", o.implicit_log, "Implicit stages: their own progress lines on stderr");
   app.add_flag("--frictionless", frictionless, "Only the mu = 0 case (same as --friction-cases 0)");
   app.add_option("--friction-cases", friction_cases,
                  "Friction cases, comma separated: 'material' (the material's mu, after --friction) or a number")
@@ -820,6 +838,9 @@ int main(int argc, char** argv) try {
               "%d thread(s); DEM dt = %.3f T_R, residual check every %lld steps; hybrid switch at %.0e held %d checks; Ipopt stage off\n",
               target, o.budget, static_cast<long long>(o.max_steps), o.max_outer, o.threads, o.dt_fraction,
               static_cast<long long>(o.check_every), o.switch_ratio, o.switch_hold);
+  std::printf("implicit stages: pseudo-transient %s, polish branches %s, polish straight away below %.0e\n",
+              o.transient == implicit::PseudoTransient::On ? "on" : o.transient == implicit::PseudoTransient::Off ? "off" : "auto",
+              o.polish_branches == implicit::PolishBranches::ActiveSet ? "active-set" : "kernel", o.polish_start_ratio);
 
   std::vector<std::unique_ptr<Bed>> beds;
   std::map<std::string, Bed*> by_name;

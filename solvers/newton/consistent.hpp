@@ -19,6 +19,8 @@
 #include <Eigen/Geometry>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "contact/hertz_mindlin.hpp"
 #include "model/types.hpp"
@@ -61,6 +63,55 @@ inline contact::ContactForce static_pair_force(const contact::PairProperties& p,
   return cf;
 }
 
+// Which branch of the Coulomb cap a pair's law takes. Kernel: the kernel's own choice (slip iff the
+// trial spring force exceeds μ k_n ξ^{3/2}). Stick / Slip: that branch whatever the trial says — the
+// stick branch is the uncapped spring F_s = −k_t ξ^{1/2} s, the slip branch F_s = −μ k_n ξ^{3/2} ŝ.
+// With the branch fixed the law is smooth, so a Newton line search never crosses the stick/slip kink
+// (the active-set polish of implicit.cpp fixes it per pair during a step and updates it after).
+enum class Branch : std::uint8_t { Kernel = 0, Stick = 1, Slip = 2 };
+
+// The static law on a given branch (Kernel: exactly static_pair_force). `slipping` receives the
+// branch taken, `trial_over_cap` (if given) |F_trial| / (μ k_n ξ^{3/2}) — the kernel slips iff > 1.
+inline contact::ContactForce static_pair_force_on(const contact::PairProperties& p, const StaticPairInput& in, Branch branch,
+                                                  Vec3& spring, bool* slipping = nullptr, double* trial_over_cap = nullptr) {
+  if (slipping) *slipping = false;
+  if (trial_over_cap) *trial_over_cap = 0.0;
+  if (branch == Branch::Kernel || !(p.mu > 0)) {
+    contact::ContactForce cf = static_pair_force(p, in, spring);
+    if (cf.in_contact && (slipping || trial_over_cap) && p.mu > 0) {
+      // Recover the trial from the kernel's result: on the cap the spring was scaled down.
+      contact::PairProperties pt = p;
+      pt.mu = std::numeric_limits<double>::infinity();
+      Vec3 s_trial;
+      const contact::ContactForce ct = static_pair_force(pt, in, s_trial);
+      const double cap = p.mu * ct.normal_force_elastic, ft2 = ct.spring_force.squaredNorm();
+      if (slipping) *slipping = ft2 > cap * cap;
+      if (trial_over_cap) *trial_over_cap = std::sqrt(ft2) / cap;
+    }
+    return cf;
+  }
+  contact::PairProperties pt = p;  // no cap: the kernel returns the trial spring (the stick branch)
+  pt.mu = std::numeric_limits<double>::infinity();
+  contact::ContactForce cf = static_pair_force(pt, in, spring);
+  if (!cf.in_contact) return cf;
+  const double cap = p.mu * cf.normal_force_elastic, ft2 = cf.spring_force.squaredNorm();
+  if (trial_over_cap) *trial_over_cap = std::sqrt(ft2) / cap;
+  if (branch == Branch::Slip && ft2 > 0) {
+    const double scale = cap / std::sqrt(ft2);  // the kernel's own operations on its slip branch
+    spring *= scale;
+    const Vec3 fs = cf.spring_force * scale;
+    const double ai = p.radius_i - 0.5 * cf.overlap, aj = p.radius_j - 0.5 * cf.overlap;
+    const Vec3 nxft = cf.normal.cross(fs);
+    cf.spring_force = fs;
+    cf.tangential_force = fs;
+    cf.force_on_i = cf.normal_force * cf.normal + fs;
+    cf.torque_on_i = -ai * nxft;
+    cf.torque_on_j = -aj * nxft;
+    if (slipping) *slipping = true;
+  }
+  return cf;
+}
+
 inline Mat3 skew(const Vec3& v) {
   Mat3 m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -69,10 +120,13 @@ inline Mat3 skew(const Vec3& v) {
 
 // Force (from the kernel) and its exact Jacobian J (9×12; zero when not in contact).
 inline contact::ContactForce static_pair_jacobian(const contact::PairProperties& p, const StaticPairInput& in,
-                                                  Mat9x12& J, bool* sliding = nullptr) {
+                                                  Mat9x12& J, bool* sliding = nullptr, Branch branch = Branch::Kernel) {
   assert(p.gamma_n == 0 && p.gamma_t == 0);
   Vec3 spring_out;
-  const contact::ContactForce cf = static_pair_force(p, in, spring_out);
+  bool slip = false;
+  const bool forced = branch != Branch::Kernel && p.mu > 0;
+  const contact::ContactForce cf =
+      forced ? static_pair_force_on(p, in, branch, spring_out, &slip) : static_pair_force(p, in, spring_out);
   J.setZero();
   if (sliding) *sliding = false;
   if (!cf.in_contact) return cf;
@@ -135,7 +189,8 @@ inline contact::ContactForce static_pair_jacobian(const contact::PairProperties&
   Vec3 fs = Vec3::Zero();
   if (cap > 0) {
     const Vec3 trial = -kt * s;
-    if (trial.squaredNorm() > cap * cap) {
+    // The kernel's test, or the branch imposed (static_pair_force_on slips only a non-zero spring).
+    if (forced ? slip : trial.squaredNorm() > cap * cap) {
       const double sn = s.norm();
       const Vec3 sh = s / sn;
       fs = -cap * sh;

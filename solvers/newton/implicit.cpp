@@ -70,6 +70,8 @@ void ImplicitOptions::validate() const {
   if (transient_restarts < 0) fail("transient_restarts must be >= 0");
   if (!(transient_overshoot >= 0 && std::isfinite(transient_overshoot))) fail("transient_overshoot must be >= 0");
   if (!(polish_max_ratio > 0)) fail("polish_max_ratio must be > 0");
+  if (polish_branches != PolishBranches::Kernel && polish_branches != PolishBranches::ActiveSet)
+    fail("unknown polish_branches mode");
   if (rattlers != RattlerPolicy::FreezeIsolated && rattlers != RattlerPolicy::Error &&
       rattlers != RattlerPolicy::FreezeUnderconstrained)
     fail("unknown rattler policy");
@@ -116,6 +118,7 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["polish_cooldown"] = polish_cooldown;
   j["polish_watchdog_steps"] = polish_watchdog_steps;
   j["polish_max_ratio"] = polish_max_ratio;
+  j["polish_branches"] = polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel";
   j["pseudo_transient"] = pseudo_transient == PseudoTransient::Off ? "off" : pseudo_transient == PseudoTransient::On ? "on" : "auto";
   j["transient_switch_ratio"] = transient_switch_ratio;
   j["max_transient_steps"] = max_transient_steps;
@@ -199,6 +202,8 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"iterations", s.polish_iterations}, {"factorizations", s.polish_factorizations},
                             {"seconds", s.seconds_polish}, {"residual_history", s.polish_residual_history},
                             {"terminations", s.polish_terminations},
+                            {"branches", options.polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel"},
+                            {"branch_changes", s.polish_branch_changes},
 #ifdef PACKRELAX_HAVE_UMFPACK
                             {"linear_solver", "umfpack_lu"}
 #else
@@ -425,23 +430,25 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   // block order of `dof`) and, when `trip` is given, the triplets of K = −∂R/∂z (unknowns u/d, θ),
   // at the current X, theta with the history of the step start (Xn, springs_n).
   auto assemble_static = [&](double lambda, const std::vector<int>& dof, std::size_t nblocks, newton::Vector& r,
-                             std::vector<Eigen::Triplet<double>>* trip) {
+                             std::vector<Eigen::Triplet<double>>* trip, const std::vector<detail::Branch>* branch = nullptr) {
     const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
     const Vec3 w = lambda * mg;
     const Eigen::Index N = 6 * static_cast<Eigen::Index>(nblocks);
     r.setZero(N);
     for (std::size_t b = 0; b < nblocks; ++b) r.segment<3>(6 * b) = fs * w;
     detail::Mat9x12 J;
-    for (const auto& p : pairs) {
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto& p = pairs[k];
       const int di = dof[p.i], dj = dof[p.j];
       if (di < 0 && dj < 0) continue;
       const auto in = pair_input(p);
+      const detail::Branch b = branch ? (*branch)[k] : detail::Branch::Kernel;
       contact::ContactForce cf;
       if (trip) {
-        cf = detail::static_pair_jacobian(pp, in, J);
+        cf = detail::static_pair_jacobian(pp, in, J, nullptr, b);
       } else {
         Vec3 spring;
-        cf = detail::static_pair_force(pp, in, spring);
+        cf = detail::static_pair_force_on(pp, in, b, spring);
       }
       if (!cf.in_contact) continue;
       if (di >= 0) {
@@ -481,7 +488,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   // max_polish_iterations steps, at the target, when a sphere moved skin/4 (the caller rebuilds the
   // pair list), or when the line search fails.
   struct PolishOutcome {
-    int iterations = 0, factorizations = 0;
+    int iterations = 0, factorizations = 0, branch_changes = 0;
     double r_start = 0, r_end = 0;
     std::string termination;
   };
@@ -496,8 +503,30 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       out.termination = "no_active_spheres";
       return out;
     }
+    // Active set (PolishBranches::ActiveSet): each pair's stick/slip branch is the kernel's choice at
+    // the iterate and stays fixed through the step's Jacobian and line search, so the line search
+    // minimises a smooth ‖R‖²; it is updated after every accepted step (a primal–dual active-set
+    // iteration: at convergence every pair is on the branch the kernel itself takes, so the residual
+    // is the true one).
+    const bool active_set = opt.polish_branches == PolishBranches::ActiveSet && pp.mu > 0;
+    std::vector<detail::Branch> branch;
+    auto classify = [&]() {
+      int changed = 0;
+      if (!active_set) return changed;
+      branch.resize(pairs.size(), detail::Branch::Kernel);
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        Vec3 spring;
+        bool slip = false;
+        detail::static_pair_force_on(pp, pair_input(pairs[k]), detail::Branch::Kernel, spring, &slip);
+        const detail::Branch b = slip ? detail::Branch::Slip : detail::Branch::Stick;
+        changed += branch[k] != detail::Branch::Kernel && branch[k] != b;
+        branch[k] = b;
+      }
+      return changed;
+    };
+    classify();
     auto evaluate = [&](newton::Vector& r, std::vector<Eigen::Triplet<double>>* trip) {
-      assemble_static(lambda, dof, sphere_of.size(), r, trip);
+      assemble_static(lambda, dof, sphere_of.size(), r, trip, active_set ? &branch : nullptr);
     };
     auto merit = [&](const newton::Vector& r) { return 0.5 * r.squaredNorm(); };
     const std::vector<Vec3> X_start = X;
@@ -614,6 +643,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         break;
       }
       ++out.iterations;
+      out.branch_changes += classify();
       const StateForces sf = state_forces(lambda);
       out.r_end = sf.ratio();
       S.polish_residual_history.push_back(out.r_end);
@@ -1093,6 +1123,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       S.seconds_polish += since(t0);
       ++S.polish_passes;
       S.polish_iterations += po.iterations;
+      S.polish_branch_changes += po.branch_changes;
       S.polish_factorizations += po.factorizations;
       S.factorizations += po.factorizations;
       S.newton_iterations += po.iterations;

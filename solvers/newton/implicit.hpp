@@ -172,6 +172,19 @@ enum class ConsistentPolish : std::uint8_t {
   Auto = 1,  // switch to the consistent Newton once the lagged iteration converges slowly (default)
 };
 
+// How the consistent polish treats the stick/slip kink of the Coulomb cap (see implicit.cpp).
+// ActiveSet makes each step's line search minimise a smooth ‖R‖² (the branches are those of the
+// kernel at the iterate; detail::static_pair_force_on), updated after every accepted step. Measured
+// (tests/newton/test_frictional_bed.cpp, disabled cases included): the hybrid switching at 3e-4 on
+// the shipped cylinder 28 polish steps instead of 126; every other converging case unchanged; the
+// one-step path (PseudoTransient::Off) from the input on the same bed stalls at 1.3e-3 where Kernel
+// converges. On the 10 000-sphere bed neither makes progress (README, Performance): not the kink but
+// the slip distance |s| ≈ μ k_n ξ / k_t limits the Newton model there. Hence not the default.
+enum class PolishBranches : std::uint8_t {
+  Kernel = 0,     // the kernel decides stick/slip at every evaluation, line-search trials included (default)
+  ActiveSet = 1,  // the branch of every pair is fixed during a step and updated after it
+};
+
 // The load path from the input (see the header comment): pseudo-transient continuation before the
 // outer loop, or the outer loop straight from the input.
 enum class PseudoTransient : std::uint8_t {
@@ -218,6 +231,7 @@ struct ImplicitOptions {
   int polish_cooldown = 4;
   int polish_watchdog_steps = 3;      // full steps tried past a failed line search (0 = none)
   double polish_max_ratio = 1e300;    // never polish above this residual (default: no limit)
+  PolishBranches polish_branches = PolishBranches::Kernel;
   // Pseudo-transient continuation (the load path from the input, see the header comment).
   PseudoTransient pseudo_transient = PseudoTransient::Auto;
   double transient_switch_ratio = 1e-4;  // hand over to the outer loop at this true force-or-torque ratio
@@ -264,6 +278,7 @@ struct ImplicitSummary {
   std::vector<double> residual_seconds;         // elapsed wall time at every residual_history entry
   std::vector<double> lag_relaxation_history;   // ω used at every outer iteration (0: consistent polish)
   int polish_passes = 0, polish_iterations = 0, polish_factorizations = 0, failed_polish_passes = 0;
+  int polish_branch_changes = 0;                // ActiveSet: pairs whose stick/slip branch changed between steps
   std::vector<double> polish_residual_history;  // true ratio after every accepted consistent step
   std::vector<std::string> polish_terminations; // per polish pass
   double seconds_polish = 0;

@@ -226,6 +226,26 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   EXPECT_TRUE(r.implicit.summary.frozen_few_contacts.empty());
 }
 
+// The same with the active-set polish (PolishBranches::ActiveSet: each pair's stick/slip branch is
+// fixed through a step's Jacobian and line search, updated after it): it must reach the same target
+// on the kernel's own law, every mobile sphere balanced, with the branch updates counted.
+TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = shipped_cylinder(m);
+  ImplicitOptions o = options();
+  o.polish_branches = PolishBranches::ActiveSet;
+  const auto r = run_hybrid("cylinder hybrid switch 3e-4, active-set polish", p, m, 3e-4, o);
+  EXPECT_TRUE(r.converged) << r.message;
+  expect_converged(r.implicit.summary);
+  EXPECT_GT(r.implicit.summary.polish_iterations, 0);
+  EXPECT_GE(r.implicit.summary.polish_branch_changes, 0);
+  EXPECT_EQ(r.implicit.summary_json()["consistent_polish"]["branches"], "active_set");
+  EXPECT_GT(r.implicit.summary.n_sliding, 0u);
+  expect_every_mobile_sphere_balanced(r.implicit.state);
+  std::printf("  active-set polish: %d steps, %d branch changes\n", r.implicit.summary.polish_iterations,
+              r.implicit.summary.polish_branch_changes);
+}
+
 // The same bed from the perturbed input (initial force ratio ~7): the pseudo-transient path, then
 // the polish, to the target on every mobile sphere, none frozen. (The one-step path reported 4e-12
 // here only after freezing 5 unbalanced spheres, whose imbalance was 1.5e-3.)
