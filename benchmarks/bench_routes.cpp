@@ -257,6 +257,9 @@ struct Options {
   bool implicit_log = false;  // the implicit stages' own progress lines on stderr
   implicit::PolishBranches polish_branches = implicit::ImplicitOptions{}.polish_branches;
   double polish_start_ratio = implicit::ImplicitOptions{}.polish_start_ratio;
+  double patch_fraction = -1;  // < 0: each route's default (implicit: off; hybrid: HybridOptions)
+  double patch_radius = implicit::ImplicitOptions{}.patch_radius;
+  int patch_rounds = implicit::ImplicitOptions{}.patch_rounds;
   bool quiet = false;
 };
 
@@ -310,6 +313,9 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   i.pseudo_transient = o.transient;
   i.polish_branches = o.polish_branches;
   i.polish_start_ratio = o.polish_start_ratio;
+  if (o.patch_fraction >= 0) i.patch_fraction = o.patch_fraction;
+  i.patch_radius = o.patch_radius;
+  i.patch_rounds = o.patch_rounds;
   if (o.implicit_log) i.progress = &std::cerr;
   return i;
 }
@@ -475,6 +481,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     ho.dem = explicit_options(o, target);
     ho.implicit = implicit_options(o, target);
     ho.switch_ratio = o.switch_ratio;
+    if (o.patch_fraction >= 0) ho.patch_fraction = o.patch_fraction;
     TimingSink sink(t0, o.budget, !o.quiet, label);
     ho.switch_hold_checks = o.switch_hold;
     ho.max_wall_seconds = o.budget;
@@ -779,6 +786,11 @@ int main(int argc, char** argv) try {
           {"kernel", implicit::PolishBranches::Kernel}, {"active-set", implicit::PolishBranches::ActiveSet}}));
   app.add_option("--polish-start-ratio", o.polish_start_ratio, "Implicit stages: polish straight away below this ratio")
       ->capture_default_str();
+  app.add_option("--patch-fraction", o.patch_fraction,
+                 "Implicit stages: local patches around the spheres above this fraction of the max ratio (0: off; "
+                 "default: the route's, off for implicit, 0.01 for hybrid)");
+  app.add_option("--patch-radius", o.patch_radius, "Implicit stages: patch radius around those spheres [d]")->capture_default_str();
+  app.add_option("--patch-rounds", o.patch_rounds, "Implicit stages: patch rounds before the global stage")->capture_default_str();
   app.add_flag("--implicit-log", o.implicit_log, "Implicit stages: their own progress lines on stderr");
   app.add_flag("--frictionless", frictionless, "Only the mu = 0 case (same as --friction-cases 0)");
   app.add_option("--friction-cases", friction_cases,
@@ -838,9 +850,12 @@ int main(int argc, char** argv) try {
               "%d thread(s); DEM dt = %.3f T_R, residual check every %lld steps; hybrid switch at %.0e held %d checks; Ipopt stage off\n",
               target, o.budget, static_cast<long long>(o.max_steps), o.max_outer, o.threads, o.dt_fraction,
               static_cast<long long>(o.check_every), o.switch_ratio, o.switch_hold);
-  std::printf("implicit stages: pseudo-transient %s, polish branches %s, polish straight away below %.0e\n",
+  std::printf("implicit stages: pseudo-transient %s, polish branches %s, polish straight away below %.0e; local patches: "
+              "fraction %g (implicit) / %g (hybrid), radius %g d, at most %d rounds\n",
               o.transient == implicit::PseudoTransient::On ? "on" : o.transient == implicit::PseudoTransient::Off ? "off" : "auto",
-              o.polish_branches == implicit::PolishBranches::ActiveSet ? "active-set" : "kernel", o.polish_start_ratio);
+              o.polish_branches == implicit::PolishBranches::ActiveSet ? "active-set" : "kernel", o.polish_start_ratio,
+              o.patch_fraction >= 0 ? o.patch_fraction : implicit::ImplicitOptions{}.patch_fraction,
+              o.patch_fraction >= 0 ? o.patch_fraction : relax::HybridOptions{}.patch_fraction, o.patch_radius, o.patch_rounds);
 
   std::vector<std::unique_ptr<Bed>> beds;
   std::map<std::string, Bed*> by_name;

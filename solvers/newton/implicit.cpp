@@ -70,6 +70,9 @@ void ImplicitOptions::validate() const {
   if (transient_restarts < 0) fail("transient_restarts must be >= 0");
   if (!(transient_overshoot >= 0 && std::isfinite(transient_overshoot))) fail("transient_overshoot must be >= 0");
   if (!(polish_max_ratio > 0)) fail("polish_max_ratio must be > 0");
+  if (!(patch_fraction >= 0 && patch_fraction < 1)) fail("patch_fraction must lie in [0, 1)");
+  pos(patch_radius, "patch_radius");
+  if (patch_rounds < 0) fail("patch_rounds must be >= 0");
   if (polish_branches != PolishBranches::Kernel && polish_branches != PolishBranches::ActiveSet)
     fail("unknown polish_branches mode");
   if (rattlers != RattlerPolicy::FreezeIsolated && rattlers != RattlerPolicy::Error &&
@@ -119,6 +122,9 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["polish_watchdog_steps"] = polish_watchdog_steps;
   j["polish_max_ratio"] = polish_max_ratio;
   j["polish_branches"] = polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel";
+  j["patch_fraction"] = patch_fraction;
+  j["patch_radius_d"] = patch_radius;
+  j["patch_rounds"] = patch_rounds;
   j["pseudo_transient"] = pseudo_transient == PseudoTransient::Off ? "off" : pseudo_transient == PseudoTransient::On ? "on" : "auto";
   j["transient_switch_ratio"] = transient_switch_ratio;
   j["max_transient_steps"] = max_transient_steps;
@@ -210,6 +216,8 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"linear_solver", "eigen_sparse_lu"}
 #endif
   };
+  j["local_patches"] = {{"fraction", options.patch_fraction}, {"radius_d", options.patch_radius}, {"rounds", s.patch_rounds},
+                        {"spheres", s.patch_spheres}, {"seconds", s.seconds_patches}};
   j["pseudo_transient"] = {{"used", s.transient_used}, {"steps", s.transient_steps}, {"rejected_steps", s.transient_rejections},
                            {"factorizations", s.transient_factorizations}, {"krylov_iterations", s.transient_krylov_iterations},
                            {"restarts", s.transient_restarts}, {"overshoot_rejections", s.transient_overshoots},
@@ -297,6 +305,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   const double F0 = mg.norm() > 0 ? mg.norm() : pp.kn * std::pow(d, 1.5) * 1e-9;
   const auto t_start = Clock::now();
   const int K = opt.load_steps;
+  const bool patches = opt.patch_fraction > 0 && pp.mu > 0;  // local patches (see patch_round)
 
   ImplicitResult res;
   res.options = opt;
@@ -544,6 +553,8 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     double wd_merit = 0;
     std::vector<Vec3> wd_X, wd_th;
     out.termination = "max_polish_iterations";
+    double best_in_pass = r_start;
+    int flat_steps = 0;
     for (int it = 0; it < opt.max_polish_iterations; ++it) {
       if (out_of_time()) {
         out.termination = "wall_time_limit";
@@ -650,6 +661,16 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       if (out.r_end <= target) {
         out.termination = "target";
         break;
+      }
+      // With local patches: a pass that has not gained 10 % in 4 steps hands over to a patch round.
+      if (patches) {
+        if (out.r_end < 0.9 * best_in_pass) {
+          best_in_pass = out.r_end;
+          flat_steps = 0;
+        } else if (++flat_steps >= 4) {
+          out.termination = "stalled";
+          break;
+        }
       }
       bool moved = false;
       for (const Index i : sphere_of) moved = moved || (X[i] - X_start[i]).norm() > rebuild;
@@ -976,6 +997,81 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
               (opt.pseudo_transient == PseudoTransient::Auto && frictional_single_step)
           ? opt.transient_restarts
           : 0;
+  // ---- local patches (ImplicitOptions::patch_fraction; header) -------------------------------------
+  // One round: the active spheres whose force or torque ratio exceeds patch_fraction × the current
+  // max are the seeds; they and every active sphere within patch_radius of them are relaxed by a
+  // nested implicit solve (everything else held fixed, the committed history carried in); the
+  // patch's positions and the springs of its pairs are adopted and the step restarts there.
+  int patch_rounds_left = patches ? opt.patch_rounds : 0;
+  auto patch_round = [&]() -> bool {
+    const auto t_patch = Clock::now();
+    rebuild_pairs();
+    const StateForces sf = state_forces(1.0);
+    const double r0 = sf.ratio();
+    std::vector<char> seed(n, 0), selected(n, 0);
+    std::size_t nseed = 0, nsel = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (inactive(i)) continue;
+      const double fr = std::max(sf.net_force[i].norm(), sf.net_torque[i].norm() / R) / sf.mean_contact_force;
+      if (fr > std::max(opt.target_force_ratio, opt.patch_fraction * r0)) {
+        seed[i] = selected[i] = 1;
+        ++nseed;
+      }
+    }
+    if (nseed == 0) return false;
+    for (const auto& pr : find_pairs_within(X, opt.patch_radius * d)) {
+      if (seed[pr.i] && !inactive(pr.j)) selected[pr.j] = 1;
+      if (seed[pr.j] && !inactive(pr.i)) selected[pr.i] = 1;
+    }
+    // A patch holding most of the bed is the whole problem again (near the round-off floor every
+    // sphere is "above" the threshold): then there is nothing local to do.
+    std::size_t nactive = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      nactive += !inactive(i);
+      nsel += selected[i];
+    }
+    if (2 * nsel > nactive) return false;
+    nsel = 0;
+    Packing sub = packing;
+    for (std::size_t i = 0; i < n; ++i) {
+      sub.centres[i] = X[i] + centroid;
+      sub.mobility[i] = selected[i] ? Mobility::Mobile : Mobility::Fixed;
+      nsel += selected[i];
+    }
+    ImplicitOptions so = opt;
+    so.patch_fraction = 0;
+    so.friction_stage = FrictionStage::Off;
+    so.progress = nullptr;
+    so.on_progress = nullptr;
+    if (opt.max_wall_seconds > 0) so.max_wall_seconds = std::max(1e-3, opt.max_wall_seconds - since(t_start));
+    TangentialHistory h;
+    h.springs = springs_n;
+    const ImplicitResult pr = relax_implicit(sub, material, so, &h);
+    // Adopt the patch: its spheres' positions, and the springs of every pair touching them (a pair
+    // that the patch opened has none); the rest of the history is unchanged.
+    for (std::size_t i = 0; i < n; ++i)
+      if (selected[i]) X[i] = pr.state.positions[i] - centroid;
+    for (auto it = springs_n.begin(); it != springs_n.end();)
+      it = selected[it->first.first] || selected[it->first.second] ? springs_n.erase(it) : std::next(it);
+    for (const auto& [key, sp] : pr.history.springs)
+      if (selected[key.first] || selected[key.second]) springs_n[key] = sp;
+    Xn = X;
+    std::fill(theta.begin(), theta.end(), Vec3::Zero());
+    rebuild_pairs();
+    ++S.patch_rounds;
+    S.patch_spheres += static_cast<int>(nsel);
+    S.seconds_patches += since(t_patch);
+    if (opt.progress) {
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "implicit: patch %d: %zu spheres above %.1e, %zu mobile in the patch: %s at %.3e; whole bed %.3e -> %.3e | %.2f s\n",
+                    S.patch_rounds, nseed, std::max(opt.target_force_ratio, opt.patch_fraction * r0), nsel,
+                    pr.summary.stop_reason.c_str(), pr.summary.max_force_ratio, r0, state_forces(1.0).ratio(), since(t_start));
+      *opt.progress << line << std::flush;
+    }
+    return true;
+  };
+  if (patches && patch_rounds_left > 0 && !out_of_time() && patch_round()) --patch_rounds_left;
   if (use_transient) transient(opt.transient_switch_ratio, opt.max_transient_steps, true);
 
   for (int outer = 0;; ++outer, ++outer_in_step) {
@@ -1021,6 +1117,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         if (S.transient_used)
           msg << S.transient_steps << " pseudo-transient steps (" << S.transient_rejections << " rejected) and ";
         msg << outer << " outer iterations (" << K << " load step" << (K > 1 ? "s" : "") << ")";
+        if (S.patch_rounds > 0) msg << ", " << S.patch_rounds << " local patch" << (S.patch_rounds > 1 ? "es" : "");
         break;
       }
       // Commit the load step: the capped springs become the history, the geometry the start.
@@ -1132,6 +1229,12 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       S.polish_terminations.push_back(po.termination);
       const bool progressed = po.r_end <= 0.5 * po.r_start || po.termination == "target" ||
                               (po.termination == "rebuild" && po.r_end < po.r_start);
+      // Local patches: where the polish stalls, the few spheres holding the residual are relaxed in
+      // their neighbourhood and the polish resumes.
+      if (patch_rounds_left > 0 && (po.termination == "stalled" || !progressed) && !out_of_time() && patch_round()) {
+        --patch_rounds_left;
+        continue;
+      }
       if (!progressed) {  // back to the lagged iteration for a while, from the current overlaps
         ++S.failed_polish_passes;
         polishing = false;

@@ -232,6 +232,14 @@ struct ImplicitOptions {
   int polish_watchdog_steps = 3;      // full steps tried past a failed line search (0 = none)
   double polish_max_ratio = 1e300;    // never polish above this residual (default: no limit)
   PolishBranches polish_branches = PolishBranches::Kernel;
+  // Local patches (with friction; 0 = off): the active spheres whose force or torque ratio exceeds
+  // patch_fraction × the current max, with every active sphere within patch_radius [d] of them, are
+  // relaxed by a nested implicit solve with everything else held fixed (the history carried in):
+  // once before the outer loop, and whenever a polish pass stalls (no 10 % gain in 4 steps) or
+  // fails; at most patch_rounds rounds in all.
+  double patch_fraction = 0;
+  double patch_radius = 1.5;
+  int patch_rounds = 10;
   // Pseudo-transient continuation (the load path from the input, see the header comment).
   PseudoTransient pseudo_transient = PseudoTransient::Auto;
   double transient_switch_ratio = 1e-4;  // hand over to the outer loop at this true force-or-torque ratio
@@ -278,7 +286,9 @@ struct ImplicitSummary {
   std::vector<double> residual_seconds;         // elapsed wall time at every residual_history entry
   std::vector<double> lag_relaxation_history;   // ω used at every outer iteration (0: consistent polish)
   int polish_passes = 0, polish_iterations = 0, polish_factorizations = 0, failed_polish_passes = 0;
-  int polish_branch_changes = 0;                // ActiveSet: pairs whose stick/slip branch changed between steps
+  int polish_branch_changes = 0;
+  int patch_rounds = 0, patch_spheres = 0;      // local patches solved, and their mobile spheres in all
+  double seconds_patches = 0;                // ActiveSet: pairs whose stick/slip branch changed between steps
   std::vector<double> polish_residual_history;  // true ratio after every accepted consistent step
   std::vector<std::string> polish_terminations; // per polish pass
   double seconds_polish = 0;

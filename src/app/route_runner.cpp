@@ -62,6 +62,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Hybrid: the switch ratio must hold at this many successive DEM residual checks")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--hybrid-patch-fraction", o.hybrid_patch_fraction,
+                 "Hybrid: relax the spheres above this fraction of the max force ratio, with their neighbours, "
+                 "before and between polish passes (0: off)")
+      ->capture_default_str();
 }
 
 namespace {
@@ -159,6 +163,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   ho.implicit = io;
   ho.switch_ratio = a.hybrid_switch_ratio;
   ho.switch_hold_checks = a.hybrid_switch_hold;
+  ho.patch_fraction = a.hybrid_patch_fraction;
   ho.validate();
   relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
   outcome.converged = result.converged;

@@ -29,11 +29,11 @@ struct RouteCliOptions {
   double mass_scaling = 1.0;
   double progress_every = 2.0;
   std::vector<double> gravity = {0, 0, -9.81};
-  // Ipopt stage 2 (friction-constrained force network). Off by default in the CLI: on the shipped
-  // beds it does not converge within its iteration budget yet (see README, known limitations).
+  // Ipopt stage 2 (friction-constrained force network), run after a converged stage 1 ("on").
   std::string friction_stage = "on";
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks
+  double hybrid_patch_fraction = 0.01;  // hybrid: local patches (relax::HybridOptions::patch_fraction)
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

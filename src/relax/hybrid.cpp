@@ -11,6 +11,7 @@ void HybridOptions::validate() const {
   if (!(std::isfinite(switch_ratio) && switch_ratio > 0)) throw InputError("hybrid: switch ratio must be > 0");
   if (switch_hold_checks < 1) throw InputError("hybrid: switch_hold_checks must be >= 1");
   if (!(std::isfinite(max_wall_seconds) && max_wall_seconds >= 0)) throw InputError("hybrid: max_wall_seconds must be >= 0");
+  if (!(patch_fraction >= 0 && patch_fraction < 1)) throw InputError("hybrid: patch_fraction must lie in [0, 1)");
   dem.validate();
   implicit.validate();
 }
@@ -59,6 +60,7 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   implicit::TangentialHistory carry;
   for (const auto& h : out.dem.histories) carry.springs[{std::min(h.i, h.j), std::max(h.i, h.j)}] = h.spring;
   implicit::ImplicitOptions io = options.implicit;
+  io.patch_fraction = options.patch_fraction;
   if (options.max_wall_seconds > 0) {
     const double left = options.max_wall_seconds -
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

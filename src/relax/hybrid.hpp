@@ -26,6 +26,9 @@ struct HybridOptions {
                                        // steps apart): a single check below the switch can be a balanced
                                        // instant of a bed still moving, whose velocities the implicit
                                        // stage does not see
+  double patch_fraction = 0.01;        // the implicit stage's local patches (ImplicitOptions::patch_fraction,
+                                       // which this replaces; 0 = off): the few spheres holding the DEM's
+                                       // residual are relaxed in their neighbourhood before the polish
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError

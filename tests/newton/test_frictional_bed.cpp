@@ -94,6 +94,7 @@ void print(const char* what, const ImplicitSummary& s, double wall) {
               what, s.stop_reason.c_str(), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
               s.polish_passes, s.polish_iterations, s.failed_polish_passes, s.max_force_ratio, s.max_torque_ratio,
               s.n_contacts, s.n_sliding, s.frozen_rattlers.size(), s.frozen_few_contacts.size());
+  if (s.patch_rounds > 0) std::printf("  local patches: %d rounds, %d spheres in all, %.2f s\n", s.patch_rounds, s.patch_spheres, s.seconds_patches);
   if (std::getenv("PACKRELAX_VERBOSE")) {
     std::printf("  residual history:");
     for (double r : s.residual_history) std::printf(" %.2e", r);
@@ -114,8 +115,9 @@ ImplicitResult run_implicit(const char* what, const Packing& p, const Material& 
 }
 
 relax::HybridResult run_hybrid(const char* what, const Packing& p, const Material& m, double switch_ratio,
-                               ImplicitOptions o = options()) {
+                               ImplicitOptions o = options(), double patch_fraction = relax::HybridOptions{}.patch_fraction) {
   relax::HybridOptions ho;
+  ho.patch_fraction = patch_fraction;
   ho.dem.stop.max_steps = 2'000'000;
   ho.dem.progress_every_seconds = 0;
   ho.dem.handle_signals = false;
@@ -370,6 +372,34 @@ TEST(FrictionalBed, DISABLED_SuiteCaseHybrid) {
   const Material m = Material::preset("acrylic");
   const Packing p = suite_case(m);
   run_hybrid("suite hybrid", p, m, 1e-4);
+}
+
+// Local patches (HybridOptions::patch_fraction, on by default): at the DEM's switch the residual sits
+// on a few spheres (on the 10 000-sphere bed 24 of 2 836 above 1e-6 at 1.1e-4, the bulk below 1e-7),
+// which the global polish cannot balance in place. They are relaxed in their neighbourhood first.
+// On the suite's case (334 mobile) that must still give a converged state, every mobile sphere
+// balanced, with the patch reported; without patches the route converges too (the comparison is
+// printed).
+TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = suite_case(m);
+  const auto r = run_hybrid("suite hybrid, local patches", p, m, 1e-4);
+  EXPECT_TRUE(r.converged) << r.message;
+  expect_converged(r.implicit.summary);
+  expect_every_mobile_sphere_balanced(r.implicit.state);
+  const auto& s = r.implicit.summary;
+  EXPECT_GE(s.patch_rounds, 1);
+  EXPECT_GT(s.patch_spheres, 0);
+  EXPECT_LE(2 * s.patch_spheres, static_cast<int>(s.n_mobile) * s.patch_rounds);  // local, not the whole bed
+  EXPECT_TRUE(s.frozen_few_contacts.empty());
+  const auto j = r.implicit.summary_json();
+  EXPECT_EQ(j["local_patches"]["rounds"], s.patch_rounds);
+  EXPECT_EQ(j["local_patches"]["fraction"], relax::HybridOptions{}.patch_fraction);
+  EXPECT_NE(r.message.find("local patch"), std::string::npos) << r.message;
+  const auto off = run_hybrid("suite hybrid, no patches", p, m, 1e-4, options(), 0.0);
+  EXPECT_TRUE(off.converged) << off.message;
+  EXPECT_EQ(off.implicit.summary.patch_rounds, 0);
+  expect_every_mobile_sphere_balanced(off.implicit.state);
 }
 
 TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {

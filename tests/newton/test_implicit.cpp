@@ -1,6 +1,8 @@
 // Stage 1 (lagged Newton on Π) and the whole implicit route on closed-form statics.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <cmath>
@@ -497,6 +499,20 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   EXPECT_THROW(o.validate(), InputError);
   o = {};
   o.max_wall_seconds = -1;
+  EXPECT_THROW(o.validate(), InputError);
+  for (const double f : {-0.1, 1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    o = {};
+    o.patch_fraction = f;
+    EXPECT_THROW(o.validate(), InputError) << f;
+  }
+  o = {};
+  o.patch_radius = 0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.patch_rounds = -1;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.polish_branches = static_cast<PolishBranches>(7);
   EXPECT_THROW(o.validate(), InputError);
 }
 
