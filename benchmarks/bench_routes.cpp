@@ -260,6 +260,7 @@ struct Options {
   double patch_fraction = -1;  // < 0: each route's default (implicit: off; hybrid: HybridOptions)
   double patch_radius = implicit::ImplicitOptions{}.patch_radius;
   int patch_rounds = implicit::ImplicitOptions{}.patch_rounds;
+  int polish_krylov = implicit::ImplicitOptions{}.polish_krylov_iterations;
   bool quiet = false;
 };
 
@@ -316,6 +317,7 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   if (o.patch_fraction >= 0) i.patch_fraction = o.patch_fraction;
   i.patch_radius = o.patch_radius;
   i.patch_rounds = o.patch_rounds;
+  i.polish_krylov_iterations = o.polish_krylov;
   if (o.implicit_log) i.progress = &std::cerr;
   return i;
 }
@@ -791,6 +793,8 @@ int main(int argc, char** argv) try {
                  "default: the route's, off for implicit, 0.01 for hybrid)");
   app.add_option("--patch-radius", o.patch_radius, "Implicit stages: patch radius around those spheres [d]")->capture_default_str();
   app.add_option("--patch-rounds", o.patch_rounds, "Implicit stages: patch rounds before the global stage")->capture_default_str();
+  app.add_option("--polish-krylov", o.polish_krylov, "Implicit stages: GMRES iterations on a stale LU per polish step (0: LU every step)")
+      ->capture_default_str();
   app.add_flag("--implicit-log", o.implicit_log, "Implicit stages: their own progress lines on stderr");
   app.add_flag("--frictionless", frictionless, "Only the mu = 0 case (same as --friction-cases 0)");
   app.add_option("--friction-cases", friction_cases,

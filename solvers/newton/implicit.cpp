@@ -71,6 +71,8 @@ void ImplicitOptions::validate() const {
   if (!(transient_overshoot >= 0 && std::isfinite(transient_overshoot))) fail("transient_overshoot must be >= 0");
   if (!(polish_max_ratio > 0)) fail("polish_max_ratio must be > 0");
   if (!(patch_fraction >= 0 && patch_fraction < 1)) fail("patch_fraction must lie in [0, 1)");
+  if (polish_krylov_iterations < 0) fail("polish_krylov_iterations must be >= 0");
+  pos(polish_krylov_tolerance, "polish_krylov_tolerance");
   pos(patch_radius, "patch_radius");
   if (patch_rounds < 0) fail("patch_rounds must be >= 0");
   if (polish_branches != PolishBranches::Kernel && polish_branches != PolishBranches::ActiveSet)
@@ -123,6 +125,8 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["polish_max_ratio"] = polish_max_ratio;
   j["polish_branches"] = polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel";
   j["patch_fraction"] = patch_fraction;
+  j["polish_krylov_iterations"] = polish_krylov_iterations;
+  j["polish_krylov_tolerance"] = polish_krylov_tolerance;
   j["patch_radius_d"] = patch_radius;
   j["patch_rounds"] = patch_rounds;
   j["pseudo_transient"] = pseudo_transient == PseudoTransient::Off ? "off" : pseudo_transient == PseudoTransient::On ? "on" : "auto";
@@ -210,6 +214,7 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"terminations", s.polish_terminations},
                             {"branches", options.polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel"},
                             {"branch_changes", s.polish_branch_changes},
+                            {"krylov_iterations", s.polish_krylov_iterations},
 #ifdef PACKRELAX_HAVE_UMFPACK
                             {"linear_solver", "umfpack_lu"}
 #else
@@ -501,6 +506,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     double r_start = 0, r_end = 0;
     std::string termination;
   };
+  newton::StaleLuGmres polish_solver;  // used when polish_krylov_iterations > 0
   auto polish = [&](double lambda, double target, double r_start) {
     PolishOutcome out;
     out.r_start = out.r_end = r_start;
@@ -584,14 +590,28 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       }
       K.makeCompressed();
       const auto tf = Clock::now();
-      lu.compute(K);
-      S.seconds_factorize += since(tf);
-      ++out.factorizations;
-      if (lu.info() != Eigen::Success) {
-        out.termination = "factorization_failed";
-        break;
+      if (opt.polish_krylov_iterations > 0) {
+        // Inexact Newton: GMRES on the LU of an earlier polish step (refactorised when that is not
+        // enough); near balance the Jacobian changes only where a contact changed branch.
+        const int f0 = polish_solver.stats.factorizations, k0 = polish_solver.stats.krylov_iterations;
+        const bool ok = polish_solver.solve(K, r, delta, opt.polish_krylov_tolerance, opt.polish_krylov_iterations);
+        S.seconds_factorize += since(tf);
+        out.factorizations += polish_solver.stats.factorizations - f0;
+        S.polish_krylov_iterations += polish_solver.stats.krylov_iterations - k0;
+        if (!ok) {
+          out.termination = "factorization_failed";
+          break;
+        }
+      } else {
+        lu.compute(K);
+        S.seconds_factorize += since(tf);
+        ++out.factorizations;
+        if (lu.info() != Eigen::Success) {
+          out.termination = "factorization_failed";
+          break;
+        }
+        delta = lu.solve(r);
       }
-      delta = lu.solve(r);
       if (!delta.allFinite()) {
         out.termination = "non_finite_step";
         break;

@@ -232,6 +232,8 @@ struct ImplicitOptions {
   int polish_watchdog_steps = 3;      // full steps tried past a failed line search (0 = none)
   double polish_max_ratio = 1e300;    // never polish above this residual (default: no limit)
   PolishBranches polish_branches = PolishBranches::Kernel;
+  int polish_krylov_iterations = 0;      // > 0: GMRES on a stale LU (newton/linear.hpp) before refactorising
+  double polish_krylov_tolerance = 1e-4;  // its relative residual (inexact Newton forcing term)
   // Local patches (with friction; 0 = off): the active spheres whose force or torque ratio exceeds
   // patch_fraction × the current max, with every active sphere within patch_radius [d] of them, are
   // relaxed by a nested implicit solve with everything else held fixed (the history carried in):
@@ -287,6 +289,7 @@ struct ImplicitSummary {
   std::vector<double> lag_relaxation_history;   // ω used at every outer iteration (0: consistent polish)
   int polish_passes = 0, polish_iterations = 0, polish_factorizations = 0, failed_polish_passes = 0;
   int polish_branch_changes = 0;
+  int polish_krylov_iterations = 0;             // GMRES iterations of the polish (polish_krylov_iterations > 0)
   int patch_rounds = 0, patch_spheres = 0;      // local patches solved, and their mobile spheres in all
   double seconds_patches = 0;                // ActiveSet: pairs whose stick/slip branch changed between steps
   std::vector<double> polish_residual_history;  // true ratio after every accepted consistent step

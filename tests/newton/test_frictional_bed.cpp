@@ -402,6 +402,26 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
   expect_every_mobile_sphere_balanced(off.implicit.state);
 }
 
+// The polish's linear solves by GMRES on a stale LU (polish_krylov_iterations > 0, an inexact Newton
+// with forcing term polish_krylov_tolerance): the same target on every mobile sphere, with fewer
+// factorisations than polish steps.
+TEST(FrictionalBed, HybridPolishWithStaleLuGmresConverges) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = suite_case(m);
+  ImplicitOptions o = options();
+  o.polish_krylov_iterations = 20;
+  const auto r = run_hybrid("suite hybrid, polish by GMRES on a stale LU", p, m, 1e-4, o, 0.0);
+  EXPECT_TRUE(r.converged) << r.message;
+  expect_converged(r.implicit.summary);
+  expect_every_mobile_sphere_balanced(r.implicit.state);
+  const auto& s = r.implicit.summary;
+  EXPECT_GT(s.polish_iterations, 0);
+  EXPECT_GT(s.polish_krylov_iterations, 0);
+  EXPECT_LT(s.polish_factorizations, s.polish_iterations);
+  std::printf("  polish: %d steps, %d factorisations, %d GMRES iterations\n", s.polish_iterations, s.polish_factorizations,
+              s.polish_krylov_iterations);
+}
+
 TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
