@@ -260,7 +260,7 @@ struct Options {
   double patch_fraction = -1;  // < 0: each route's default (implicit: off; hybrid: HybridOptions)
   double patch_radius = implicit::ImplicitOptions{}.patch_radius;
   int patch_rounds = implicit::ImplicitOptions{}.patch_rounds;
-  int polish_krylov = implicit::ImplicitOptions{}.polish_krylov_iterations;
+  int polish_krylov = -1;  // < 0: each route's default (implicit: ImplicitOptions, hybrid: HybridOptions)
   bool quiet = false;
 };
 
@@ -317,7 +317,7 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   if (o.patch_fraction >= 0) i.patch_fraction = o.patch_fraction;
   i.patch_radius = o.patch_radius;
   i.patch_rounds = o.patch_rounds;
-  i.polish_krylov_iterations = o.polish_krylov;
+  if (o.polish_krylov >= 0) i.polish_krylov_iterations = o.polish_krylov;
   if (o.implicit_log) i.progress = &std::cerr;
   return i;
 }
@@ -484,6 +484,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     ho.implicit = implicit_options(o, target);
     ho.switch_ratio = o.switch_ratio;
     if (o.patch_fraction >= 0) ho.patch_fraction = o.patch_fraction;
+    if (o.polish_krylov >= 0) ho.polish_krylov_iterations = o.polish_krylov;
     TimingSink sink(t0, o.budget, !o.quiet, label);
     ho.switch_hold_checks = o.switch_hold;
     ho.max_wall_seconds = o.budget;
@@ -793,8 +794,9 @@ int main(int argc, char** argv) try {
                  "default: the route's, off for implicit, 0.01 for hybrid)");
   app.add_option("--patch-radius", o.patch_radius, "Implicit stages: patch radius around those spheres [d]")->capture_default_str();
   app.add_option("--patch-rounds", o.patch_rounds, "Implicit stages: patch rounds before the global stage")->capture_default_str();
-  app.add_option("--polish-krylov", o.polish_krylov, "Implicit stages: GMRES iterations on a stale LU per polish step (0: LU every step)")
-      ->capture_default_str();
+  app.add_option("--polish-krylov", o.polish_krylov,
+                 "Implicit stages: GMRES iterations on a stale LU per polish step (0: an LU every step; default: the "
+                 "route's, 0 for implicit, 20 for hybrid)");
   app.add_flag("--implicit-log", o.implicit_log, "Implicit stages: their own progress lines on stderr");
   app.add_flag("--frictionless", frictionless, "Only the mu = 0 case (same as --friction-cases 0)");
   app.add_option("--friction-cases", friction_cases,
@@ -855,11 +857,13 @@ int main(int argc, char** argv) try {
               target, o.budget, static_cast<long long>(o.max_steps), o.max_outer, o.threads, o.dt_fraction,
               static_cast<long long>(o.check_every), o.switch_ratio, o.switch_hold);
   std::printf("implicit stages: pseudo-transient %s, polish branches %s, polish straight away below %.0e; local patches: "
-              "fraction %g (implicit) / %g (hybrid), radius %g d, at most %d rounds\n",
+              "fraction %g (implicit) / %g (hybrid), radius %g d, at most %d rounds; polish GMRES iterations %d (implicit) / %d (hybrid)\n",
               o.transient == implicit::PseudoTransient::On ? "on" : o.transient == implicit::PseudoTransient::Off ? "off" : "auto",
               o.polish_branches == implicit::PolishBranches::ActiveSet ? "active-set" : "kernel", o.polish_start_ratio,
               o.patch_fraction >= 0 ? o.patch_fraction : implicit::ImplicitOptions{}.patch_fraction,
-              o.patch_fraction >= 0 ? o.patch_fraction : relax::HybridOptions{}.patch_fraction, o.patch_radius, o.patch_rounds);
+              o.patch_fraction >= 0 ? o.patch_fraction : relax::HybridOptions{}.patch_fraction, o.patch_radius, o.patch_rounds,
+              o.polish_krylov >= 0 ? o.polish_krylov : implicit::ImplicitOptions{}.polish_krylov_iterations,
+              o.polish_krylov >= 0 ? o.polish_krylov : relax::HybridOptions{}.polish_krylov_iterations);
 
   std::vector<std::unique_ptr<Bed>> beds;
   std::map<std::string, Bed*> by_name;

@@ -88,6 +88,21 @@
 // overshoots the convex Hertz law and comes back, unloading springs into stick), so closed forms of a
 // monotone loading path (tests/newton/test_implicit.cpp) are checked with PseudoTransient::Off.
 //
+// Local patches (ImplicitOptions::patch_fraction; on in the hybrid route). Near balance the residual
+// of a large bed sits on a few spheres, mostly on ≤ 3 contacts or sliding ones (10 000-sphere sample
+// at the DEM's 1.1e-4: 24 of 2 836 above 1e-6, the bulk below 1e-7). For them the Newton model holds
+// only over lengths of the Coulomb slip distance |s| ≈ μ k_n ξ / k_t (or the overlap of a weakly
+// loaded contact), ~1e-6 d, while their Newton steps are 1e-3–1e-2 d: a global step must be cut to
+// α ~ 1e-4 and the polish makes no progress. A patch round relaxes those spheres (above
+// patch_fraction × the current max), with every active sphere within patch_radius, by a nested
+// relax_implicit with everything else fixed and the committed history carried in; their positions
+// and the springs of their pairs are adopted, and the polish resumes on the whole bed. Rounds run
+// before the outer loop and whenever a polish pass stalls (no 10 % gain in 4 steps) or fails, at most
+// patch_rounds, never on more than half of the active spheres. The patch's neighbours end up less
+// balanced than before (5e-4 after the first patch on that bed), but the polish now converges from
+// there: 1.7e-11 after 2 patches and 13 polish steps. From an earlier DEM switch (≥ 3e-4) the patch
+// covers 700 spheres and leaves the bed at 1e-1: the patches do not replace the DEM's transient.
+//
 // Round-off floor: overlaps are differences of O(d) centre distances, so ξ carries an absolute error
 // ≈ ε · |x|; the relative force error is ≈ (3/2) ε |x| / ξ. Positions are therefore handled relative
 // to the centroid of the packing. For acrylic beads at 1 g (ξ/d ~ 1e-5) the floor is ~1e-11·(|x|/d):

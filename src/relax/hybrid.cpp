@@ -12,6 +12,7 @@ void HybridOptions::validate() const {
   if (switch_hold_checks < 1) throw InputError("hybrid: switch_hold_checks must be >= 1");
   if (!(std::isfinite(max_wall_seconds) && max_wall_seconds >= 0)) throw InputError("hybrid: max_wall_seconds must be >= 0");
   if (!(patch_fraction >= 0 && patch_fraction < 1)) throw InputError("hybrid: patch_fraction must lie in [0, 1)");
+  if (polish_krylov_iterations < 0) throw InputError("hybrid: polish_krylov_iterations must be >= 0");
   dem.validate();
   implicit.validate();
 }
@@ -61,6 +62,7 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   for (const auto& h : out.dem.histories) carry.springs[{std::min(h.i, h.j), std::max(h.i, h.j)}] = h.spring;
   implicit::ImplicitOptions io = options.implicit;
   io.patch_fraction = options.patch_fraction;
+  io.polish_krylov_iterations = options.polish_krylov_iterations;
   if (options.max_wall_seconds > 0) {
     const double left = options.max_wall_seconds -
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -29,6 +29,10 @@ struct HybridOptions {
   double patch_fraction = 0.01;        // the implicit stage's local patches (ImplicitOptions::patch_fraction,
                                        // which this replaces; 0 = off): the few spheres holding the DEM's
                                        // residual are relaxed in their neighbourhood before the polish
+  int polish_krylov_iterations = 20;   // the implicit stage's polish: GMRES on a stale LU
+                                       // (ImplicitOptions::polish_krylov_iterations, which this replaces;
+                                       // 0 = an LU every step). 10 000-sphere sample, one thread: the
+                                       // implicit stage 13 s instead of 68 s
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError

@@ -405,16 +405,17 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
 // The polish's linear solves by GMRES on a stale LU (polish_krylov_iterations > 0, an inexact Newton
 // with forcing term polish_krylov_tolerance): the same target on every mobile sphere, with fewer
 // factorisations than polish steps.
-TEST(FrictionalBed, HybridPolishWithStaleLuGmresConverges) {
+// (The hybrid route's default; here on the implicit route, whose default is an LU every step.)
+TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
   const Material m = Material::preset("acrylic");
-  const Packing p = suite_case(m);
+  const Packing p = shipped_cylinder(m);
   ImplicitOptions o = options();
   o.polish_krylov_iterations = 20;
-  const auto r = run_hybrid("suite hybrid, polish by GMRES on a stale LU", p, m, 1e-4, o, 0.0);
-  EXPECT_TRUE(r.converged) << r.message;
-  expect_converged(r.implicit.summary);
-  expect_every_mobile_sphere_balanced(r.implicit.state);
-  const auto& s = r.implicit.summary;
+  const auto r = run_implicit("cylinder implicit, polish by GMRES on a stale LU", p, m, o);
+  expect_converged(r.summary);
+  expect_every_mobile_sphere_balanced(r.state);
+  const auto& s = r.summary;
+  EXPECT_EQ(r.summary_json()["consistent_polish"]["krylov_iterations"], s.polish_krylov_iterations);
   EXPECT_GT(s.polish_iterations, 0);
   EXPECT_GT(s.polish_krylov_iterations, 0);
   EXPECT_LT(s.polish_factorizations, s.polish_iterations);
