@@ -6,7 +6,7 @@
 #             Voro++ cylinder, default 4 d shell, 155 mobile / 2 145 fixed; the quick bed
 #   poured    data/poured_cylinder_10k_tomo.csv (--length-unit d --diameter 1): the shipped 10 000-sphere
 #             poured and perturbed cylinder (the README's sample), default 4 d shell: 2 888 mobile
-#   poured7k  the same file with --shell 1.4: 7 078 mobile (the paper's size), 2 922 fixed
+#   poured7k  the same file with --shell 1.4: 6 980 mobile (the paper's size), 3 020 fixed
 #   pg        data/pg_10000_periodic.txt (--length-unit d --diameter 1 --container box): 10 000
 #             spheres; mobile = centres at least 4 d inside the centres' bounding box (2 169 mobile,
 #             7 831 fixed), the workload of run_explicit_vs_liggghts.sh. The CLI's default `--shell 4`
