@@ -111,10 +111,12 @@ std::string friction_stage_line(const std::optional<friction::FrictionResult>& f
   double fn = 0;
   for (const auto& c : f->forces) fn += c.normal;
   std::ostringstream os;
-  os << "\nfriction stage (Ipopt): " << friction::to_string(s.status) << ": " << s.message << "; " << s.n_sliding << " of "
-     << s.n_contacts << " contacts sliding; mean normal force "
-     << (f->forces.empty() ? 0.0 : fn / static_cast<double>(f->forces.size()))
-     << " N (the history-free network: no trapped stress)";
+  os << "\nfriction stage (Ipopt): " << friction::to_string(s.status) << ": " << s.message;
+  // Forces of a network Ipopt did not certify (a failed or capped solve) are not a result: no numbers.
+  if (f->ok())
+    os << "; " << s.n_sliding << " of " << s.n_contacts << " contacts sliding; mean normal force "
+       << (f->forces.empty() ? 0.0 : fn / static_cast<double>(f->forces.size()))
+       << " N (the history-free network: no trapped stress)";
   return os.str();
 }
 
