@@ -94,6 +94,14 @@ const char* to_string(RattlerPolicy p) {
   return "?";
 }
 
+const char* to_string(PolishBranches b) {
+  switch (b) {
+    case PolishBranches::Kernel: return "kernel";
+    case PolishBranches::ActiveSet: return "active_set";
+  }
+  return "?";
+}
+
 nlohmann::json ImplicitOptions::to_json() const {
   nlohmann::json j;
   j["target_force_ratio"] = target_force_ratio;
@@ -123,7 +131,7 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["polish_cooldown"] = polish_cooldown;
   j["polish_watchdog_steps"] = polish_watchdog_steps;
   j["polish_max_ratio"] = polish_max_ratio;
-  j["polish_branches"] = polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel";
+  j["polish_branches"] = to_string(polish_branches);
   j["patch_fraction"] = patch_fraction;
   j["polish_krylov_iterations"] = polish_krylov_iterations;
   j["polish_krylov_tolerance"] = polish_krylov_tolerance;
@@ -212,7 +220,7 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"iterations", s.polish_iterations}, {"factorizations", s.polish_factorizations},
                             {"seconds", s.seconds_polish}, {"residual_history", s.polish_residual_history},
                             {"terminations", s.polish_terminations},
-                            {"branches", options.polish_branches == PolishBranches::ActiveSet ? "active_set" : "kernel"},
+                            {"branches", to_string(options.polish_branches)},
                             {"branch_changes", s.polish_branch_changes},
                             {"krylov_iterations", s.polish_krylov_iterations},
 #ifdef PACKRELAX_HAVE_UMFPACK

@@ -199,6 +199,7 @@ enum class PolishBranches : std::uint8_t {
   Kernel = 0,     // the kernel decides stick/slip at every evaluation, line-search trials included (default)
   ActiveSet = 1,  // the branch of every pair is fixed during a step and updated after it
 };
+const char* to_string(PolishBranches b);
 
 // The load path from the input (see the header comment): pseudo-transient continuation before the
 // outer loop, or the outer loop straight from the input.
