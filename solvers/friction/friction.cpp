@@ -11,8 +11,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <numbers>
+#include <ostream>
 #include <sstream>
 
 namespace packrelax::friction {
@@ -28,6 +30,18 @@ const char* to_string(FrictionStatus s) {
     case FrictionStatus::Acceptable: return "acceptable";
     case FrictionStatus::Infeasible: return "infeasible";
     case FrictionStatus::Failed: return "failed";
+  }
+  return "?";
+}
+
+const char* to_string(KktOrdering o) {
+  switch (o) {
+    case KktOrdering::Automatic: return "automatic";
+    case KktOrdering::Amd: return "amd";
+    case KktOrdering::Amf: return "amf";
+    case KktOrdering::Scotch: return "scotch";
+    case KktOrdering::Pord: return "pord";
+    case KktOrdering::Qamd: return "qamd";
   }
   return "?";
 }
@@ -298,9 +312,21 @@ class FrictionNlp : public Ipopt::TNLP {
   // whole CPU budget on a 334-mobile bed.)
   double stop_below = -1;
   bool stopped_feasible = false;
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index, Ipopt::Number obj_value, Ipopt::Number inf_pr,
-                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                             Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+
+  // Progress lines (FrictionOptions::progress); set by run_ipopt for each solve.
+  struct Progress {
+    std::ostream* os = nullptr;
+    double every = 10, cpu_cap = 0;
+    int max_iter = 0;
+    std::string label;
+    std::chrono::steady_clock::time_point t0, last;
+    std::clock_t c0 = 0;
+  } progress;
+
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value, Ipopt::Number inf_pr,
+                             Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    if (progress.os) report(mode, iter, inf_pr, inf_du, mu);
     if (l1_ && stop_below > 0 && mode == Ipopt::RegularMode && obj_value <= stop_below && inf_pr <= stop_below) {
       stopped_feasible = true;
       return false;
@@ -324,6 +350,28 @@ class FrictionNlp : public Ipopt::TNLP {
   double energy_weight() const { return l1_ ? 1e-16 : 1e-10; }
 
  private:
+  // An interior-point solve has no reliable iteration count ahead, so the remaining time is given as
+  // the bound that does hold: the CPU cap left, or the iterations left at the current rate.
+  void report(Ipopt::AlgorithmMode mode, int iter, double inf_pr, double inf_du, double mu) {
+    const auto now = std::chrono::steady_clock::now();
+    if (iter == 0) return;
+    if (std::chrono::duration<double>(now - progress.last).count() < progress.every) return;
+    progress.last = now;
+    const double wall = std::chrono::duration<double>(now - progress.t0).count();
+    const double cpu = static_cast<double>(std::clock() - progress.c0) / CLOCKS_PER_SEC;
+    const double rate = wall / iter;
+    double left = rate * std::max(0, progress.max_iter - iter);
+    if (progress.cpu_cap > 0) left = std::min(left, std::max(0.0, progress.cpu_cap - cpu));
+    std::ostringstream line;
+    line.precision(3);
+    line << "stage 2 (Ipopt, " << progress.label << (mode == Ipopt::RestorationPhaseMode ? ", restoration" : "")
+         << "): iteration " << iter << ", primal infeasibility " << inf_pr << ", dual infeasibility " << inf_du
+         << ", barrier mu " << mu << "; " << wall << " s, " << rate << " s/iteration; at most " << left << " s left";
+    if (progress.cpu_cap > 0) line << " (CPU cap " << progress.cpu_cap << " s)";
+    line << "\n";
+    *progress.os << line.str() << std::flush;
+  }
+
   const Scaled& s_;
   bool elastic_, l1_;
   int per_row_;
@@ -337,8 +385,18 @@ struct IpoptRun {
 
 enum class Purpose : std::uint8_t { Forces, LeastImbalance };
 
-IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, Purpose purpose) {
+
+// warm_mu_init > 0: a warm start (Ipopt's mu_init, and bounds pushed no further than the start).
+IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, double warm_mu_init, Purpose purpose,
+                   const std::string& label) {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
+  nlp->progress.os = o.progress;
+  nlp->progress.every = o.progress_every_seconds;
+  nlp->progress.cpu_cap = o.max_seconds;
+  nlp->progress.max_iter = o.max_iterations;
+  nlp->progress.label = label;
+  nlp->progress.t0 = nlp->progress.last = std::chrono::steady_clock::now();
+  nlp->progress.c0 = std::clock();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto opts = app->Options();
   opts->SetIntegerValue("print_level", o.print_level);
@@ -361,10 +419,11 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   opts->SetStringValue("jac_c_constant", "no");  // the cone rows are nonlinear
   opts->SetStringValue("nlp_scaling_method", "none");  // the program is scaled by construction
   opts->SetStringValue("mu_strategy", "adaptive");
+  opts->SetIntegerValue("mumps_pivot_order", static_cast<int>(o.ordering));
   // Ipopt relaxes every bound by 1e-8 by default: that alone lets |f_t| exceed μ f_n by ~1e-6.
   opts->SetNumericValue("bound_relax_factor", 0.0);
-  if (warm) {
-    opts->SetNumericValue("mu_init", o.warm_start_mu_init);
+  if (warm_mu_init > 0) {
+    opts->SetNumericValue("mu_init", warm_mu_init);
     opts->SetNumericValue("bound_push", 1e-8);
     opts->SetNumericValue("bound_frac", 1e-8);
   }
@@ -430,6 +489,12 @@ void FrictionOptions::validate() const {
   if (!(mobilisation_tolerance > 0 && mobilisation_tolerance < 1)) fail("mobilisation_tolerance must lie in (0, 1)");
   pos(slip_ratio_threshold, "slip_ratio_threshold");
   if (print_level < 0 || print_level > 12) fail("print_level must lie in [0, 12]");
+  pos(progress_every_seconds, "progress_every_seconds");
+  switch (ordering) {
+    case KktOrdering::Automatic: case KktOrdering::Amd: case KktOrdering::Amf:
+    case KktOrdering::Scotch: case KktOrdering::Pord: case KktOrdering::Qamd: break;
+    default: fail("ordering is not a KktOrdering");
+  }
 }
 
 FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const std::vector<double>& radii,
@@ -657,24 +722,35 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   } else if (static_cast<std::size_t>(3 * nc) == 0) {
     run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
   } else {
-    run = run_ipopt(nlp, opt, have_warm, Purpose::Forces);
-    sum.warm_started = have_warm;
-    sum.attempts = 1;
-    if (have_warm && !run.succeeded()) {
-      // The barrier path from a warm start near the cone boundary can stall (small mu_init, iterates
-      // pinned near the apex of cones whose contacts the optimum opens); the default start is the other
-      // well-tested path. Both are reported.
-      s.start = cold_start;
-      Ipopt::SmartPtr<FrictionNlp> cold = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-      const IpoptRun rc = run_ipopt(cold, opt, false, Purpose::Forces);
-      sum.attempts = 2;
-      sum.first_attempt_status = ipopt_status_name(run.status);
-      sum.first_attempt_iterations = run.iterations;
-      if (rc.succeeded() || nlp->x_out.empty()) {  // else the warm attempt's last iterate is reported
-        nlp = cold;
-        run = rc;
-        sum.warm_started = false;
+    // The starts, in order, until one succeeds: the stage-1 forces, then Ipopt's default. The
+    // barrier path from a warm start near the cone boundary can stall (iterates pinned near the
+    // apex of cones whose contacts the optimum opens), and either path can fail where the other
+    // solves (FrictionalBed.DISABLED_FrictionStageStarts). All are reported (attempt_log); if both
+    // fail, the first attempt's last iterate is kept.
+    std::vector<bool> warm_starts;
+    if (have_warm) warm_starts.push_back(true);
+    warm_starts.push_back(false);
+    const std::vector<Vec3> warm_start = s.start;
+    for (std::size_t k = 0; k < warm_starts.size(); ++k) {
+      const bool warm = warm_starts[k];
+      const std::string label = warm ? "warm start" : "cold start";
+      s.start = warm ? warm_start : cold_start;
+      Ipopt::SmartPtr<FrictionNlp> attempt = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+      const auto ta = std::chrono::steady_clock::now();
+      const IpoptRun r = run_ipopt(attempt, opt, warm ? opt.warm_start_mu_init : 0.0, Purpose::Forces, "main solve, " + label);
+      sum.attempt_log.push_back({label, ipopt_status_name(r.status), r.iterations,
+                                 std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});
+      sum.attempts = static_cast<int>(k + 1);
+      if (k == 0 || r.succeeded() || nlp->x_out.empty()) {
+        nlp = attempt;
+        run = r;
+        sum.warm_started = warm;
       }
+      if (r.succeeded()) break;
+    }
+    if (sum.attempt_log.size() > 1) {
+      sum.first_attempt_status = sum.attempt_log.front().ipopt_status;
+      sum.first_attempt_iterations = sum.attempt_log.front().iterations;
     }
   }
   sum.ipopt_status = static_cast<int>(run.status);
@@ -701,7 +777,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       s.start = cold_start;
       Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
       el->stop_below = 1e-2 * opt.feasibility_threshold;
-      IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance);
+      IpoptRun er = run_ipopt(el, opt, 0.0, Purpose::LeastImbalance, "feasibility diagnosis, l1");
       sum.diagnosed = true;
       if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
         std::vector<ContactForceResult> ef;
@@ -711,7 +787,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           // Infeasible: the least Euclidean imbalance (a distance, the physically meaningful one) is
           // reported from the ℓ2 problem, far from its degenerate feasible case here.
           Ipopt::SmartPtr<FrictionNlp> e2 = new FrictionNlp(s, FrictionNlp::Mode::ElasticL2);
-          const IpoptRun r2 = run_ipopt(e2, opt, false, Purpose::LeastImbalance);
+          const IpoptRun r2 = run_ipopt(e2, opt, 0.0, Purpose::LeastImbalance, "least imbalance, l2");
           if (!e2->x_out.empty() && r2.succeeded()) {
             extract(e2->x_out, {}, ef);
             const Imbalance e2im = imbalance(ef);
@@ -741,8 +817,11 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           for (std::size_t c = 0; c < nc; ++c) feasible[c] = ef[c].normal * frame[c][0] + ef[c].tangential;
           s.start = start_from(feasible);
           Ipopt::SmartPtr<FrictionNlp> p2 = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-          const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces);
+          const auto ta = std::chrono::steady_clock::now();
+          const IpoptRun r2 = run_ipopt(p2, opt, opt.warm_start_mu_init, Purpose::Forces, "restart from the l1 feasible network");
           ++sum.attempts;
+          sum.attempt_log.push_back({"l1 feasible network", ipopt_status_name(r2.status), r2.iterations,
+                                     std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});
           std::vector<ContactForceResult> f2;
           const bool ok2 = !p2->x_out.empty() && r2.succeeded();
           if (ok2) extract(p2->x_out, p2->lambda_out, f2);

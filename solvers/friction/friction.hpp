@@ -41,6 +41,7 @@
 //
 // Ipopt 3.11 (+MUMPS) is not thread-safe: every solve holds ipopt_mutex().
 #include <cstdint>
+#include <iosfwd>
 #include <mutex>
 #include <string>
 #include <utility>
@@ -95,6 +96,25 @@ enum class WarmStart : std::uint8_t {
   Primal = 1,  // start from FrictionProblem::initial_forces (projected strictly inside the cone)
 };
 
+// Fill-reducing ordering of Ipopt's KKT factorisation (MUMPS ICNTL(7), Ipopt `mumps_pivot_order`).
+// Debian's MUMPS is built with SCOTCH and PORD, not METIS. Measured on the 10 000-sphere bed's
+// stage 2 (7 748 contacts, a 48 000-row KKT system), five cold iterations with OpenBLAS, set-up
+// included: Scotch 3.2 s, Amd 4.3–5.4 s, Pord 4.0–5.1 s, Qamd 4.3 s, Automatic 5.0 s (with the
+// reference BLAS, three warm then three cold iterations: Automatic 40.6 + 10.9 s, Amd 18.4 + 9.1 s,
+// Scotch 8.3 + 3.3 s). Amd is the default because it is deterministic: SCOTCH's orderings vary
+// from one solve to the next within a process (FrictionalBed.FrictionStageIsReproducibleWithinAProcess:
+// 111 and 116 iterations for the same problem; Automatic can pick SCOTCH), and stage 2's outcome
+// on a large bed depends on round-off at that level.
+enum class KktOrdering : std::uint8_t {
+  Automatic = 7,  // MUMPS's own choice
+  Amd = 0,
+  Amf = 2,
+  Scotch = 3,     // fastest, not reproducible from solve to solve
+  Pord = 4,
+  Qamd = 6,
+};
+const char* to_string(KktOrdering o);
+
 struct FrictionOptions {
   // Ipopt `tol` on the scaled problem (forces in units of F0, see the header comment).
   double tolerance = 1e-9;
@@ -117,6 +137,12 @@ struct FrictionOptions {
   double slip_ratio_threshold = 1e-4;
   bool diagnose_infeasibility = true;  // run the elastic problem when the main solve fails
   int print_level = 0;                 // Ipopt print_level (0 = silent)
+  KktOrdering ordering = KktOrdering::Amd;
+  // Progress: a line on *progress at most every progress_every_seconds of wall time while Ipopt
+  // iterates (each solve: main, cold retry, diagnosis), with its rate and the CPU cap still left.
+  // Not serialised; null = silent.
+  std::ostream* progress = nullptr;
+  double progress_every_seconds = 10.0;
 
   // Throws InputError naming the bad option.
   void validate() const;
@@ -152,9 +178,16 @@ struct FrictionSummary {
   int iterations = 0;
   double seconds = 0;            // wall time including the diagnosis
   bool warm_started = false;     // the reported solution started from initial_forces
-  int attempts = 0;              // Ipopt solves of the main problem (2: the warm start failed, retried cold)
-  std::string first_attempt_status;  // Ipopt status of the failed first attempt (attempts == 2)
+  int attempts = 0;              // Ipopt solves of the main problem (warm, cold, from the ℓ1 network)
+  std::string first_attempt_status;  // Ipopt status of the failed first attempt (attempts ≥ 2)
   int first_attempt_iterations = 0;
+  struct Attempt {
+    std::string start;           // "warm start", "cold start", "l1 feasible network"
+    std::string ipopt_status;
+    int iterations = 0;
+    double seconds = 0;
+  };
+  std::vector<Attempt> attempt_log;  // every solve of the main problem, in order
   std::size_t n_contacts = 0, n_balanced_spheres = 0, n_rows = 0, n_variables = 0;
   double force_scale = 0;        // F0 [N]
   double length_scale = 0;       // L0 [m]

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include <Eigen/Geometry>
@@ -235,6 +236,12 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   o.max_seconds = std::nan("");
   EXPECT_THROW(o.validate(), InputError);
   o = {};
+  o.progress_every_seconds = 0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
+  o.ordering = static_cast<KktOrdering>(5);  // METIS: not in Debian's MUMPS
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
   EXPECT_NO_THROW(o.validate());
   Slope s = make_slope(0.1, 0.3, BalanceMode::ForceOnly);
   auto p = s.p;
@@ -246,6 +253,54 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   p = s.p;
   p.balance.pop_back();
   EXPECT_THROW(solve_friction(p), InputError);
+}
+
+// The KKT ordering is a back end of the same program: every one MUMPS offers here must give the
+// closed-form slip forces of the nest.
+class FrictionOrdering : public ::testing::TestWithParam<KktOrdering> {};
+TEST_P(FrictionOrdering, SlipNestGivesTheClosedFormForces) {
+  const double R = 0.795e-3, mu = 0.28;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
+  FrictionOptions o;
+  o.ordering = GetParam();
+  auto res = solve_friction(p, o);
+  ASSERT_TRUE(res.ok()) << to_string(GetParam()) << ": " << res.summary.message;
+  const double fn = weight(p) / (3 * (n.cos_beta + mu * n.sin_beta));
+  for (const auto& f : res.forces) {
+    EXPECT_NEAR(f.normal / fn, 1.0, 1e-8);
+    EXPECT_NEAR(f.mobilisation, 1.0, 1e-8);
+  }
+}
+INSTANTIATE_TEST_SUITE_P(AllOrderings, FrictionOrdering,
+                         ::testing::Values(KktOrdering::Scotch, KktOrdering::Automatic, KktOrdering::Amd,
+                                           KktOrdering::Amf, KktOrdering::Pord, KktOrdering::Qamd),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+// Progress lines name the solve, its iteration and rate and a bound on the time left, and printing
+// them does not change the result.
+TEST(FrictionApi, ProgressLinesReportEachSolveWithoutChangingIt) {
+  const double R = 0.795e-3;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(0.28), g);
+  const FrictionResult quiet = solve_friction(p);
+  std::ostringstream os;
+  FrictionOptions o;
+  o.progress = &os;
+  o.progress_every_seconds = 1e-12;  // every iteration
+  const FrictionResult loud = solve_friction(p, o);
+  ASSERT_TRUE(loud.ok()) << loud.summary.message;
+  std::istringstream in(os.str());
+  std::string line;
+  int lines = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    EXPECT_NE(line.find("stage 2 (Ipopt, main solve, cold start): iteration "), std::string::npos) << line;
+    EXPECT_NE(line.find(" s/iteration; at most "), std::string::npos) << line;
+    EXPECT_NE(line.find("(CPU cap 120 s)"), std::string::npos) << line;
+  }
+  EXPECT_EQ(lines, loud.summary.iterations) << os.str();
+  for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(quiet.forces[c].normal, loud.forces[c].normal);
 }
 
 TEST(FrictionApi, ConcurrentSolvesAreSerialisedAndAgree) {
