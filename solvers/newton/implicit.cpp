@@ -280,7 +280,12 @@ nlohmann::json ImplicitResult::summary_json() const {
     fj["seconds"] = f.seconds;
     fj["warm_started"] = f.warm_started;
     fj["attempts"] = f.attempts;
+    fj["kkt_ordering"] = friction::to_string(options.friction.ordering);
     if (f.attempts > 1) fj["first_attempt"] = {{"ipopt_status", f.first_attempt_status}, {"iterations", f.first_attempt_iterations}};
+    nlohmann::json log = nlohmann::json::array();
+    for (const auto& at : f.attempt_log)
+      log.push_back({{"start", at.start}, {"ipopt_status", at.ipopt_status}, {"iterations", at.iterations}, {"seconds", at.seconds}});
+    fj["attempt_log"] = log;
     fj["force_scale_N"] = f.force_scale;
     fj["complementary_energy_J"] = f.complementary_energy;
     {  // the history-free network carries no trapped (self-)stress: compare with the stage-1 forces
@@ -324,6 +329,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   res.options = opt;
   res.options.progress = nullptr;
   res.options.on_progress = nullptr;
+  res.options.friction.progress = nullptr;
   ImplicitSummary& S = res.summary;
   S.force_scale = F0;
   S.length_scale = d;

@@ -93,7 +93,11 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
   implicit::ImplicitOptions o;
   o.gravity = gravity;
   if (a.max_force_ratio > 0) o.target_force_ratio = a.max_force_ratio;
-  if (a.progress_every > 0) o.progress = &std::cerr;
+  if (a.progress_every > 0) {
+    o.progress = &std::cerr;
+    o.friction.progress = &std::cerr;  // stage 2 can take minutes on large beds
+    o.friction.progress_every_seconds = a.progress_every;
+  }
   o.friction_stage = a.friction_stage == "always" ? implicit::FrictionStage::Always
                      : a.friction_stage == "on"   ? implicit::FrictionStage::On
                                                   : implicit::FrictionStage::Off;

@@ -533,6 +533,29 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   }
 }
 
+// The same stage-2 problem solved twice in one process gives the same network, bit for bit. (With
+// KktOrdering::Scotch it does not: 111 and 116 iterations; PACKRELAX_KKT_ORDERING=3 runs this test with it.)
+TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
+  const Material m = Material::preset("acrylic");
+  const auto r = run_implicit("tomography bed implicit (stage 2 twice)", shipped_tomography_bed(m), m);
+  expect_converged(r.summary);
+  const friction::FrictionProblem fp = stage2_problem(r.state, m);
+  friction::FrictionOptions fo;
+  if (const char* e = std::getenv("PACKRELAX_KKT_ORDERING")) fo.ordering = static_cast<friction::KktOrdering>(std::atoi(e));
+  const friction::FrictionResult a = friction::solve_friction(fp, fo), b = friction::solve_friction(fp, fo);
+  for (const auto* r : {&a, &b})
+    for (const auto& at : r->summary.attempt_log)
+      std::printf("  %s: %s, %d iterations\n", at.start.c_str(), at.ipopt_status.c_str(), at.iterations);
+  ASSERT_TRUE(a.ok()) << a.summary.message;
+  std::printf("stage 2 twice: %d and %d Ipopt iterations\n", a.summary.iterations, b.summary.iterations);
+  EXPECT_EQ(a.summary.iterations, b.summary.iterations);
+  ASSERT_EQ(a.forces.size(), b.forces.size());
+  std::size_t differ = 0;
+  for (std::size_t c = 0; c < a.forces.size(); ++c)
+    differ += a.forces[c].normal != b.forces[c].normal || a.forces[c].tangential != b.forces[c].tangential;
+  EXPECT_EQ(differ, 0u) << "contacts whose force differs between the two solves";
+}
+
 // Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
 // relaxed beds. PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
 TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
@@ -549,15 +572,19 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
   }
   for (const auto& [name, s] : states) {
     const friction::FrictionProblem fp = stage2_problem(s, m);
+    // the default start only; the warm start (then the default one if it fails)
     for (int start = 0; start < 2; ++start) {
       friction::FrictionOptions o;
       if (const char* pl = std::getenv("PACKRELAX_IPOPT_PRINT")) o.print_level = std::atoi(pl);
       if (const char* ms = std::getenv("PACKRELAX_IPOPT_SECONDS")) o.max_seconds = std::atof(ms);
+      static const char* names[] = {"cold", "warm"};
       o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
       const auto r = friction::solve_friction(fp, o);
-      std::printf("%-16s %s: %s attempts %d (first %s %d) it %d %.2f s | %s\n", name.c_str(), start ? "warm" : "cold",
-                  friction::to_string(r.summary.status), r.summary.attempts, r.summary.first_attempt_status.c_str(),
-                  r.summary.first_attempt_iterations, r.summary.iterations, r.summary.seconds, r.summary.message.c_str());
+      std::printf("%-16s %-9s: %s it %d %.2f s |", name.c_str(), names[start], friction::to_string(r.summary.status),
+                  r.summary.iterations, r.summary.seconds);
+      for (const auto& at : r.summary.attempt_log)
+        std::printf(" [%s: %s %d it %.2f s]", at.start.c_str(), at.ipopt_status.c_str(), at.iterations, at.seconds);
+      std::printf("\n");
     }
   }
 }
