@@ -7,6 +7,10 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsuitesparse-dev coinor-libipopt-dev
+  # Optimised BLAS/LAPACK for CHOLMOD's supernodes and Ipopt's MUMPS, switched in through Debian's
+  # alternatives (serial build: no threads to oversubscribe beside OpenMP). Stage 2 on the
+  # 10 000-sphere bed: 2-3x less time per Ipopt iteration than with the reference BLAS.
+  libopenblas0-serial
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
