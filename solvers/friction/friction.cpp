@@ -386,8 +386,10 @@ struct IpoptRun {
 enum class Purpose : std::uint8_t { Forces, LeastImbalance };
 
 
-// warm_mu_init > 0: a warm start (Ipopt's mu_init, and bounds pushed no further than the start).
-IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, double warm_mu_init, Purpose purpose,
+// warm: the start is kept where it is (bounds pushed no further than 1e-8). There is no warm
+// barrier parameter: Ipopt reads mu_init only with mu_strategy monotone (an earlier mu_init of 1e-5
+// here gave the same iterations as 1e-1 on every bed measured).
+IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, Purpose purpose,
                    const std::string& label) {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
   nlp->progress.os = o.progress;
@@ -422,8 +424,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, d
   opts->SetIntegerValue("mumps_pivot_order", static_cast<int>(o.ordering));
   // Ipopt relaxes every bound by 1e-8 by default: that alone lets |f_t| exceed μ f_n by ~1e-6.
   opts->SetNumericValue("bound_relax_factor", 0.0);
-  if (warm_mu_init > 0) {
-    opts->SetNumericValue("mu_init", warm_mu_init);
+  if (warm) {
     opts->SetNumericValue("bound_push", 1e-8);
     opts->SetNumericValue("bound_frac", 1e-8);
   }
@@ -478,7 +479,6 @@ void FrictionOptions::validate() const {
   pos(constraint_tolerance, "constraint_tolerance");
   pos(feasibility_threshold, "feasibility_threshold");
   pos(normal_smoothing, "normal_smoothing");
-  pos(warm_start_mu_init, "warm_start_mu_init");
   if (!(std::isfinite(max_seconds) && max_seconds >= 0)) fail("max_seconds must be >= 0 and finite");
   if (normal_smoothing > 1e-2) fail("normal_smoothing must be <= 1e-2 (it biases small normal forces)");
   if (constraint_tolerance > feasibility_threshold) fail("constraint_tolerance must not exceed feasibility_threshold");
@@ -737,7 +737,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       s.start = warm ? warm_start : cold_start;
       Ipopt::SmartPtr<FrictionNlp> attempt = new FrictionNlp(s, FrictionNlp::Mode::Forces);
       const auto ta = std::chrono::steady_clock::now();
-      const IpoptRun r = run_ipopt(attempt, opt, warm ? opt.warm_start_mu_init : 0.0, Purpose::Forces, "main solve, " + label);
+      const IpoptRun r = run_ipopt(attempt, opt, warm, Purpose::Forces, "main solve, " + label);
       sum.attempt_log.push_back({label, ipopt_status_name(r.status), r.iterations,
                                  std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});
       sum.attempts = static_cast<int>(k + 1);
@@ -777,7 +777,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       s.start = cold_start;
       Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
       el->stop_below = 1e-2 * opt.feasibility_threshold;
-      IpoptRun er = run_ipopt(el, opt, 0.0, Purpose::LeastImbalance, "feasibility diagnosis, l1");
+      IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance, "feasibility diagnosis, l1");
       sum.diagnosed = true;
       if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
         std::vector<ContactForceResult> ef;
@@ -787,7 +787,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           // Infeasible: the least Euclidean imbalance (a distance, the physically meaningful one) is
           // reported from the ℓ2 problem, far from its degenerate feasible case here.
           Ipopt::SmartPtr<FrictionNlp> e2 = new FrictionNlp(s, FrictionNlp::Mode::ElasticL2);
-          const IpoptRun r2 = run_ipopt(e2, opt, 0.0, Purpose::LeastImbalance, "least imbalance, l2");
+          const IpoptRun r2 = run_ipopt(e2, opt, false, Purpose::LeastImbalance, "least imbalance, l2");
           if (!e2->x_out.empty() && r2.succeeded()) {
             extract(e2->x_out, {}, ef);
             const Imbalance e2im = imbalance(ef);
@@ -818,7 +818,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           s.start = start_from(feasible);
           Ipopt::SmartPtr<FrictionNlp> p2 = new FrictionNlp(s, FrictionNlp::Mode::Forces);
           const auto ta = std::chrono::steady_clock::now();
-          const IpoptRun r2 = run_ipopt(p2, opt, opt.warm_start_mu_init, Purpose::Forces, "restart from the l1 feasible network");
+          const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces, "restart from the l1 feasible network");
           ++sum.attempts;
           sum.attempt_log.push_back({"l1 feasible network", ipopt_status_name(r2.status), r2.iterations,
                                      std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});

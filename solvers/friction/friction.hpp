@@ -128,7 +128,6 @@ struct FrictionOptions {
   // ε of the smooth-safe normal term, in units of F0 (see header comment).
   double normal_smoothing = 1e-8;
   WarmStart warm_start = WarmStart::Primal;  // used only when initial_forces are given
-  double warm_start_mu_init = 1e-5;          // Ipopt mu_init for a warm start
   // Sliding classifications reported (counts per threshold):
   std::vector<double> mobilisation_tolerances{1e-2, 1e-4, 1e-6};  // |f_t| ≥ μ f_n (1 − ε)
   std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // 2|λ|/(μ f̂_n b) > τ
