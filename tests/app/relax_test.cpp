@@ -1,6 +1,7 @@
 // End-to-end `packrelax relax` as a user runs it: perturb the shipped cylinder, relax, read back.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -92,6 +93,30 @@ TEST(CliRelax, ImplicitRunFrictionlessConvergesToTheRoundOffFloor) {
   EXPECT_EQ(st.route, "implicit");
   EXPECT_TRUE(st.has_forces);
   EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
+}
+
+// The frictional implicit route runs stage 2 after a converged stage 1: it prints Ipopt's progress
+// lines with --progress-every, ends with a certified network, and summary.json says how (ordering,
+// every attempt).
+TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
+  const auto out = scratch_dir("relax_implicit_stage2");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit --progress-every 1e-6 -o " +
+                   out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string all = r.out + r.err;
+  EXPECT_NE(all.find("stage 2 (Ipopt, main solve, warm start): iteration "), std::string::npos) << all;
+  EXPECT_NE(all.find("friction stage (Ipopt): solved: admissible static force network found"), std::string::npos) << all;
+  auto s = read_json(out / "summary.json");
+  ASSERT_TRUE(s["converged"].get<bool>());
+  const auto& f = s["friction_stage"];
+  EXPECT_EQ(f["status"], "solved");
+  EXPECT_EQ(f["kkt_ordering"], "amd");
+  ASSERT_FALSE(f["attempt_log"].empty());
+  EXPECT_EQ(f["attempt_log"].size(), f["attempts"].get<std::size_t>());
+  EXPECT_EQ(f["attempt_log"].back()["ipopt_status"], "Solve_Succeeded");
+  EXPECT_LE(f["max_imbalance_ratio"].get<double>(), 1e-7);
+  std::printf("stage 2: %s after %zu attempt(s), %d iterations, %.2f s\n", f["status"].get<std::string>().c_str(),
+              f["attempt_log"].size(), f["iterations"].get<int>(), f["seconds"].get<double>());
 }
 
 TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
