@@ -380,6 +380,7 @@ class FrictionNlp : public Ipopt::TNLP {
 struct IpoptRun {
   Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
   int iterations = 0;
+  double seconds = 0;
   bool succeeded() const { return status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level; }
 };
 
@@ -433,7 +434,9 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
     run.status = Ipopt::Invalid_Option;
     return run;
   }
+  const auto t0 = std::chrono::steady_clock::now();
   run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
   return run;
 }
@@ -717,38 +720,34 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   // --- main solve ---
   IpoptRun run;
   Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+  auto log_attempt = [&](const char* start, const IpoptRun& r) {
+    sum.attempt_log.push_back({start, ipopt_status_name(r.status), r.iterations, r.seconds});
+    sum.attempts = static_cast<int>(sum.attempt_log.size());
+  };
   if (nb == 0 && nc == 0) {
     run.status = Ipopt::Solve_Succeeded;  // nothing to balance, nothing to solve
   } else if (static_cast<std::size_t>(3 * nc) == 0) {
     run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
   } else {
-    // The starts, in order, until one succeeds: the stage-1 forces, then Ipopt's default. The
-    // barrier path from a warm start near the cone boundary can stall (iterates pinned near the
-    // apex of cones whose contacts the optimum opens), and either path can fail where the other
-    // solves (FrictionalBed.DISABLED_FrictionStageStarts). All are reported (attempt_log); if both
-    // fail, the first attempt's last iterate is kept.
-    std::vector<bool> warm_starts;
-    if (have_warm) warm_starts.push_back(true);
-    warm_starts.push_back(false);
-    const std::vector<Vec3> warm_start = s.start;
-    for (std::size_t k = 0; k < warm_starts.size(); ++k) {
-      const bool warm = warm_starts[k];
-      const std::string label = warm ? "warm start" : "cold start";
-      s.start = warm ? warm_start : cold_start;
-      Ipopt::SmartPtr<FrictionNlp> attempt = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-      const auto ta = std::chrono::steady_clock::now();
-      const IpoptRun r = run_ipopt(attempt, opt, warm, Purpose::Forces, "main solve, " + label);
-      sum.attempt_log.push_back({label, ipopt_status_name(r.status), r.iterations,
-                                 std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});
-      sum.attempts = static_cast<int>(k + 1);
-      if (k == 0 || r.succeeded() || nlp->x_out.empty()) {
-        nlp = attempt;
-        run = r;
-        sum.warm_started = warm;
+    run = run_ipopt(nlp, opt, have_warm, Purpose::Forces, have_warm ? "main solve, warm start" : "main solve, cold start");
+    log_attempt(have_warm ? "warm start" : "cold start", run);
+    sum.warm_started = have_warm;
+    if (have_warm && !run.succeeded()) {
+      // The barrier path from a warm start near the cone boundary can stall (iterates pinned near
+      // the apex of cones whose contacts the optimum opens), and either start can fail where the
+      // other solves (FrictionalBed.DISABLED_FrictionStageStarts). Both are reported; if both fail,
+      // the warm attempt's last iterate is kept.
+      s.start = cold_start;
+      Ipopt::SmartPtr<FrictionNlp> cold = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+      const IpoptRun rc = run_ipopt(cold, opt, false, Purpose::Forces, "main solve, cold start");
+      log_attempt("cold start", rc);
+      if (rc.succeeded() || nlp->x_out.empty()) {
+        nlp = cold;
+        run = rc;
+        sum.warm_started = false;
       }
-      if (r.succeeded()) break;
     }
-    if (sum.attempt_log.size() > 1) {
+    if (sum.attempts > 1) {
       sum.first_attempt_status = sum.attempt_log.front().ipopt_status;
       sum.first_attempt_iterations = sum.attempt_log.front().iterations;
     }
@@ -817,11 +816,8 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
           for (std::size_t c = 0; c < nc; ++c) feasible[c] = ef[c].normal * frame[c][0] + ef[c].tangential;
           s.start = start_from(feasible);
           Ipopt::SmartPtr<FrictionNlp> p2 = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-          const auto ta = std::chrono::steady_clock::now();
           const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces, "restart from the l1 feasible network");
-          ++sum.attempts;
-          sum.attempt_log.push_back({"l1 feasible network", ipopt_status_name(r2.status), r2.iterations,
-                                     std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count()});
+          log_attempt("l1 feasible network", r2);
           std::vector<ContactForceResult> f2;
           const bool ok2 = !p2->x_out.empty() && r2.succeeded();
           if (ok2) extract(p2->x_out, p2->lambda_out, f2);
