@@ -99,13 +99,20 @@ struct Scaled {
   double eps = 1e-8;
 };
 
-// The Coulomb cone as a concave function (the hyperbolic form of the second-order cone):
-//   g = μ f_n − |f_t|² / (μ f_n) ≥ 0   ⇔   |f_t| ≤ μ f_n   for f_n > 0.
-// |f_t|²/f_n is the perspective of a square, hence convex: the constraint set is convex and so is
-// its contribution to the Lagrangian. (The quadratic form μ² f_n² − |f_t|² ≥ 0 describes the same
-// set with a non-concave function: Ipopt then needed large inertia corrections and did not converge
-// on a 465-contact bed within 1000 iterations.)
-double cone(double mu, const double* f) { return mu * f[0] - (f[1] * f[1] + f[2] * f[2]) / (mu * f[0]); }
+// The Coulomb cone as a concave function: the contact force must lie inside the cone of half-angle
+// atan μ about the normal,
+//   g = √(1 + μ²) f_n − |F| ≥ 0,   |F| = √(f_n² + |f_t|²)   ⇔   |f_t| ≤ μ f_n   (f_n ≥ 0).
+// A linear function minus a norm: concave, exact, and smooth everywhere except at F = 0, which the
+// interior-point iterates never reach (f_n > 0 strictly). Its curvature, ∇²|F| = (I − F Fᵀ/|F|²)/|F|,
+// is bounded by 1/f_n. It replaced the hyperbolic form μ f_n − |f_t|²/(μ f_n), whose curvature
+// 2/(μ f_n) in every direction blows up as contacts open (f_n → 0, many of them in the history-free
+// network): measured on the shipped tomography bed 55 / 68 Ipopt iterations (warm / cold start)
+// instead of 112 / 425, and on a 10 000-sphere stage-1 state where both starts of the hyperbolic
+// form failed (restoration phase, CPU cap), 51 / 67. (The quadratic form μ² f_n² − |f_t|² ≥ 0 is not
+// concave: Ipopt needed large inertia corrections and did not converge on a 465-contact bed within
+// 1000 iterations.)
+double force_norm(const double* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
+double cone(double mu, const double* f) { return std::sqrt(1.0 + mu * mu) * f[0] - force_norm(f); }
 
 double phi(double f, double eps) {  // smooth-safe f^{5/3}
   return std::pow(f * f + eps * eps, 5.0 / 6.0) - std::pow(eps, 5.0 / 3.0);
@@ -212,7 +219,6 @@ class FrictionNlp : public Ipopt::TNLP {
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
       const double* v = x + 3 * c;
-      if (!(v[0] > 0)) return false;
       g[s_.cone_row_of[c]] = cone(s_.mu[c], v);
     }
     return true;
@@ -253,11 +259,11 @@ class FrictionNlp : public Ipopt::TNLP {
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
       const double* f = x + 3 * c;
-      if (!(f[0] > 0)) return false;  // outside the domain of the cone function: Ipopt cuts the step
-      const double mu = s_.mu[c], t2 = f[1] * f[1] + f[2] * f[2];
-      v[k++] = mu + t2 / (mu * f[0] * f[0]);
-      v[k++] = -2.0 * f[1] / (mu * f[0]);
-      v[k++] = -2.0 * f[2] / (mu * f[0]);
+      const double r = force_norm(f);
+      if (!(r > 0)) return false;  // the apex, where |F| has no gradient: Ipopt cuts the step
+      v[k++] = std::sqrt(1.0 + s_.mu[c] * s_.mu[c]) - f[0] / r;
+      v[k++] = -f[1] / r;
+      v[k++] = -f[2] / r;
     }
     return true;
   }
@@ -292,16 +298,17 @@ class FrictionNlp : public Ipopt::TNLP {
       h[4] = 0.0;
       h[5] = sigma * w * s_.b[c];
       if (s_.cone_row_of[c] < 0) continue;
-      if (!(f[0] > 0)) return false;
-      // λ ∇²g with g = μ f_n − |f_t|²/(μ f_n); Ipopt's multiplier of a ≥ constraint is ≤ 0, and
+      const double r = force_norm(f);
+      if (!(r > 0)) return false;
+      // + λ ∇²g with ∇²g = −(I − F Fᵀ/|F|²)/|F|; Ipopt's multiplier of a ≥ constraint is ≤ 0 and
       // ∇²g is negative semi-definite, so this block is positive semi-definite.
-      const double lam = lambda[s_.cone_row_of[c]], mu = s_.mu[c], fn = f[0];
-      const double t2 = f[1] * f[1] + f[2] * f[2];
-      h[0] -= lam * 2.0 * t2 / (mu * fn * fn * fn);
-      h[1] -= lam * (-2.0 * f[1] / (mu * fn * fn));
-      h[2] -= lam * 2.0 / (mu * fn);
-      h[3] -= lam * (-2.0 * f[2] / (mu * fn * fn));
-      h[5] -= lam * 2.0 / (mu * fn);
+      const double lam = lambda[s_.cone_row_of[c]], r3 = r * r * r;
+      h[0] -= lam * (1.0 / r - f[0] * f[0] / r3);
+      h[1] += lam * f[1] * f[0] / r3;
+      h[2] -= lam * (1.0 / r - f[1] * f[1] / r3);
+      h[3] += lam * f[2] * f[0] / r3;
+      h[4] += lam * f[2] * f[1] / r3;
+      h[5] -= lam * (1.0 / r - f[2] * f[2] / r3);
     }
     return true;
   }
@@ -667,10 +674,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       r.mobilisation = cap > 0 ? std::hypot(r.t1, r.t2) / cap : 0.0;
       if (s.cone_row_of[c] >= 0 && !lambda.empty()) {
         r.cone_multiplier = std::abs(lambda[s.cone_row_of[c]]);
-        // Stationarity in f_t: b f_t + λ ∂g/∂f_t = (b + 2|λ|/(μ f_n)) f_t = 0 → the plastic part of the
-        // tangential displacement is 2|λ|/(μ f_n) f_t against the elastic b f_t.
-        const double fn = x[3 * c];
-        r.slip_ratio = fn > 0 ? 2.0 * r.cone_multiplier / (s.mu[c] * fn * s.b[c]) : 0.0;
+        // Stationarity in f_t: b f_t + λ ∂g/∂f_t = (b + |λ|/|F|) f_t = 0 → the plastic part of the
+        // tangential displacement is |λ|/|F| f_t against the elastic b f_t.
+        const double fr = force_norm(&x[3 * c]);
+        r.slip_ratio = fr > 0 ? r.cone_multiplier / (fr * s.b[c]) : 0.0;
       }
       r.sliding = s.frictional[c] && r.mobilisation >= 1.0 - opt.mobilisation_tolerance &&
                   r.slip_ratio > opt.slip_ratio_threshold;

@@ -6,9 +6,9 @@
 //
 //   * every balanced sphere is in static equilibrium: Σ_c F_c + F_ext = 0 (3 rows) and, for
 //     BalanceMode::ForceAndTorque, Σ_c (p_c − x_i) × F_c + T_ext = 0 (3 more rows);
-//   * Coulomb:  μ f_n − (f_t1² + f_t2²)/(μ f_n) ≥ 0  and  f_n ≥ 0  (f_t ≡ 0 when μ = 0 or K_t = 0):
-//     |f_t| ≤ μ f_n written with a concave function (hyperbolic form of the second-order cone), so
-//     that the whole program is convex;
+//   * Coulomb:  √(1 + μ²) f_n − |F| ≥ 0 with |F| = √(f_n² + f_t1² + f_t2²), and f_n ≥ 0 (f_t ≡ 0
+//     when μ = 0 or K_t = 0): |f_t| ≤ μ f_n written as "the force lies in the cone of half-angle
+//     atan μ", a concave function (linear minus a norm), so that the whole program is convex;
 //
 // minimising the complementary elastic energy of the contacts
 //
@@ -22,7 +22,7 @@
 // The minimiser is the history-free ("stiff-elastic") network: its stationarity conditions say
 // that the elastic displacements (ξ_c, s_c) are those of a rigid-body motion of each sphere, plus a
 // plastic slip along f_t at contacts where the cone is active. The plastic slip, relative to the
-// elastic tangential displacement, is 2|λ_c| / (μ f̂_n b_c) (λ_c the cone multiplier in the scaled
+// elastic tangential displacement, is |λ_c| / (|F̂_c| b_c) (λ_c the cone multiplier in the scaled
 // problem, b_c the scaled tangential compliance): this is the multiplier-based sliding
 // classification. The mobilisation |f_t| / (μ f_n) gives the complementarity-based one.
 //
@@ -130,7 +130,7 @@ struct FrictionOptions {
   WarmStart warm_start = WarmStart::Primal;  // used only when initial_forces are given
   // Sliding classifications reported (counts per threshold):
   std::vector<double> mobilisation_tolerances{1e-2, 1e-4, 1e-6};  // |f_t| ≥ μ f_n (1 − ε)
-  std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // 2|λ|/(μ f̂_n b) > τ
+  std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // |λ|/(|F̂| b) > τ
   // Thresholds used for the per-contact `sliding` flag.
   double mobilisation_tolerance = 1e-4;
   double slip_ratio_threshold = 1e-4;
@@ -161,7 +161,7 @@ struct ContactForceResult {
   double t1 = 0, t2 = 0;           // f_t in the contact frame (tangent_frame(normal))
   double mobilisation = 0;         // |f_t| / (μ f_n), 0 when μ f_n = 0
   double cone_multiplier = 0;      // |λ_c| in the scaled problem
-  double slip_ratio = 0;           // plastic / elastic tangential displacement = 2|λ_c| / (μ f̂_n b_c)
+  double slip_ratio = 0;           // plastic / elastic tangential displacement = |λ_c| / (|F̂_c| b_c)
   bool sliding = false;            // mobilisation ≥ 1 − tol  AND  slip_ratio > threshold
 };
 
