@@ -30,6 +30,7 @@ const char* to_string(FrictionStatus s) {
     case FrictionStatus::Acceptable: return "acceptable";
     case FrictionStatus::Infeasible: return "infeasible";
     case FrictionStatus::Failed: return "failed";
+    case FrictionStatus::Interrupted: return "interrupted";
   }
   return "?";
 }
@@ -319,6 +320,9 @@ class FrictionNlp : public Ipopt::TNLP {
   // whole CPU budget on a 334-mobile bed.)
   double stop_below = -1;
   bool stopped_feasible = false;
+  // FrictionOptions::stop_requested (set by run_ipopt); `interrupted` records that it ended the solve.
+  std::function<bool()> stop_requested;
+  bool interrupted = false;
 
   // Progress lines (FrictionOptions::progress); set by run_ipopt for each solve.
   struct Progress {
@@ -334,6 +338,10 @@ class FrictionNlp : public Ipopt::TNLP {
                              Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     if (progress.os) report(mode, iter, inf_pr, inf_du, mu);
+    if (stop_requested && stop_requested()) {
+      interrupted = true;
+      return false;
+    }
     if (l1_ && stop_below > 0 && mode == Ipopt::RegularMode && obj_value <= stop_below && inf_pr <= stop_below) {
       stopped_feasible = true;
       return false;
@@ -388,6 +396,7 @@ struct IpoptRun {
   Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
   int iterations = 0;
   double seconds = 0;
+  bool interrupted = false;  // FrictionOptions::stop_requested ended it (User_Requested_Stop)
   bool succeeded() const { return status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level; }
 };
 
@@ -407,6 +416,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   nlp->progress.label = label;
   nlp->progress.t0 = nlp->progress.last = std::chrono::steady_clock::now();
   nlp->progress.c0 = std::clock();
+  nlp->stop_requested = o.stop_requested;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto opts = app->Options();
   opts->SetIntegerValue("print_level", o.print_level);
@@ -445,6 +455,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
+  run.interrupted = nlp->interrupted;
   return run;
 }
 
@@ -727,7 +738,9 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   // --- main solve ---
   IpoptRun run;
   Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+  bool stopped = false;  // a solve was ended by FrictionOptions::stop_requested
   auto log_attempt = [&](const char* start, const IpoptRun& r) {
+    stopped = stopped || r.interrupted;
     sum.attempt_log.push_back({start, ipopt_status_name(r.status), r.iterations, r.seconds});
     sum.attempts = static_cast<int>(sum.attempt_log.size());
   };
@@ -739,7 +752,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     run = run_ipopt(nlp, opt, have_warm, Purpose::Forces, have_warm ? "main solve, warm start" : "main solve, cold start");
     log_attempt(have_warm ? "warm start" : "cold start", run);
     sum.warm_started = have_warm;
-    if (have_warm && !run.succeeded()) {
+    if (have_warm && !run.succeeded() && !stopped) {
       // The barrier path from a warm start near the cone boundary can stall (iterates pinned near
       // the apex of cones whose contacts the optimum opens), and either start can fail where the
       // other solves (FrictionalBed.DISABLED_FrictionStageStarts). Both are reported; if both fail,
@@ -748,7 +761,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       Ipopt::SmartPtr<FrictionNlp> cold = new FrictionNlp(s, FrictionNlp::Mode::Forces);
       const IpoptRun rc = run_ipopt(cold, opt, false, Purpose::Forces, "main solve, cold start");
       log_attempt("cold start", rc);
-      if (rc.succeeded() || nlp->x_out.empty()) {
+      if (rc.succeeded() || rc.interrupted || nlp->x_out.empty()) {
         nlp = cold;
         run = rc;
         sum.warm_started = false;
@@ -771,7 +784,13 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   Imbalance im = imbalance(res.forces);
   const bool ipopt_ok = run.succeeded();
   std::ostringstream msg;
-  if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
+  if (stopped) {
+    // Asked to stop: the last iterate is returned as it is, with its imbalance, and nothing more is
+    // tried (no cold retry, no diagnosis): the caller wants the process back, not another solve.
+    sum.status = FrictionStatus::Interrupted;
+    msg << "interrupted (stop requested) after " << run.iterations << " Ipopt iterations; the last iterate, "
+        << "max imbalance " << im.ratio << " F0, is not an admissible network";
+  } else if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
     sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
     msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
         << " iterations, max imbalance " << im.ratio << " F0, F0 = " << f0 << " N)";
@@ -785,7 +804,11 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       el->stop_below = 1e-2 * opt.feasibility_threshold;
       IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance, "feasibility diagnosis, l1");
       sum.diagnosed = true;
-      if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
+      stopped = er.interrupted;
+      if (stopped) {
+        sum.status = FrictionStatus::Interrupted;
+        msg << "; interrupted (stop requested) during the infeasibility diagnosis";
+      } else if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
         std::vector<ContactForceResult> ef;
         extract(el->x_out, {}, ef);
         Imbalance eim = imbalance(ef);
@@ -853,6 +876,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
         msg << "; the infeasibility diagnosis also failed (" << ipopt_status_name(er.status) << ")";
       }
     }
+  }
+  if (stopped && sum.status == FrictionStatus::Failed) {  // the restart from the ℓ1 network was stopped
+    sum.status = FrictionStatus::Interrupted;
+    msg << "; interrupted (stop requested)";
   }
   sum.max_force_imbalance = im.force;
   sum.max_torque_imbalance = im.torque;

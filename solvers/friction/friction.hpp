@@ -41,6 +41,7 @@
 //
 // Ipopt 3.11 (+MUMPS) is not thread-safe: every solve holds ipopt_mutex().
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <mutex>
 #include <string>
@@ -142,6 +143,9 @@ struct FrictionOptions {
   // Not serialised; null = silent.
   std::ostream* progress = nullptr;
   double progress_every_seconds = 10.0;
+  // Polled once per Ipopt iteration (a signal handler's flag, a GUI): true ends the solve in
+  // progress (status Interrupted; no retry, no diagnosis). Not serialised; empty = never.
+  std::function<bool()> stop_requested;
 
   // Throws InputError naming the bad option.
   void validate() const;
@@ -152,6 +156,7 @@ enum class FrictionStatus : std::uint8_t {
   Acceptable = 1,   // Ipopt stopped at its acceptable level; balance still within threshold
   Infeasible = 2,   // certified: the least possible imbalance exceeds feasibility_threshold
   Failed = 3,       // Ipopt failed and infeasibility could not be certified
+  Interrupted = 4,  // stop_requested: the last iterate is reported, certified of nothing
 };
 const char* to_string(FrictionStatus s);
 

@@ -303,6 +303,69 @@ TEST(FrictionApi, ProgressLinesReportEachSolveWithoutChangingIt) {
   for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(quiet.forces[c].normal, loud.forces[c].normal);
 }
 
+// A stop request (FrictionOptions::stop_requested, polled once per Ipopt iteration) ends the solve in
+// progress: status Interrupted, the last iterate reported but not as a certified network, and no
+// other start or diagnosis tried. Counted polls, so the point of interruption is deterministic.
+TEST(FrictionApi, StopRequestEndsTheSolveInProgressAndTriesNothingElse) {
+  const double R = 0.795e-3;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(0.28), g);
+  FrictionOptions o;
+  int polls = 0;
+  o.stop_requested = [&polls] { return ++polls < 0; };  // counts, never stops
+  const FrictionResult ref = solve_friction(p, o);
+  ASSERT_TRUE(ref.ok()) << ref.summary.message;
+  ASSERT_GE(ref.summary.iterations, 6);
+  EXPECT_EQ(polls, ref.summary.iterations + 1);  // iterations 0..N
+
+  int left = 3;
+  o.stop_requested = [&left] { return --left < 0; };
+  const FrictionResult cut = solve_friction(p, o);
+  EXPECT_EQ(cut.summary.status, FrictionStatus::Interrupted) << cut.summary.message;
+  EXPECT_STREQ(to_string(cut.summary.status), "interrupted");
+  EXPECT_FALSE(cut.ok());
+  EXPECT_EQ(cut.summary.ipopt_status_name, "User_Requested_Stop");
+  EXPECT_EQ(cut.summary.iterations, 3);
+  ASSERT_EQ(cut.summary.attempt_log.size(), 1u);
+  EXPECT_FALSE(cut.summary.diagnosed);
+  EXPECT_NE(cut.summary.message.find("interrupted (stop requested) after 3 Ipopt iterations"), std::string::npos)
+      << cut.summary.message;
+  EXPECT_EQ(cut.forces.size(), p.contacts.size());
+
+  // Warm-started: the cold retry that follows a failed warm start is not tried either.
+  p.initial_forces.assign(p.contacts.size(), Vec3::Zero());
+  for (std::size_t c = 0; c < p.contacts.size(); ++c) p.initial_forces[c] = ref.forces[c].normal * p.contacts[c].normal;
+  left = 2;
+  const FrictionResult warm = solve_friction(p, o);
+  EXPECT_EQ(warm.summary.status, FrictionStatus::Interrupted) << warm.summary.message;
+  ASSERT_EQ(warm.summary.attempt_log.size(), 1u);
+  EXPECT_EQ(warm.summary.attempt_log.front().start, "warm start");
+}
+
+// Infeasible: the stop request also ends the diagnosis, and the run says so instead of claiming a
+// certificate it did not finish.
+TEST(FrictionApi, StopRequestDuringTheDiagnosisIsReported) {
+  const double mu = 0.28, theta = 1.3 * std::atan(mu);
+  Slope s = make_slope(theta, mu, BalanceMode::ForceOnly);
+  FrictionOptions o;
+  int polls = 0;
+  o.stop_requested = [&polls] { return ++polls < 0; };
+  const FrictionResult ref = solve_friction(s.p, o);
+  ASSERT_EQ(ref.summary.status, FrictionStatus::Infeasible) << ref.summary.message;
+  const int main_polls = ref.summary.iterations + 1;
+  ASSERT_GT(polls, main_polls + 2);  // the diagnosis iterates too
+
+  int left = main_polls + 1;  // the main solve runs out; the diagnosis is stopped at its 2nd iteration
+  o.stop_requested = [&left] { return --left < 0; };
+  const FrictionResult cut = solve_friction(s.p, o);
+  EXPECT_EQ(cut.summary.status, FrictionStatus::Interrupted) << cut.summary.message;
+  EXPECT_TRUE(cut.summary.diagnosed);
+  EXPECT_NE(cut.summary.message.find("interrupted (stop requested) during the infeasibility diagnosis"),
+            std::string::npos)
+      << cut.summary.message;
+  EXPECT_EQ(cut.summary.least_imbalance_ratio, 0.0);  // no certificate claimed
+}
+
 TEST(FrictionApi, ConcurrentSolvesAreSerialisedAndAgree) {
   const double R = 0.795e-3;
   Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
