@@ -355,7 +355,13 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   std::vector<bool> isolated(n, false), frozen_few(n, false);
   auto frozen = [&](std::size_t i) { return isolated[i] || frozen_few[i]; };
   auto inactive = [&](std::size_t i) { return fixed[i] || frozen(i); };
-  auto out_of_time = [&] { return opt.max_wall_seconds > 0 && since(t_start) >= opt.max_wall_seconds; };
+  // Why the solve must stop, once it must (sticky: a stop request is not withdrawn by the next poll).
+  const char* stop_cause = nullptr;
+  auto out_of_time = [&] {
+    if (!stop_cause && opt.stop_requested && opt.stop_requested()) stop_cause = "interrupted";
+    if (!stop_cause && opt.max_wall_seconds > 0 && since(t_start) >= opt.max_wall_seconds) stop_cause = "wall_time_limit";
+    return stop_cause != nullptr;
+  };
   std::vector<NeighborPair> pairs;
 
   // Contact candidates (pairs within d + skin, fixed–fixed excluded) and isolated rattlers.
@@ -577,7 +583,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     int flat_steps = 0;
     for (int it = 0; it < opt.max_polish_iterations; ++it) {
       if (out_of_time()) {
-        out.termination = "wall_time_limit";
+        out.termination = stop_cause;
         break;
       }
       trip.clear();
@@ -847,7 +853,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         break;
       }
       if (out_of_time()) {
-        out.termination = "wall_time_limit";
+        out.termination = stop_cause;
         break;
       }
       const ActiveDofs active = number_active_spheres(n, inactive);
@@ -1172,9 +1178,11 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       continue;
     }
     if (out_of_time()) {
-      S.stop_reason = "wall_time_limit";
-      msg << "reached max_wall_seconds = " << opt.max_wall_seconds << " with residual " << r_true << " after "
-          << S.transient_steps << " pseudo-transient steps and " << outer << " outer iterations";
+      S.stop_reason = stop_cause;
+      if (S.stop_reason == "interrupted") msg << "stop requested";
+      else msg << "reached max_wall_seconds = " << opt.max_wall_seconds;
+      msg << " with residual " << r_true << " after " << S.transient_steps << " pseudo-transient steps and " << outer
+          << " outer iterations";
       break;
     }
     if (r_true < best * (1.0 - 1e-3)) {
@@ -1357,7 +1365,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     no.residual_tolerance = std::max(0.1 * opt.target_force_ratio, opt.inner_relative_tolerance * r_true);
     newton::Vector x = newton::Vector::Zero(obj.size());
     t0 = Clock::now();
-    if (opt.max_wall_seconds > 0) obj.out_of_time = out_of_time;
+    if (opt.max_wall_seconds > 0 || opt.stop_requested) obj.out_of_time = out_of_time;
     const newton::NewtonSummary ns = newton::minimize(obj, x, no, &workspace);
     S.seconds_newton += since(t0);
     S.seconds_factorize += ns.seconds_factorize;
@@ -1464,6 +1472,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   S.friction_stage = opt.friction_stage == FrictionStage::Off ? "off" : "run";
   if (opt.friction_stage == FrictionStage::On && !S.converged)
     S.friction_stage = "skipped: stage 1 did not converge (" + S.stop_reason + "); use FrictionStage::Always to force it";
+  if (opt.friction_stage != FrictionStage::Off && S.stop_reason == "interrupted") S.friction_stage = "skipped: interrupted";
   if (S.friction_stage == "run") {
     const auto t2 = Clock::now();
     friction::FrictionProblem fp;
@@ -1488,7 +1497,9 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       fp.contacts.push_back(fc);
       fp.initial_forces.push_back(c.force.force_on_i);
     }
-    res.friction = friction::solve_friction(fp, opt.friction);
+    friction::FrictionOptions fo = opt.friction;
+    if (!fo.stop_requested) fo.stop_requested = opt.stop_requested;
+    res.friction = friction::solve_friction(fp, fo);
     S.seconds_stage2 = since(t2);
   }
   S.seconds_total = since(t_start);

@@ -216,8 +216,14 @@ struct ImplicitOptions {
   double load_step_tolerance = 0;     // force ratio ending an intermediate load step (0 = target)
   int max_outer_iterations = 300;     // total over all load steps
   double max_wall_seconds = 0;        // wall-time limit of the whole solve (0 = none): checked at every
-                                      // pseudo-transient step and outer iteration; the state reached is
-                                      // returned, not converged, stop_reason "wall_time_limit"
+                                      // pseudo-transient step, outer iteration, Newton and polish step;
+                                      // the state reached is returned, not converged, stop_reason
+                                      // "wall_time_limit"
+  // Polled where the wall-time limit is (a signal handler's flag, a GUI): once it returns true the
+  // solve stops as at the limit, stop_reason "interrupted", and the friction stage is not run. It is
+  // also given to the friction stage (FrictionOptions::stop_requested) unless that has its own.
+  // Not serialised; empty = never.
+  std::function<bool()> stop_requested;
   int max_newton_iterations = 100;    // per outer iteration
   newton::NewtonOptions newton;       // residual_tolerance is set per outer iteration (inexact outer loop)
   double inner_relative_tolerance = 0.1;  // inner tol = max(0.1 target, this × current true residual)

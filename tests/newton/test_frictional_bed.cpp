@@ -277,22 +277,38 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
   EXPECT_GT(r.summary.n_sliding, 0u);
 }
 
-// The limit also ends a lagged Newton solve and a consistent polish in progress (they may take
-// minutes on a large bed): the frictionless route has no pseudo-transient path, so its time is spent
-// there, and a Newton solve cut short by the limit reports "interrupted".
-TEST(FrictionalBed, WallTimeLimitEndsTheNewtonSolveInProgress) {
+// A stop request (ImplicitOptions::stop_requested: what the CLI's SIGINT/SIGTERM handler sets) ends
+// a lagged Newton solve in progress, and so does the wall-time limit, which is polled at the same
+// places. Counted polls make this deterministic: a 50 ms wall limit once meant to land inside the
+// first Newton solve of this bed landed after it on a faster machine. The frictionless route has no
+// pseudo-transient path: its polls are one per outer iteration and one per Newton iteration.
+TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   Material m = Material::preset("acrylic");
   m.friction = 0;
   const Packing p = shipped_tomography_bed(m);
   ImplicitOptions o = options();
-  o.max_wall_seconds = 0.05;  // the route needs ~0.5 s
-  const auto r = run_implicit("tomography bed frictionless, 50 ms wall limit", p, m, o);
+  int polls = 0;
+  o.stop_requested = [&polls] { return ++polls < 0; };  // counts, never stops
+  const auto ref = run_implicit("tomography bed frictionless, polls counted", p, m, o);
+  expect_converged(ref.summary);
+  ASSERT_FALSE(ref.summary.newton_terminations.empty());
+  ASSERT_GE(ref.summary.newton_iterations, 6);
+  std::cout << "  " << polls << " polls, " << ref.summary.newton_iterations << " Newton iterations\n";
+
+  int left = 4;  // true from the fifth poll on: inside the first Newton solve
+  o.stop_requested = [&left] { return --left < 0; };
+  o.friction_stage = FrictionStage::Always;  // even so, no stage 2 after a stop request
+  const auto r = run_implicit("tomography bed frictionless, stop requested at the 5th poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
-  if (!r.summary.newton_terminations.empty()) {
-    const std::string& last = r.summary.newton_terminations.back();
-    EXPECT_TRUE(last == "interrupted" || last == "consistent: wall_time_limit") << last;
-  }
+  EXPECT_EQ(r.summary.stop_reason, "interrupted");
+  EXPECT_NE(r.summary.message.find("stop requested"), std::string::npos) << r.summary.message;
+  ASSERT_EQ(r.summary.newton_terminations.size(), 1u);
+  EXPECT_EQ(r.summary.newton_terminations.back(), "interrupted");
+  EXPECT_LT(r.summary.newton_iterations, ref.summary.newton_iterations);
+  EXPECT_EQ(r.summary.friction_stage, "skipped: interrupted");
+  EXPECT_FALSE(r.friction.has_value());
+  EXPECT_EQ(r.state.positions.size(), p.size());
+  EXPECT_GT(r.summary.max_force_ratio, ref.summary.max_force_ratio);
 }
 
 // The hybrid switch holds: the DEM hands over only after the switch ratio has held at
