@@ -108,6 +108,12 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
 
 namespace {
 
+// A stage 2 ended by a signal: the run did not finish what it was asked to (exit 3), even though
+// stage 1 converged.
+bool stage2_interrupted(const std::optional<friction::FrictionResult>& f) {
+  return f && f->summary.status == friction::FrictionStatus::Interrupted;
+}
+
 // One line on stage 2 for the terminal (summary.json has the full report).
 std::string friction_stage_line(const std::optional<friction::FrictionResult>& f) {
   if (!f) return "";
@@ -152,12 +158,16 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
 
   implicit::ImplicitOptions io = implicit_options(a, gravity);
   io.validate();
+  // SIGINT/SIGTERM end the implicit stages where they are, as the wall-time limit does, and the
+  // state reached is written (not converged, exit 3) instead of the process dying mid-solve.
+  relax::StopSignals signals(true);
+  io.stop_requested = [] { return relax::interrupt_flag().load() != 0; };
   if (route == Route::Implicit) {
     implicit::ImplicitResult result = implicit::relax_implicit(p, material, io);
     const nlohmann::json summary = result.summary_json();
     relax::write_run_directory(out, result.state, summary);
     write_residual_history(out / "traces.csv", result.summary);
-    outcome.converged = result.summary.converged;
+    outcome.converged = result.summary.converged && !stage2_interrupted(result.friction);
     outcome.message = result.summary.stop_reason + ": " + result.summary.message + friction_stage_line(result.friction);
     outcome.summary = summary;
     outcome.state = std::move(result.state);
@@ -172,7 +182,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   ho.patch_fraction = a.hybrid_patch_fraction;
   ho.validate();
   relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
-  outcome.converged = result.converged;
+  outcome.converged = result.converged && !stage2_interrupted(result.implicit.friction);
   outcome.message = result.message + friction_stage_line(result.implicit.friction);
   outcome.summary = result.summary_json();
   if (result.dem_failed) {

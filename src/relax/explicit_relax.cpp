@@ -26,29 +26,6 @@ std::atomic<int> g_interrupt{0};
 
 extern "C" void on_signal(int sig) { g_interrupt.store(sig); }
 
-// Installs SIGINT/SIGTERM handlers for the lifetime of a run and restores the previous ones.
-class SignalGuard {
- public:
-  explicit SignalGuard(bool active) : active_(active) {
-    if (!active_) return;
-    g_interrupt.store(0);
-    old_int_ = std::signal(SIGINT, on_signal);
-    old_term_ = std::signal(SIGTERM, on_signal);
-  }
-  ~SignalGuard() {
-    if (!active_) return;
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  bool active_;
-  void (*old_int_)(int) = SIG_DFL;
-  void (*old_term_)(int) = SIG_DFL;
-};
-
 constexpr char kDriverMagic[8] = {'P', 'R', 'X', 'R', 'E', 'L', '0', '1'};
 
 using binary::get;
@@ -138,6 +115,19 @@ std::string fmt(const char* f, double v) {
 }  // namespace
 
 std::atomic<int>& interrupt_flag() { return g_interrupt; }
+
+StopSignals::StopSignals(bool active) : active_(active) {
+  if (!active_) return;
+  g_interrupt.store(0);
+  old_int_ = std::signal(SIGINT, on_signal);
+  old_term_ = std::signal(SIGTERM, on_signal);
+}
+
+StopSignals::~StopSignals() {
+  if (!active_) return;
+  std::signal(SIGINT, old_int_);
+  std::signal(SIGTERM, old_term_);
+}
 
 const char* to_string(StopReason r) {
   switch (r) {
@@ -255,7 +245,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
                   (opt.integrator.mass_scaling != 1.0 ? "; MASS SCALING x" + fmt("%g", opt.integrator.mass_scaling) : ""));
   }
 
-  SignalGuard guard(opt.handle_signals);
+  StopSignals guard(opt.handle_signals);
   const auto t_start = Clock::now();
   auto last_progress = t_start, last_checkpoint = t_start;
   std::int64_t progress_step = sys.steps();

@@ -162,4 +162,22 @@ void write_traces_csv(const std::filesystem::path& path, const std::vector<Trace
 // Set by the driver's SIGINT/SIGTERM handler while a run is active (exposed for tests).
 std::atomic<int>& interrupt_flag();
 
+// Installs the SIGINT/SIGTERM handler that sets interrupt_flag() (cleared on entry) for its
+// lifetime, and restores the previous handlers. The explicit driver holds one while it runs
+// (ExplicitOptions::handle_signals); the CLI holds one around the implicit and hybrid routes, whose
+// ImplicitOptions::stop_requested polls the flag. Nested guards are fine (the inner one restores
+// the outer one's handler).
+class StopSignals {
+ public:
+  explicit StopSignals(bool active);
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  bool active_;
+  void (*old_int_)(int) = nullptr;
+  void (*old_term_)(int) = nullptr;
+};
+
 }  // namespace packrelax::relax

@@ -95,6 +95,25 @@ TEST(CliRelax, ImplicitRunFrictionlessConvergesToTheRoundOffFloor) {
   EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
 }
 
+// Ctrl-C during the implicit route (the pure implicit route needs minutes on the 10 000-sphere bed and
+// never converges there: README, Performance): the stages stop where they are, the state reached is
+// written as a complete run directory, not converged, exit 3 (a process killed mid-solve would exit
+// 130 without a summary; one that ignored the signal would be killed at 60 s, 137).
+TEST(CliRelax, ImplicitRunStoppedBySigintWritesTheStateReached) {
+  const auto out = scratch_dir("relax_implicit_sigint");
+  auto r = run_cli("relax " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() +
+                       " --length-unit d --diameter 1 --mode implicit --progress-every 1 -o " + out.string(),
+                   "timeout --preserve-status -s INT -k 60 4");
+  ASSERT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("relax: interrupted: stop requested with residual"), std::string::npos) << r.err;
+  auto s = read_json(out / "summary.json");
+  EXPECT_FALSE(s["converged"].get<bool>());
+  EXPECT_EQ(s["stop_reason"], "interrupted");
+  EXPECT_EQ(s["friction_stage"]["status"], "skipped: interrupted");
+  const auto state = packrelax::read_state(out);
+  EXPECT_EQ(state.positions.size(), 10000u);
+}
+
 // The frictional implicit route runs stage 2 after a converged stage 1: it prints Ipopt's progress
 // lines with --progress-every, ends with a certified network, and summary.json says how (ordering,
 // every attempt).

@@ -10,11 +10,11 @@
 
 namespace packrelax::testing {
 
-CliResult run_cli(const std::string& args) {
+CliResult run_cli(const std::string& args, const std::string& launcher) {
   static int counter = 0;
   const auto dir = scratch_dir("cli_" + std::to_string(counter++));
   const auto out = dir / "stdout", err = dir / "stderr";
-  const std::string cmd = cli_binary().string() + " " + args + " >" + out.string() + " 2>" + err.string();
+  const std::string cmd = (launcher.empty() ? "" : launcher + " ") + cli_binary().string() + " " + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   CliResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -11,6 +11,7 @@ struct CliResult {
 };
 
 // `args` is appended to the binary path as given (shell words; quote paths yourself if needed).
-CliResult run_cli(const std::string& args);
+// `launcher` goes before the binary (e.g. "timeout --preserve-status -s INT 4"); empty = none.
+CliResult run_cli(const std::string& args, const std::string& launcher = "");
 
 }  // namespace packrelax::testing
