@@ -14,6 +14,9 @@
 //   <sample>/<sample>.pvd    ParaView collection of those two files (paper Figure 1; README)
 //   <sample>/report.md       input vs relaxed
 //   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
+// SIGINT/SIGTERM during a relaxation end the run after that sample (its state analysed as reached):
+// the tables hold the samples done, run_info.json lists the others under samples_not_run, no
+// figures are drawn, and the exit code is 3.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +31,7 @@
 #include "io/atomic_file.hpp"
 #include "io/json_io.hpp"
 #include "io/vtk.hpp"
+#include "relax/explicit_relax.hpp"
 #include "route_runner.hpp"
 
 namespace packrelax::cli {
@@ -197,6 +201,8 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
 
   std::vector<SampleRow> rows;
   nlohmann::json samples = nlohmann::json::array();
+  std::vector<std::string> not_run;
+  bool interrupted = false;
   for (std::size_t s = 0; s < a.files.size(); ++s) {
     SampleRow row;
     row.name = names[s];
@@ -260,6 +266,14 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
                        {"n_fixed", region.fixed},
                        {"seconds", timing}});
     rows.push_back(std::move(row));
+    // Ctrl-C stops the run, not just this sample's relaxation (the next one's guard would clear the
+    // flag): the samples done are tabulated, the rest listed as not run, no figures, exit 3.
+    if (const int sig = relax::interrupt_flag().load(); sig != 0) {
+      for (std::size_t k = s + 1; k < a.files.size(); ++k) not_run.push_back(a.files[k]);
+      std::cerr << "run: interrupted by signal " << sig << ": " << not_run.size() << " remaining sample(s) not run\n";
+      interrupted = true;
+      break;
+    }
   }
 
   write_tables(out, rows);
@@ -268,13 +282,15 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
                                      {"version", PACKRELAX_VERSION},
                                      {"reproduce_with", command_line},
                                      {"mode", a.route.mode},
-                                     {"samples", samples}});
+                                     {"samples", samples},
+                                     {"interrupted", interrupted},
+                                     {"samples_not_run", not_run}});
   const auto tf = std::chrono::steady_clock::now();
-  draw_figures(a.figures, a.out, names);
+  if (!interrupted) draw_figures(a.figures, a.out, names);
   std::cerr << "run: figures " << std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count()
             << " s\n";
   std::cerr << "run: wrote " << (out / "tables.md").string() << "\n";
-  bool all = true;
+  bool all = !interrupted;
   for (const auto& r : rows) all = all && r.converged;
   return all ? 0 : 3;
 }

@@ -223,6 +223,25 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));
 
+// Ctrl-C during `run` stops the whole run, not only the sample being relaxed: the next samples are
+// listed as not run, the tables hold the one done, exit 3.
+TEST(CliRun, SigintStopsTheRunAfterTheSampleInProgress) {
+  const auto out = scratch_dir("run_sigint");
+  auto r = run_cli("run " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() + " " + perturbed_cylinder() +
+                       " --length-unit d --diameter 1 --mode implicit --figures off -o " + out.string(),
+                   "timeout --preserve-status -s INT -k 60 4");
+  ASSERT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("run: interrupted by signal 2: 1 remaining sample(s) not run"), std::string::npos) << r.err;
+  const auto info = read_json(out / "run_info.json");
+  EXPECT_TRUE(info["interrupted"].get<bool>());
+  ASSERT_EQ(info["samples"].size(), 1u);
+  EXPECT_FALSE(info["samples"][0]["converged"].get<bool>());
+  ASSERT_EQ(info["samples_not_run"].size(), 1u);
+  EXPECT_EQ(info["samples_not_run"][0], perturbed_cylinder());
+  EXPECT_TRUE(std::filesystem::exists(out / "tables.md"));
+  EXPECT_EQ(read_json(out / "poured_cylinder_10k_tomo" / "relaxed" / "summary.json")["stop_reason"], "interrupted");
+}
+
 TEST(CliRun, BadInputIsAClearError) {
   const auto out = scratch_dir("run_bad");
   const auto bad = out / "bad.txt";
