@@ -719,7 +719,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         break;
       }
     }
-    if (watchdog && (out.termination == "max_polish_iterations" || out.termination == "rebuild")) {
+    // However the pass ends (but at the target), the watchdog's full steps are kept only if they paid
+    // off. A pass that stalled (patches) or ran out of time in the middle of them once handed the
+    // patch round a bed at 1.3e2 from a start at 4.6e-5.
+    if (watchdog && out.termination != "target") {
       evaluate(r, nullptr);
       if (merit(r) > wd_merit) {  // the watchdog's full steps did not pay off: back to where it started
         X = wd_X;
