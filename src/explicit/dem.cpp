@@ -577,16 +577,50 @@ double DemSystem::gravitational_energy() const {
   return e;
 }
 
-Residuals DemSystem::residuals() const {
+Residuals DemSystem::residuals(ResidualForces which) const {
   Residuals r;
   double sum_fc = 0;
+  // Static: the kernel again at the current positions and springs with every velocity zero and
+  // dt = 0 — no dashpot acts, no spring advances — plus the weight (and the walls, likewise).
+  const bool stat = which == ResidualForces::Static;
+  std::vector<Vec3> fst, tst;
+  if (stat) {
+    fst.resize(nm_);
+    tst.assign(nm_, Vec3::Zero());
+    for (std::size_t k = 0; k < nm_; ++k) fst[k] = mass_phys_[k] * opt_.gravity;
+    const std::size_t nw = opt_.walls.size();
+    for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
+      for (std::size_t wi = 0; wi < nw; ++wi) {
+        ContactHistory h = wall_hist_[k * nw + wi];
+        const ContactForce c = contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k],
+                                                                Vec3::Zero(), Vec3::Zero(), 0.0, h);
+        if (c.in_contact) {
+          fst[k] += c.force_on_i;
+          tst[k] += c.torque_on_i;
+        }
+      }
+  }
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const std::uint8_t st = pairs_[p].state();
     if (st == 0) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
     r.n_sliding += st == 2;
-    sum_fc += out_[p].f.norm();
+    if (!stat) {
+      sum_fc += out_[p].f.norm();
+      continue;
+    }
+    ContactHistory h{pairs_[p].spring, st == 2};
+    const std::uint32_t a = pi_[p], b = pairs_[p].j;
+    const ContactForce c = contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], Vec3::Zero(),
+                                                       Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.0, h);
+    sum_fc += c.force_on_i.norm();
+    fst[a] += c.force_on_i;
+    tst[a] += c.torque_on_i;
+    if (b < nm_) {
+      fst[b] -= c.force_on_i;
+      tst[b] += c.torque_on_j;
+    }
   }
   const std::size_t nw = opt_.walls.size();
   for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
@@ -598,10 +632,10 @@ Residuals DemSystem::residuals() const {
   r.mean_contact_force = r.n_contacts > 0 ? sum_fc / static_cast<double>(r.n_contacts) : 0.0;
   double maxf = 0, sumf = 0, maxt = 0;
   for (std::size_t k = 0; k < nm_; ++k) {
-    const double fk = f_[k].norm();
+    const double fk = (stat ? fst[k] : f_[k]).norm();
     maxf = std::max(maxf, fk);
     sumf += fk;
-    maxt = std::max(maxt, t_[k].norm() / rad_[k]);
+    maxt = std::max(maxt, (stat ? tst[k] : t_[k]).norm() / rad_[k]);
   }
   const double ref = r.mean_contact_force > 0 ? r.mean_contact_force : std::numeric_limits<double>::quiet_NaN();
   if (r.n_contacts == 0) {
@@ -615,7 +649,9 @@ Residuals DemSystem::residuals() const {
   return r;
 }
 
-std::vector<ContactRecord> DemSystem::contacts() const {
+std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
+  const bool stat = which == ResidualForces::Static;
+  const Vec3 zero = Vec3::Zero();
   std::vector<ContactRecord> out;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const std::uint8_t st = pairs_[p].state();
@@ -624,7 +660,8 @@ std::vector<ContactRecord> DemSystem::contacts() const {
     // Re-evaluate the law at the current state without advancing the history (dt = 0).
     ContactHistory h{pairs_[p].spring, st == 2};
     const std::uint32_t a = pi_[p], b = pairs_[p].j;
-    const ContactForce c = contact::hertz_mindlin_step(pr, x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], 0.0, h);
+    const ContactForce c = stat ? contact::hertz_mindlin_step(pr, x_[a], x_[b], zero, zero, zero, zero, 0.0, h)
+                                : contact::hertz_mindlin_step(pr, x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], 0.0, h);
     if (!c.in_contact) continue;
     ContactRecord rec;
     std::uint32_t ia = packing_of_[a], ib = packing_of_[b];
@@ -691,21 +728,37 @@ StaticState DemSystem::static_state() const {
     s.initial_positions[i] = x0_[k];
     s.radii[i] = rad_[k];
     s.mobility[i] = k < nm_ ? Mobility::Mobile : Mobility::Fixed;
-    if (k < nm_) {
-      s.net_force[i] = f_[k];
-      s.net_torque[i] = t_[k];
-    }
   }
-  // Fixed spheres: the contact forces they receive (no gravity: they are held).
+  // Net forces of the static law (as contacts() reports them): the weight of each mobile sphere, the
+  // contact forces, the walls; fixed spheres get the contact forces they receive (no gravity: they
+  // are held).
+  for (std::size_t k = 0; k < nm_; ++k) s.net_force[packing_of_[k]] = mass_phys_[k] * opt_.gravity;
+  const Vec3 zero = Vec3::Zero();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    if (pairs_[p].state() == 0) continue;
-    const std::uint32_t j = pairs_[p].j;
-    if (j >= nm_) {
-      s.net_force[packing_of_[j]] -= out_[p].f;
-      s.net_torque[packing_of_[j]] += out_[p].tj;
-    }
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
+    ContactHistory h{pairs_[p].spring, st == 2};
+    const std::uint32_t a = pi_[p], b = pairs_[p].j;
+    const ContactForce c =
+        contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
+    if (!c.in_contact) continue;
+    s.net_force[packing_of_[a]] += c.force_on_i;
+    s.net_torque[packing_of_[a]] += c.torque_on_i;
+    s.net_force[packing_of_[b]] -= c.force_on_i;
+    s.net_torque[packing_of_[b]] += c.torque_on_j;
   }
-  s.contacts = contacts();
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
+    for (std::size_t wi = 0; wi < nw; ++wi) {
+      ContactHistory h = wall_hist_[k * nw + wi];
+      const ContactForce c =
+          contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k], zero, zero, 0.0, h);
+      if (c.in_contact) {
+        s.net_force[packing_of_[k]] += c.force_on_i;
+        s.net_torque[packing_of_[k]] += c.torque_on_i;
+      }
+    }
+  s.contacts = contacts(ResidualForces::Static);
   s.diameter = diameter_;
   s.material = material_;
   s.gravity = opt_.gravity;

@@ -108,6 +108,8 @@ struct StepEvents {
   }
 };
 
+enum class ResidualForces : std::uint8_t { Dynamic = 0, Static = 1 };
+
 // Equilibrium measures of the current state (mobile spheres only).
 struct Residuals {
   double max_force_ratio = 0;   // max_i |F_i + m_i g| / ⟨|F_c|⟩
@@ -171,8 +173,15 @@ class DemSystem {
   double kinetic_energy() const;        // Σ ½ m v² + ½ I ω² over mobile spheres (scaled masses) [J]
   double elastic_energy() const;        // Σ (2/5) k_n ξ^{5/2} + ½ k_t ξ^{1/2} |ξ_t|² over listed pairs [J]
   double gravitational_energy() const;  // −Σ m g·x over mobile spheres (unscaled mass) [J]
-  Residuals residuals() const;
-  std::vector<ContactRecord> contacts() const;  // packing indices, i < j
+  // Dynamic: the net forces the integrator moves the spheres with (dashpots included). Static: those
+  // of the static law at the same positions and springs (no dashpot) — what "balanced" means for
+  // the final state, and what the implicit route balances. They differ by the dashpot forces, e.g. on
+  // a sphere creeping at constant speed on sliding contacts, whose excess load its tangential
+  // dashpots carry: Dynamic sees it balanced. Static costs one more pass over the pairs.
+  Residuals residuals(ResidualForces which = ResidualForces::Dynamic) const;
+  // Packing indices, i < j. Static (default): the static law's forces at the current positions and
+  // springs (no dashpot) — the forces of the state as a static state; Dynamic: with the velocities.
+  std::vector<ContactRecord> contacts(ResidualForces which = ResidualForces::Static) const;
   // Tangential histories of the open-or-closed contacts (for the hybrid route's hand-over): spring
   // ξ_t in the convention of the pair (i, j) given (n from j to i; packing indices, i < j).
   struct HistoryRecord {

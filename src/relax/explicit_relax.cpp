@@ -97,6 +97,9 @@ TraceRow sample(const dem::DemSystem& s, const dem::Residuals& r, double z0) {
   t.max_force_ratio = r.max_force_ratio;
   t.mean_force_ratio = r.mean_force_ratio;
   t.sliding_fraction = r.n_contacts > 0 ? static_cast<double>(r.n_sliding) / static_cast<double>(r.n_contacts) : 0.0;
+  const dem::Residuals st = s.residuals(dem::ResidualForces::Static);
+  t.static_max_force_ratio = st.max_force_ratio;
+  t.static_max_torque_ratio = st.max_torque_ratio;
   return t;
 }
 
@@ -183,7 +186,12 @@ nlohmann::json ExplicitSummary::to_json() const {
                    {"mean_force_ratio", residual.mean_force_ratio},
                    {"max_torque_ratio", residual.max_torque_ratio},
                    {"kinetic_energy_ratio", kinetic_energy_ratio},
-                   {"mean_contact_force_N", residual.mean_contact_force}};
+                   {"mean_contact_force_N", residual.mean_contact_force},
+                   {"forces", residual_forces == dem::ResidualForces::Static ? "static" : "dynamic"}};
+  j["static_residual"] = {{"max_force_ratio", static_residual.max_force_ratio},
+                          {"mean_force_ratio", static_residual.mean_force_ratio},
+                          {"max_torque_ratio", static_residual.max_torque_ratio},
+                          {"definition", "the same ratios with the static law's forces (no dashpot)"}};
   j["n_mobile"] = n_mobile;
   j["n_fixed"] = n_fixed;
   j["n_contacts"] = n_contacts;
@@ -236,7 +244,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
     for (std::size_t i = 0; i < sys.size(); ++i)
       if (!sys.is_fixed(i)) mg += sys.mass(i) * opt.integrator.gravity.norm();
     ds.e_avail = sys.elastic_energy() + sys.kinetic_energy() + mg * d;
-    ds.traces.push_back(sample(sys, sys.residuals(), ds.z0));
+    ds.traces.push_back(sample(sys, sys.residuals(opt.stop.forces), ds.z0));
   }
   if (sink) {
     sink->message("dt = " + fmt("%.4e", sys.dt()) + " s = " + fmt("%.4f", sys.dt() / sys.rayleigh_time()) +
@@ -254,7 +262,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   StopReason reason = StopReason::StepLimit;
   std::string message;
   bool done = false;
-  dem::Residuals res = sys.residuals();
+  dem::Residuals res = sys.residuals(opt.stop.forces);
   double ke_ratio = 0;
   std::int64_t next_trace = (sys.steps() / opt.trace_every + 1) * opt.trace_every;
   std::int64_t next_ckpt =
@@ -287,7 +295,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
     ds.events.stick_to_slip += ev.stick_to_slip;
     ds.events.slip_to_stick += ev.slip_to_stick;
 
-    res = sys.residuals();
+    res = sys.residuals(opt.stop.forces);
     const double ke = sys.kinetic_energy(), ee = sys.elastic_energy();
     ke_ratio = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
     // Divergence.
@@ -394,6 +402,8 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   s.dt_over_rayleigh = sys.dt() / sys.rayleigh_time();
   s.mass_scaling = opt.integrator.mass_scaling;
   s.residual = res;
+  s.residual_forces = opt.stop.forces;
+  s.static_residual = sys.residuals(dem::ResidualForces::Static);
   s.kinetic_energy_ratio = ke_ratio;
   s.n_mobile = sys.n_mobile();
   s.n_fixed = sys.n_fixed();
@@ -419,13 +429,14 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
 void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows) {
   write_file_atomically(path, [&](std::ostream& o) {
     o << "step,time_s,barycentre_height_d,barycentre_change_d,mean_displacement_d,max_displacement_d,mean_contacts,"
-         "kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction\n";
-    char buf[512];
+         "kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction,static_max_force_ratio,"
+         "static_max_torque_ratio\n";
+    char buf[640];
     for (const TraceRow& t : rows) {
-      std::snprintf(buf, sizeof buf, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+      std::snprintf(buf, sizeof buf, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
                     static_cast<long long>(t.step), t.time, t.barycentre_height, t.barycentre_change, t.mean_displacement,
                     t.max_displacement, t.mean_contacts, t.kinetic_energy, t.max_force_ratio, t.mean_force_ratio,
-                    t.sliding_fraction);
+                    t.sliding_fraction, t.static_max_force_ratio, t.static_max_torque_ratio);
       o << buf;
     }
   });

@@ -51,6 +51,16 @@ struct StopCriteria {
   int consecutive_checks = 1;          // the criteria must hold at this many successive checks: the DEM
                                        // residual oscillates, and one check below a threshold can be a
                                        // balanced instant of a moving bed
+  // The forces the max/mean force and torque criteria balance. Static (default): the static law at
+  // the current positions and springs, no dashpot — a static state is balanced without them. Dynamic:
+  // the integrator's net forces, dashpots included; these also vanish on a sphere creeping at constant
+  // speed on sliding contacts, its excess load carried by its tangential dashpots (the paper's law
+  // adds the dashpot outside the Coulomb cap), and the kinetic-energy criterion does not see it:
+  // measured on the shipped 10 000-sphere sample, the Dynamic run to 1e-10 stopped with sphere 939
+  // rolling at 4 µm/s on three sliding contacts, 7e-5 in the static law. The hybrid route's switch
+  // uses Dynamic (its implicit stage balances the static law). Static costs one more pass over the
+  // pairs per check (~1 % of the run at check_every = 100).
+  dem::ResidualForces forces = dem::ResidualForces::Static;
 };
 
 struct DivergenceCriteria {
@@ -88,6 +98,10 @@ struct TraceRow {
   double max_force_ratio = 0;
   double mean_force_ratio = 0;
   double sliding_fraction = 0;       // sliding contacts / contacts
+  // max_force_ratio/mean_force_ratio above are those of the stop criterion's forces (StopCriteria::
+  // forces); these are always the static law's (no dashpot): the balance of the state if it were
+  // stopped here.
+  double static_max_force_ratio = 0, static_max_torque_ratio = 0;
 };
 
 struct EventCounts {
@@ -104,7 +118,11 @@ struct ExplicitSummary {
   std::int64_t resumed_from_step = -1;  // -1: fresh run
   double simulated_time = 0, dt = 0, rayleigh_time = 0, dt_over_rayleigh = 0;
   double mass_scaling = 1.0;
-  dem::Residuals residual;
+  dem::Residuals residual;           // in the stop criterion's forces (residual_forces)
+  dem::ResidualForces residual_forces = dem::ResidualForces::Static;
+  // The final state's residual in the static law (no dashpot forces), whichever forces the criterion
+  // used: with Dynamic it exceeds `residual` where dashpots still carry load.
+  dem::Residuals static_residual;
   double kinetic_energy_ratio = 0;
   std::size_t n_mobile = 0, n_fixed = 0;
   std::int64_t n_contacts = 0;

@@ -48,6 +48,10 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   eo.stop.mean_force_ratio = std::max(eo.stop.mean_force_ratio, 0.1 * options.switch_ratio);
   eo.stop.kinetic_energy_ratio = 1e300;  // what kinetic energy is left, the implicit stage removes
   eo.stop.consecutive_checks = options.switch_hold_checks;
+  // The DEM's own forces (dashpots included): spheres still creeping at the switch are what the
+  // implicit stage balances in the static law. Measured on the 10 000-sphere sample: with the
+  // static law's forces the switch comes at ~240 000 DEM steps instead of ~138 000.
+  eo.stop.forces = dem::ResidualForces::Dynamic;
   const auto t0 = std::chrono::steady_clock::now();
   out.dem = relax_explicit(packing, material, eo, sink);
   const StopReason why = out.dem.summary.stop_reason;

@@ -188,6 +188,43 @@ TEST(DemPhysics, NonRotatingSphereOnASlopeSticksBelowAndSlidesAboveTheFrictionAn
   }
 }
 
+// Above the friction angle, with the tangential dashpot on (the default damping), a non-rotating
+// sphere does not accelerate for ever: the paper's law adds the dashpot −γ_t v_t outside the Coulomb
+// cap, so the sphere slides at the terminal speed v = m g (sin θ − μ cos θ) / γ_t, where its net
+// force — dashpot included — is zero. It is not a static state: in the static law (no dashpot) the
+// excess load is unbalanced, ratio (tan θ − μ)/√(1 + μ²) of the contact force. The explicit route's
+// stop criterion therefore balances the static law (relax::StopCriteria::forces).
+TEST(DemPhysics, SphereSlidingAtItsDashpotTerminalSpeedIsBalancedOnlyInTheDynamicForces) {
+  const double mu = 0.28, g = 9.81, th = std::atan(1.5 * mu);
+  Material m = Material::preset("acrylic");
+  m.friction = mu;
+  const double big = 200 * kR, mass = m.bead_mass(kD);
+  const auto pp = contact::pair_properties(m, kR, big, mass, 0.0, contact::DampingOptions{});
+  const double xi = std::pow(mass * g * std::cos(th) / pp.kn, 2.0 / 3.0);
+  IntegratorOptions o;
+  o.gravity = g * Vec3(std::sin(th), 0, -std::cos(th));
+  o.rotations = RotationMode::Frozen;
+  o.radii = RadiusPolicy::Measured;
+  o.skin = 0.2;
+  DemSystem s(make_packing({Vec3(0, 0, kR + big - xi), Vec3(0, 0, 0)}, {false, true}, {kR, big}), m, o);
+  s.step(static_cast<std::int64_t>(2e-3 / s.dt()));
+  const double v_terminal = mass * g * (std::sin(th) - mu * std::cos(th)) / pp.gamma_t;
+  EXPECT_NEAR(s.velocity(0).x() / v_terminal, 1.0, 0.02);
+  const Residuals dyn = s.residuals(ResidualForces::Dynamic), st = s.residuals(ResidualForces::Static);
+  const double expected = (std::tan(th) - mu) / std::sqrt(1 + mu * mu);
+  EXPECT_NEAR(st.max_force_ratio / expected, 1.0, 0.02) << st.max_force_ratio;
+  EXPECT_LT(dyn.max_force_ratio, 1e-3 * st.max_force_ratio) << dyn.max_force_ratio;
+  // The written contact (static law) is on the cone; with the dashpot it is outside.
+  const auto cs = s.contacts(ResidualForces::Static), cd = s.contacts(ResidualForces::Dynamic);
+  ASSERT_EQ(cs.size(), 1u);
+  ASSERT_EQ(cd.size(), 1u);
+  EXPECT_TRUE(cs[0].sliding);
+  EXPECT_NEAR(cs[0].tangential_force.norm() / (mu * cs[0].normal_force), 1.0, 1e-9);
+  EXPECT_GT(cd[0].tangential_force.norm(), 1.2 * mu * cd[0].normal_force);
+  std::printf("terminal speed %.4e m/s (closed form %.4e); force ratio dynamic %.3e, static %.4f (closed form %.4f)\n",
+              s.velocity(0).x(), v_terminal, dyn.max_force_ratio, st.max_force_ratio, expected);
+}
+
 TEST(DemPhysics, RotatingSphereRollsWithoutSlipBelowTanThetaOf3Point5MuAndSlipsAbove) {
   // A free sphere on an incline rolls; rolling without slip needs f = (2/7) m g sinθ ≤ μ m g cosθ.
   const double mu = 0.1, g = 9.81, T = 3e-3;
