@@ -14,6 +14,8 @@
 //   ⟨|F_i + m_i g|⟩ / ⟨|F_c|⟩     ≤ stop.mean_force_ratio
 //   max_i |T_i| / (⟨|F_c|⟩ R_i)   ≤ stop.max_force_ratio      (torque balance, same tolerance)
 //   E_kin / E_el                  ≤ stop.kinetic_energy_ratio (E_el: elastic energy stored in contacts)
+// F_i, T_i and F_c are the static law's (stop.forces = Static, default): the springs and Hertz forces
+// at the current positions, no dashpot — see StopCriteria::forces for why the dashpots must not count.
 // ⟨|F_c|⟩ is the mean magnitude of the contact forces touching a mobile sphere. A step or simulated-
 // time limit ends the run with converged = false, never true (even if the criteria were met at the
 // very last step they are checked first: a run that met them stops as converged before the limit).
