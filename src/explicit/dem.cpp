@@ -577,50 +577,56 @@ double DemSystem::gravitational_energy() const {
   return e;
 }
 
+DemSystem::StaticForces DemSystem::static_forces() const {
+  // The kernel again at the current positions and springs with every velocity zero and dt = 0 — no
+  // dashpot acts, no spring advances — plus the weight of the mobile spheres and the walls, likewise.
+  StaticForces sf;
+  sf.force.assign(n_, Vec3::Zero());
+  sf.torque.assign(n_, Vec3::Zero());
+  sf.pair_force.assign(pairs_.size(), 0.0);
+  for (std::size_t k = 0; k < nm_; ++k) sf.force[k] = mass_phys_[k] * opt_.gravity;
+  const Vec3 zero = Vec3::Zero();
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
+    ContactHistory h{pairs_[p].spring, st == 2};
+    const std::uint32_t a = pi_[p], b = pairs_[p].j;
+    const ContactForce c =
+        contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
+    if (!c.in_contact) continue;
+    sf.pair_force[p] = c.force_on_i.norm();
+    sf.force[a] += c.force_on_i;
+    sf.torque[a] += c.torque_on_i;
+    sf.force[b] -= c.force_on_i;
+    sf.torque[b] += c.torque_on_j;
+  }
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
+    for (std::size_t wi = 0; wi < nw; ++wi) {
+      ContactHistory h = wall_hist_[k * nw + wi];
+      const ContactForce c =
+          contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k], zero, zero, 0.0, h);
+      if (c.in_contact) {
+        sf.force[k] += c.force_on_i;
+        sf.torque[k] += c.torque_on_i;
+      }
+    }
+  return sf;
+}
+
 Residuals DemSystem::residuals(ResidualForces which) const {
   Residuals r;
   double sum_fc = 0;
-  // Static: the kernel again at the current positions and springs with every velocity zero and
-  // dt = 0 — no dashpot acts, no spring advances — plus the weight (and the walls, likewise).
   const bool stat = which == ResidualForces::Static;
-  std::vector<Vec3> fst, tst;
-  if (stat) {
-    fst.resize(nm_);
-    tst.assign(nm_, Vec3::Zero());
-    for (std::size_t k = 0; k < nm_; ++k) fst[k] = mass_phys_[k] * opt_.gravity;
-    const std::size_t nw = opt_.walls.size();
-    for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
-      for (std::size_t wi = 0; wi < nw; ++wi) {
-        ContactHistory h = wall_hist_[k * nw + wi];
-        const ContactForce c = contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k],
-                                                                Vec3::Zero(), Vec3::Zero(), 0.0, h);
-        if (c.in_contact) {
-          fst[k] += c.force_on_i;
-          tst[k] += c.torque_on_i;
-        }
-      }
-  }
+  StaticForces sf;
+  if (stat) sf = static_forces();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const std::uint8_t st = pairs_[p].state();
     if (st == 0) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
     r.n_sliding += st == 2;
-    if (!stat) {
-      sum_fc += out_[p].f.norm();
-      continue;
-    }
-    ContactHistory h{pairs_[p].spring, st == 2};
-    const std::uint32_t a = pi_[p], b = pairs_[p].j;
-    const ContactForce c = contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], Vec3::Zero(),
-                                                       Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.0, h);
-    sum_fc += c.force_on_i.norm();
-    fst[a] += c.force_on_i;
-    tst[a] += c.torque_on_i;
-    if (b < nm_) {
-      fst[b] -= c.force_on_i;
-      tst[b] += c.torque_on_j;
-    }
+    sum_fc += stat ? sf.pair_force[p] : out_[p].f.norm();
   }
   const std::size_t nw = opt_.walls.size();
   for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
@@ -632,10 +638,10 @@ Residuals DemSystem::residuals(ResidualForces which) const {
   r.mean_contact_force = r.n_contacts > 0 ? sum_fc / static_cast<double>(r.n_contacts) : 0.0;
   double maxf = 0, sumf = 0, maxt = 0;
   for (std::size_t k = 0; k < nm_; ++k) {
-    const double fk = (stat ? fst[k] : f_[k]).norm();
+    const double fk = (stat ? sf.force[k] : f_[k]).norm();
     maxf = std::max(maxf, fk);
     sumf += fk;
-    maxt = std::max(maxt, (stat ? tst[k] : t_[k]).norm() / rad_[k]);
+    maxt = std::max(maxt, (stat ? sf.torque[k] : t_[k]).norm() / rad_[k]);
   }
   const double ref = r.mean_contact_force > 0 ? r.mean_contact_force : std::numeric_limits<double>::quiet_NaN();
   if (r.n_contacts == 0) {
@@ -647,6 +653,48 @@ Residuals DemSystem::residuals(ResidualForces which) const {
   r.mean_force_ratio = sumf / static_cast<double>(nm_) / ref;
   r.max_torque_ratio = maxt / ref;
   return r;
+}
+
+std::vector<SphereResidual> DemSystem::worst_spheres(std::size_t count) const {
+  const StaticForces sf = static_forces();
+  std::vector<int> contacts(nm_, 0), sliding(nm_, 0);
+  double sum_fc = 0;
+  std::int64_t n_fc = 0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint8_t st = pairs_[p].state();
+    if (st == 0) continue;
+    sum_fc += sf.pair_force[p];
+    ++n_fc;
+    for (const std::uint32_t k : {pi_[p], pairs_[p].j})
+      if (k < nm_) {
+        ++contacts[k];
+        sliding[k] += st == 2;
+      }
+  }
+  std::vector<SphereResidual> all;
+  if (n_fc == 0) return all;
+  const double ref = sum_fc / static_cast<double>(n_fc);
+  all.reserve(nm_);
+  for (std::size_t k = 0; k < nm_; ++k) {
+    SphereResidual w;
+    w.index = static_cast<Index>(packing_of_[k]);
+    w.id = ids_[k];
+    w.force_ratio = sf.force[k].norm() / ref;
+    w.torque_ratio = sf.torque[k].norm() / (ref * rad_[k]);
+    w.dynamic_force_ratio = f_[k].norm() / ref;
+    w.contacts = contacts[k];
+    w.sliding = sliding[k];
+    w.speed = v_[k].norm();
+    w.spin = w_[k].norm();
+    all.push_back(w);
+  }
+  const auto worse = [](const SphereResidual& a, const SphereResidual& b) {
+    return std::max(a.force_ratio, a.torque_ratio) > std::max(b.force_ratio, b.torque_ratio);
+  };
+  const std::size_t m = std::min(count, all.size());
+  std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(m), all.end(), worse);
+  all.resize(m);
+  return all;
 }
 
 std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
@@ -732,32 +780,11 @@ StaticState DemSystem::static_state() const {
   // Net forces of the static law (as contacts() reports them): the weight of each mobile sphere, the
   // contact forces, the walls; fixed spheres get the contact forces they receive (no gravity: they
   // are held).
-  for (std::size_t k = 0; k < nm_; ++k) s.net_force[packing_of_[k]] = mass_phys_[k] * opt_.gravity;
-  const Vec3 zero = Vec3::Zero();
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
-    ContactHistory h{pairs_[p].spring, st == 2};
-    const std::uint32_t a = pi_[p], b = pairs_[p].j;
-    const ContactForce c =
-        contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
-    if (!c.in_contact) continue;
-    s.net_force[packing_of_[a]] += c.force_on_i;
-    s.net_torque[packing_of_[a]] += c.torque_on_i;
-    s.net_force[packing_of_[b]] -= c.force_on_i;
-    s.net_torque[packing_of_[b]] += c.torque_on_j;
+  const StaticForces sf = static_forces();
+  for (std::size_t k = 0; k < n_; ++k) {
+    s.net_force[packing_of_[k]] = sf.force[k];
+    s.net_torque[packing_of_[k]] = sf.torque[k];
   }
-  const std::size_t nw = opt_.walls.size();
-  for (std::size_t k = 0; k < nm_ && nw > 0; ++k)
-    for (std::size_t wi = 0; wi < nw; ++wi) {
-      ContactHistory h = wall_hist_[k * nw + wi];
-      const ContactForce c =
-          contact::hertz_mindlin_wall_step(wall_params_[wall_param_[k]], opt_.walls[wi], x_[k], zero, zero, 0.0, h);
-      if (c.in_contact) {
-        s.net_force[packing_of_[k]] += c.force_on_i;
-        s.net_torque[packing_of_[k]] += c.torque_on_i;
-      }
-    }
   s.contacts = contacts(ResidualForces::Static);
   s.diameter = diameter_;
   s.material = material_;

@@ -110,6 +110,17 @@ struct StepEvents {
 
 enum class ResidualForces : std::uint8_t { Dynamic = 0, Static = 1 };
 
+// One mobile sphere's imbalance (DemSystem::worst_spheres): ratios as in Residuals, static law.
+struct SphereResidual {
+  Index index = 0;              // packing index
+  std::int64_t id = 0;
+  double force_ratio = 0, torque_ratio = 0;  // static law
+  double dynamic_force_ratio = 0;            // with the dashpots (the integrator's net force), over
+                                             // the same static-law ⟨|F_c|⟩
+  int contacts = 0, sliding = 0;
+  double speed = 0, spin = 0;   // |v| [m/s], |ω| [rad/s]: a sphere creeping on its dashpots moves
+};
+
 // Equilibrium measures of the current state (mobile spheres only).
 struct Residuals {
   double max_force_ratio = 0;   // max_i |F_i + m_i g| / ⟨|F_c|⟩
@@ -179,6 +190,8 @@ class DemSystem {
   // a sphere creeping at constant speed on sliding contacts, whose excess load its tangential
   // dashpots carry: Dynamic sees it balanced. Static costs one more pass over the pairs.
   Residuals residuals(ResidualForces which = ResidualForces::Dynamic) const;
+  // The `count` mobile spheres with the largest static-law imbalance (force or torque ratio), worst first.
+  std::vector<SphereResidual> worst_spheres(std::size_t count = 5) const;
   // Packing indices, i < j. Static (default): the static law's forces at the current positions and
   // springs (no dashpot) — the forces of the state as a static state; Dynamic: with the velocities.
   std::vector<ContactRecord> contacts(ResidualForces which = ResidualForces::Static) const;
@@ -210,6 +223,13 @@ class DemSystem {
     std::uint8_t state() const { return static_cast<std::uint8_t>(tag & 3u); }
     void set_state(std::uint8_t s) { tag = (tag & ~3u) | s; }
   };
+  // The static law's net force and torque of every sphere (internal order; weight on the mobile ones,
+  // received contact forces on the fixed ones), and |F_c| of every pair (0 when open).
+  struct StaticForces {
+    std::vector<Vec3> force, torque;
+    std::vector<double> pair_force;
+  };
+  StaticForces static_forces() const;
   struct PairOut {
     Vec3 f;   // force on i (force on j is −f)
     Vec3 tj;  // torque on j

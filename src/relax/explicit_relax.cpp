@@ -192,6 +192,12 @@ nlohmann::json ExplicitSummary::to_json() const {
                           {"mean_force_ratio", static_residual.mean_force_ratio},
                           {"max_torque_ratio", static_residual.max_torque_ratio},
                           {"definition", "the same ratios with the static law's forces (no dashpot)"}};
+  nlohmann::json w = nlohmann::json::array();
+  for (const dem::SphereResidual& q : worst_spheres)
+    w.push_back({{"id", q.id}, {"force_ratio", q.force_ratio}, {"torque_ratio", q.torque_ratio},
+                 {"dynamic_force_ratio", q.dynamic_force_ratio}, {"contacts", q.contacts}, {"sliding", q.sliding},
+                 {"speed_m_per_s", q.speed}, {"spin_rad_per_s", q.spin}});
+  j["worst_spheres"] = w;
   j["n_mobile"] = n_mobile;
   j["n_fixed"] = n_fixed;
   j["n_contacts"] = n_contacts;
@@ -404,6 +410,19 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   s.residual = res;
   s.residual_forces = opt.stop.forces;
   s.static_residual = sys.residuals(dem::ResidualForces::Static);
+  s.worst_spheres = sys.worst_spheres(5);
+  if (!s.converged && !s.worst_spheres.empty()) {
+    // Where the residual sits, in words: a sphere creeping on its dashpots (fast, static ≫ dynamic)
+    // is the usual reason a run stops at its limit on a large bed.
+    const dem::SphereResidual& w = s.worst_spheres.front();
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "; worst sphere id %lld: force ratio %.3e (%.3e with its dashpots), torque %.3e, %d contacts (%d sliding), "
+                  "speed %.3e d/s",
+                  static_cast<long long>(w.id), w.force_ratio, w.dynamic_force_ratio, w.torque_ratio, w.contacts, w.sliding,
+                  w.speed / sys.nominal_diameter());
+    s.message += buf;
+  }
   s.kinetic_energy_ratio = ke_ratio;
   s.n_mobile = sys.n_mobile();
   s.n_fixed = sys.n_fixed();
@@ -422,7 +441,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   out.state = sys.static_state();
   out.histories = sys.contact_histories();
   out.traces = std::move(ds.traces);
-  if (sink) sink->message(std::string(s.converged ? "converged: " : "NOT converged: ") + message);
+  if (sink) sink->message(std::string(s.converged ? "converged: " : "NOT converged: ") + out.summary.message);
   return out;
 }
 

@@ -125,6 +125,7 @@ struct ExplicitSummary {
   // The final state's residual in the static law (no dashpot forces), whichever forces the criterion
   // used: with Dynamic it exceeds `residual` where dashpots still carry load.
   dem::Residuals static_residual;
+  std::vector<dem::SphereResidual> worst_spheres;  // the 5 most unbalanced mobile spheres (static law)
   double kinetic_energy_ratio = 0;
   std::size_t n_mobile = 0, n_fixed = 0;
   std::int64_t n_contacts = 0;

@@ -221,6 +221,15 @@ TEST(DemPhysics, SphereSlidingAtItsDashpotTerminalSpeedIsBalancedOnlyInTheDynami
   EXPECT_TRUE(cs[0].sliding);
   EXPECT_NEAR(cs[0].tangential_force.norm() / (mu * cs[0].normal_force), 1.0, 1e-9);
   EXPECT_GT(cd[0].tangential_force.norm(), 1.2 * mu * cd[0].normal_force);
+  // The explicit route's report of where the residual sits names it, moving, on its sliding contact.
+  const auto worst = s.worst_spheres(3);
+  ASSERT_EQ(worst.size(), 1u);  // one mobile sphere
+  EXPECT_EQ(worst[0].id, 1);
+  EXPECT_DOUBLE_EQ(worst[0].force_ratio, st.max_force_ratio);
+  EXPECT_LT(worst[0].dynamic_force_ratio, 1e-3 * worst[0].force_ratio);  // (over the static ⟨|F_c|⟩)
+  EXPECT_EQ(worst[0].contacts, 1);
+  EXPECT_EQ(worst[0].sliding, 1);
+  EXPECT_NEAR(worst[0].speed / v_terminal, 1.0, 0.02);
   std::printf("terminal speed %.4e m/s (closed form %.4e); force ratio dynamic %.3e, static %.4f (closed form %.4f)\n",
               s.velocity(0).x(), v_terminal, dyn.max_force_ratio, st.max_force_ratio, expected);
 }
