@@ -26,6 +26,8 @@
 //             (mean ratio too; the kinetic-energy criterion is disabled, as the hybrid route does), a
 //             step limit (--max-steps) or the wall budget (--budget-seconds: the sink raises
 //             relax::interrupt_flag(), the driver stops at the next check, stop reason "interrupted").
+//             Its ratios are the static law's (relax::StopCriteria::forces, no dashpot), as the implicit
+//             stages' are; the hybrid's DEM part switches on the DEM's own forces (relax/hybrid.cpp).
 //   implicit  implicit::relax_implicit; ImplicitOptions::on_progress is called at every entry of
 //             ImplicitSummary::residual_history (same instants as residual_seconds) and gives the force
 //             ratio on its own, which is what is compared with the explicit route (residual_history is the
@@ -227,7 +229,7 @@ CheckCost calibrate_check(const Packing& p, const Material& m, const dem::Integr
   double sink = 0;
   t0 = Clock::now();
   for (int r = 0; r < reps_check; ++r) {
-    const dem::Residuals res = s.residuals();
+    const dem::Residuals res = s.residuals(relax::ExplicitOptions{}.stop.forces);  // what the explicit route's check costs
     const double ke = s.kinetic_energy(), ee = s.elastic_energy();
     bool finite = true;
     for (std::size_t i = 0; i < s.size(); ++i)
