@@ -73,7 +73,8 @@ void load_checkpoint(const std::filesystem::path& path, dem::DemSystem& sys, Dri
   }
 }
 
-TraceRow sample(const dem::DemSystem& s, const dem::Residuals& r, double z0) {
+// `r` in the stop criterion's forces `forces`; the static columns reuse it when those are static.
+TraceRow sample(const dem::DemSystem& s, const dem::Residuals& r, dem::ResidualForces forces, double z0) {
   TraceRow t;
   t.step = s.steps();
   t.time = s.time();
@@ -97,7 +98,7 @@ TraceRow sample(const dem::DemSystem& s, const dem::Residuals& r, double z0) {
   t.max_force_ratio = r.max_force_ratio;
   t.mean_force_ratio = r.mean_force_ratio;
   t.sliding_fraction = r.n_contacts > 0 ? static_cast<double>(r.n_sliding) / static_cast<double>(r.n_contacts) : 0.0;
-  const dem::Residuals st = s.residuals(dem::ResidualForces::Static);
+  const dem::Residuals st = forces == dem::ResidualForces::Static ? r : s.residuals(dem::ResidualForces::Static);
   t.static_max_force_ratio = st.max_force_ratio;
   t.static_max_torque_ratio = st.max_torque_ratio;
   return t;
@@ -250,7 +251,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
     for (std::size_t i = 0; i < sys.size(); ++i)
       if (!sys.is_fixed(i)) mg += sys.mass(i) * opt.integrator.gravity.norm();
     ds.e_avail = sys.elastic_energy() + sys.kinetic_energy() + mg * d;
-    ds.traces.push_back(sample(sys, sys.residuals(opt.stop.forces), ds.z0));
+    ds.traces.push_back(sample(sys, sys.residuals(opt.stop.forces), opt.stop.forces, ds.z0));
   }
   if (sink) {
     sink->message("dt = " + fmt("%.4e", sys.dt()) + " s = " + fmt("%.4f", sys.dt() / sys.rayleigh_time()) +
@@ -327,7 +328,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
     checks_held = criteria_met ? checks_held + 1 : 0;
     const bool eq = checks_held >= opt.stop.consecutive_checks;
     if (sys.steps() >= next_trace || eq) {
-      ds.traces.push_back(sample(sys, res, ds.z0));
+      ds.traces.push_back(sample(sys, res, opt.stop.forces, ds.z0));
       next_trace = (sys.steps() / opt.trace_every + 1) * opt.trace_every;
     }
     if (eq) {
@@ -393,7 +394,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   // takes itself), then the end-of-run trace row.
   if (!opt.checkpoint_path.empty()) checkpoint();
   ds.events.rebuilds += sys.rebuilds() - rebuilds0;
-  if (ds.traces.empty() || ds.traces.back().step != sys.steps()) ds.traces.push_back(sample(sys, res, ds.z0));
+  if (ds.traces.empty() || ds.traces.back().step != sys.steps()) ds.traces.push_back(sample(sys, res, opt.stop.forces, ds.z0));
 
   RelaxResult out;
   ExplicitSummary& s = out.summary;
