@@ -189,6 +189,7 @@ class TimingSink : public relax::ProgressSink {
     ++calls;
     sink_seconds += std::chrono::duration<double>(Clock::now() - in).count();
   }
+  bool wants_worst_sphere() const override { return false; }  // called at every check: keep it cheap
   void event(const std::string& what, std::int64_t step) override {
     last_event_time = since(t0_);
     last_event = what;

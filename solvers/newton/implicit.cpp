@@ -14,6 +14,7 @@
 #include "contact/energy.hpp"
 #include "contact/hertz_mindlin.hpp"
 #include "geometry/neighbors.hpp"
+#include "model/progress_rate.hpp"
 #include "newton/consistent.hpp"
 #include "newton/linear.hpp"
 #include "newton/stage1.hpp"
@@ -803,6 +804,9 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     return pr;
   };
   newton::StaleLuGmres transient_solver;
+  // Rates and ETAs of the progress lines (model/progress_rate.hpp): a fit of ln(ratio) over the last
+  // 30 s of pseudo-transient steps (ETA to the switch ratio), and of outer iterations (to the target).
+  ProgressRate transient_rate(30.0), outer_rate(30.0);
   double k_ref = 0;
   std::vector<double> drag(n, opt.transient_initial_drag);
   // record_start: the starting reference is not yet in residual_history (it is after an outer iteration).
@@ -830,6 +834,11 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       if (!(opt.progress || opt.on_progress)) return;
       ImplicitProgress pr = progress_at(cur);
       pr.transient_step = S.transient_steps;
+      if (record) transient_rate.add(pr.elapsed_seconds, S.transient_steps, cur.ratio());
+      const ProgressEstimate est = transient_rate.estimate(switch_ratio);
+      pr.rate_per_second = est.rate_per_second;
+      pr.eta_seconds = est.eta_seconds;
+      pr.at_target = est.at_target;
       if (opt.on_progress && record) opt.on_progress(pr);
       if (opt.progress && (force_line || S.transient_steps % 10 == 0)) {
         std::size_t nsl = 0;
@@ -837,9 +846,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
         char line[256];
         std::snprintf(line, sizeof line,
                       "implicit: transient %5d (rejected %4d) | force %.3e torque %.3e mean %.3e (switch %.1e) | "
-                      "contacts %zu sliding %zu frozen %zu | %.2f s\n",
+                      "contacts %zu sliding %zu frozen %zu | %.2f steps/s, switch ETA %s | %.2f s\n",
                       S.transient_steps, S.transient_rejections, pr.max_force_ratio, pr.max_torque_ratio, pr.mean_force_ratio,
-                      switch_ratio, pr.n_contacts, nsl, pr.n_frozen, pr.elapsed_seconds);
+                      switch_ratio, pr.n_contacts, nsl, pr.n_frozen, pr.rate_per_second, format_eta(est).c_str(),
+                      pr.elapsed_seconds);
         *opt.progress << line << std::flush;
       }
     };
@@ -1129,6 +1139,8 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     st = state_forces(lambda);
     S.seconds_residual += since(t0);
     const double r_true = st.ratio();
+    const double step_target =
+        step < K && opt.load_step_tolerance > 0 ? opt.load_step_tolerance : opt.target_force_ratio;
     S.residual_history.push_back(r_true);
     S.residual_seconds.push_back(since(t_start));
     S.outer_iterations = outer;
@@ -1137,19 +1149,23 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       pr.load_step = step;
       pr.load_steps = K;
       pr.outer_iteration = outer;
+      outer_rate.add(pr.elapsed_seconds, outer, r_true);
+      const ProgressEstimate est = outer_rate.estimate(step_target);
+      pr.rate_per_second = est.rate_per_second;
+      pr.eta_seconds = est.eta_seconds;
+      pr.at_target = est.at_target;
       if (opt.on_progress) opt.on_progress(pr);
       if (opt.progress) {
         char line[256];
         std::snprintf(line, sizeof line,
                       "implicit: step %d/%d outer %4d newton %5d | force %.3e torque %.3e mean %.3e (target %.1e) | "
-                      "contacts %zu frozen %zu | %.2f s\n",
+                      "contacts %zu frozen %zu | %.2f outer/s, ETA %s | %.2f s\n",
                       step, K, outer, S.newton_iterations, pr.max_force_ratio, pr.max_torque_ratio, pr.mean_force_ratio,
-                      pr.target_force_ratio, pr.n_contacts, pr.n_frozen, pr.elapsed_seconds);
+                      step_target, pr.n_contacts, pr.n_frozen, pr.rate_per_second, format_eta(est).c_str(),
+                      pr.elapsed_seconds);
         *opt.progress << line << std::flush;
       }
     }
-    const double step_target =
-        step < K && opt.load_step_tolerance > 0 ? opt.load_step_tolerance : opt.target_force_ratio;
     if (r_true <= step_target) {
       S.outer_iterations_per_load_step.push_back(outer_in_step);
       if (step == K) {

@@ -165,6 +165,11 @@ struct ImplicitProgress {
   double target_force_ratio = 0;
   std::size_t n_contacts = 0, n_frozen = 0;
   double elapsed_seconds = 0;
+  // Over the last 30 s of reports of the same kind (pseudo-transient steps, or outer iterations):
+  // steps or outer iterations per second, and the ETA of a log-linear fit of the ratio to the switch
+  // ratio (transient) or the target (outer loop); < 0 unknown (model/progress_rate.hpp).
+  double rate_per_second = 0, eta_seconds = -1;
+  bool at_target = false;
 };
 
 enum class FrictionStage : std::uint8_t {

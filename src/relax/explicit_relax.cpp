@@ -1,6 +1,7 @@
 #include "relax/explicit_relax.hpp"
 #include "relax/run_dir.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -15,6 +16,7 @@
 #include "io/json_io.hpp"
 #include "io/state_io.hpp"
 #include "io/vtk.hpp"
+#include "model/progress_rate.hpp"
 
 namespace packrelax::relax {
 
@@ -162,10 +164,19 @@ void ExplicitOptions::validate() const {
 }
 
 void ProgressSink::progress(const ProgressLine& l) {
-  char eta[32] = "?";
-  if (l.eta_seconds >= 0) std::snprintf(eta, sizeof eta, "%.0fs", l.eta_seconds);
-  std::fprintf(stderr, "[explicit] step %lld  t = %.4e s  max|F|/<Fc> = %.3e (target %.1e)  %.0f steps/s  ETA %s\n",
-               static_cast<long long>(l.step), l.simulated_time, l.max_force_ratio, l.target_force_ratio, l.steps_per_second, eta);
+  ProgressEstimate e;
+  e.eta_seconds = l.eta_seconds;
+  e.at_target = l.at_target;
+  char worst[160] = "";
+  if (l.has_worst)
+    std::snprintf(worst, sizeof worst, "  worst id %lld: contacts %d, sliding %d, %.1e m/s", static_cast<long long>(l.worst.id),
+                  l.worst.contacts, l.worst.sliding, l.worst.speed);
+  std::fprintf(stderr,
+               "[explicit] step %lld  t = %.4e s  max|F|/<Fc> = %.3e (target %.1e)  torque %.3e  E_kin/E_el %.1e  "
+               "unmet: %s%s  %.0f steps/s  ETA %s\n",
+               static_cast<long long>(l.step), l.simulated_time, l.max_force_ratio, l.target_force_ratio,
+               l.max_torque_ratio, l.kinetic_energy_ratio, l.unmet.empty() ? "-" : l.unmet.c_str(), worst,
+               l.steps_per_second, format_eta(e).c_str());
 }
 
 void ProgressSink::message(const std::string& text) { std::fprintf(stderr, "[explicit] %s\n", text.c_str()); }
@@ -263,8 +274,9 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   StopSignals guard(opt.handle_signals);
   const auto t_start = Clock::now();
   auto last_progress = t_start, last_checkpoint = t_start;
-  std::int64_t progress_step = sys.steps();
-  double progress_ratio = std::numeric_limits<double>::quiet_NaN();
+  // Rate and ETA of the progress lines: a fit of ln(max(force, torque ratio)) over the checks of the
+  // last 30 s (model/progress_rate.hpp).
+  ProgressRate progress_rate(30.0);
   const std::int64_t start_step = sys.steps();
   StopReason reason = StopReason::StepLimit;
   std::string message;
@@ -341,6 +353,11 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
       break;
     }
     const auto now = Clock::now();
+    // The distance to equilibrium: the worst of the criteria, each relative to its tolerance (≤ 1: met).
+    const double criteria_ratio =
+        std::max({res.max_force_ratio / opt.stop.max_force_ratio, res.max_torque_ratio / opt.stop.max_force_ratio,
+                  res.mean_force_ratio / opt.stop.mean_force_ratio, ke_ratio / opt.stop.kinetic_energy_ratio});
+    progress_rate.add(std::chrono::duration<double>(now - t_start).count(), sys.steps(), criteria_ratio);
     // Limits (never converged).
     if (opt.stop.max_simulated_time > 0 && sys.time() >= opt.stop.max_simulated_time) {
       reason = StopReason::TimeLimit;
@@ -375,17 +392,29 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
       pl.simulated_time = sys.time();
       pl.max_force_ratio = res.max_force_ratio;
       pl.target_force_ratio = opt.stop.max_force_ratio;
-      const double wall = std::chrono::duration<double>(now - last_progress).count();
-      pl.steps_per_second = static_cast<double>(sys.steps() - progress_step) / wall;
-      if (std::isfinite(progress_ratio) && res.max_force_ratio < progress_ratio && res.max_force_ratio > 0) {
-        const double rate = std::log(progress_ratio / res.max_force_ratio) / static_cast<double>(sys.steps() - progress_step);
-        const double steps_left = std::log(res.max_force_ratio / opt.stop.max_force_ratio) / rate;
-        if (steps_left >= 0) pl.eta_seconds = steps_left / pl.steps_per_second;
-        else pl.eta_seconds = 0;
+      pl.max_torque_ratio = res.max_torque_ratio;
+      pl.kinetic_energy_ratio = ke_ratio;
+      if (res.max_force_ratio > opt.stop.max_force_ratio) pl.unmet += " force";
+      if (res.max_torque_ratio > opt.stop.max_force_ratio) pl.unmet += " torque";
+      if (res.mean_force_ratio > opt.stop.mean_force_ratio) pl.unmet += " mean";
+      if (ke_ratio > opt.stop.kinetic_energy_ratio) pl.unmet += " E_kin";
+      if (pl.unmet.empty()) pl.unmet = " hold";  // met at this check, not yet at consecutive_checks of them
+      pl.unmet.erase(0, 1);
+      // The sphere holding a force or torque criterion, so that a creeper (sliding contacts, moving at
+      // its dashpot terminal speed) is seen while the run goes on, not only in its summary.
+      if (sink->wants_worst_sphere() &&
+          (res.max_force_ratio > opt.stop.max_force_ratio || res.max_torque_ratio > opt.stop.max_force_ratio)) {
+        const auto w = sys.worst_spheres(1);
+        if (!w.empty()) {
+          pl.has_worst = true;
+          pl.worst = w.front();
+        }
       }
+      const ProgressEstimate est = progress_rate.estimate(1.0);
+      pl.steps_per_second = est.rate_per_second;
+      pl.eta_seconds = est.eta_seconds;
+      pl.at_target = est.at_target;
       sink->progress(pl);
-      progress_ratio = res.max_force_ratio;
-      progress_step = sys.steps();
       last_progress = now;
     }
   }

@@ -156,8 +156,18 @@ struct RelaxResult {
 struct ProgressLine {
   std::int64_t step = 0;
   double simulated_time = 0, max_force_ratio = 0, target_force_ratio = 0;
+  double max_torque_ratio = 0, kinetic_energy_ratio = 0;
+  std::string unmet;            // the equilibrium criteria not met at this check: "force torque mean E_kin",
+                                // or "hold" (all met, not yet at stop.consecutive_checks successive checks)
   double steps_per_second = 0;  // wall-clock rate
-  double eta_seconds = -1;      // estimated wall time to reach the target (log-linear fit); < 0 unknown
+  // Estimated wall time to equilibrium: a log-linear fit over the checks of the last 30 s
+  // (model/progress_rate.hpp) of the worst criterion relative to its tolerance,
+  // max(F/tol, T/tol, mean/tol_mean, (E_kin/E_el)/tol_E); < 0 unknown (not falling).
+  double eta_seconds = -1;
+  bool at_target = false;       // every criterion met at this check (the hold is not)
+  // With a force or torque criterion unmet: the most unbalanced sphere (static law), as in the summary.
+  bool has_worst = false;
+  dem::SphereResidual worst;
 };
 class ProgressSink {
  public:
@@ -165,6 +175,9 @@ class ProgressSink {
   virtual void progress(const ProgressLine& line);                  // default: one line on stderr
   virtual void event(const std::string& what, std::int64_t step) {}  // driver events (equilibrium, …)
   virtual void message(const std::string& text);                    // default: stderr
+  // Whether ProgressLine::worst is filled (one more static-law pass over the pairs per line): a sink
+  // called at every check to time the run (benchmarks) declines it.
+  virtual bool wants_worst_sphere() const { return true; }
 };
 
 // Runs the explicit route. The packing must have its mobility selected. `sink` may be null (silent).

@@ -48,6 +48,8 @@ TEST(CliRelax, ExplicitRunReachesEquilibriumAndWritesTheRunDirectory) {
                         "sliding_fraction", "material", "damping", "events"})
     EXPECT_TRUE(s.contains(k)) << k;
   EXPECT_NE(r.err.find("steps/s"), std::string::npos) << "a progress line is expected on stderr";
+  EXPECT_NE(r.err.find("ETA "), std::string::npos) << "with a remaining-time estimate";
+  EXPECT_NE(r.err.find("unmet: "), std::string::npos) << "and the criteria still unmet";
 
   // The state reads back and agrees with the summary.
   const auto st = packrelax::read_state(out);

@@ -309,6 +309,10 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
   EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
   EXPECT_EQ(transient_calls, r.summary.transient_steps + 1);  // the start and every accepted step
   EXPECT_NE(lines.str().find("implicit: transient"), std::string::npos) << lines.str();
+  // Long runs show their rate and remaining time: the transient's to its switch, the outer loop's to
+  // the target.
+  EXPECT_NE(lines.str().find("steps/s, switch ETA "), std::string::npos) << lines.str();
+  EXPECT_NE(lines.str().find("outer/s, ETA "), std::string::npos) << lines.str();
   EXPECT_EQ(r.summary.transient_terminations.size(), 1u);
   ASSERT_EQ(r.state.contacts.size(), 3u);
   const auto cs = nest_contacts(r);
@@ -523,11 +527,14 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
   ImplicitOptions o = nest_options();
   int calls = 0;
   double last_ratio = -1;
+  ImplicitProgress last;
   o.on_progress = [&](const ImplicitProgress& p) {
     ++calls;
     last_ratio = std::max(p.max_force_ratio, p.max_torque_ratio);
     EXPECT_GE(p.elapsed_seconds, 0.0);
+    EXPECT_GE(p.rate_per_second, 0.0);
     EXPECT_EQ(p.load_steps, 2);
+    last = p;
   };
   std::ostringstream lines;
   o.progress = &lines;
@@ -537,7 +544,11 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
   expect_balanced(r);
   EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
   EXPECT_EQ(last_ratio, r.summary.residual_history.back());
+  // The converged reference is reported at its target, not as "0 s to go".
+  EXPECT_TRUE(last.at_target);
+  EXPECT_EQ(last.eta_seconds, 0.0);
   EXPECT_NE(lines.str().find("implicit: step 2/2"), std::string::npos) << lines.str();
+  EXPECT_NE(lines.str().find("ETA at target"), std::string::npos) << lines.str();
   // StaticState
   const StaticState& st = r.state;
   EXPECT_EQ(st.route, "implicit");

@@ -104,6 +104,50 @@ TEST(ExplicitDriver, ConsecutiveChecksHoldTheCriteria) {
   EXPECT_THROW(relax_explicit(p, m, o), InputError);
 }
 
+// Progress lines name the criteria still unmet and estimate the remaining time (the shared log-linear
+// fit, model/progress_rate.hpp): checked line by line against the ratios they carry.
+TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTime) {
+  struct Lines : ProgressSink {
+    std::vector<ProgressLine> lines;
+    void progress(const ProgressLine& l) override { lines.push_back(l); }
+    void message(const std::string&) override {}
+  } rec;
+  ExplicitOptions o = quiet();
+  o.stop.consecutive_checks = 20;
+  o.progress_every_seconds = 1e-300;
+  const RelaxResult r = relax_explicit(small_block(1), Material::preset("acrylic"), o, &rec);
+  ASSERT_TRUE(r.summary.converged) << r.summary.message;
+  ASSERT_GE(rec.lines.size(), 20u);
+  const double tol = o.stop.max_force_ratio;
+  int estimated = 0;
+  for (std::size_t k = 0; k < rec.lines.size(); ++k) {
+    const ProgressLine& l = rec.lines[k];
+    const auto names = [&](const char* w) { return (" " + l.unmet + " ").find(std::string(" ") + w + " ") != std::string::npos; };
+    EXPECT_EQ(names("force"), l.max_force_ratio > tol) << "step " << l.step << ": " << l.unmet;
+    EXPECT_EQ(names("torque"), l.max_torque_ratio > tol) << "step " << l.step << ": " << l.unmet;
+    EXPECT_EQ(names("E_kin"), l.kinetic_energy_ratio > o.stop.kinetic_energy_ratio) << "step " << l.step;
+    EXPECT_EQ(names("hold"), l.at_target) << "step " << l.step << ": " << l.unmet;
+    if (l.at_target) {
+      EXPECT_EQ(l.unmet, "hold");
+    }
+    EXPECT_FALSE(l.unmet.empty());
+    // The sphere that holds a force or torque criterion is the one with the line's max ratio.
+    EXPECT_EQ(l.has_worst, names("force") || names("torque")) << "step " << l.step;
+    if (l.has_worst) {
+      EXPECT_NEAR(std::max(l.worst.force_ratio, l.worst.torque_ratio), std::max(l.max_force_ratio, l.max_torque_ratio),
+                  1e-9 * std::max(l.max_force_ratio, l.max_torque_ratio))
+          << "step " << l.step;
+    }
+    if (k > 0) {
+      EXPECT_GT(l.steps_per_second, 0) << "step " << l.step;
+    }
+    estimated += !l.at_target && l.eta_seconds >= 0;
+  }
+  // The last 19 lines (the stop is taken before a 20th) are the hold.
+  for (std::size_t k = rec.lines.size() - 19; k < rec.lines.size(); ++k) EXPECT_EQ(rec.lines[k].unmet, "hold");
+  EXPECT_GT(estimated, 0) << "no remaining-time estimate on the way to equilibrium";
+}
+
 TEST(ExplicitDriver, StepLimitIsNeverConverged) {
   const Packing p = small_block(2);
   ExplicitOptions o = quiet();
