@@ -169,8 +169,8 @@ void ProgressSink::progress(const ProgressLine& l) {
   e.at_target = l.at_target;
   char worst[160] = "";
   if (l.has_worst)
-    std::snprintf(worst, sizeof worst, "  worst id %lld: contacts %d, sliding %d, %.1e m/s", static_cast<long long>(l.worst.id),
-                  l.worst.contacts, l.worst.sliding, l.worst.speed);
+    std::snprintf(worst, sizeof worst, "  worst id %lld: contacts %d, sliding %d, %.1e d/s", static_cast<long long>(l.worst.id),
+                  l.worst.contacts, l.worst.sliding, l.worst_speed_d_per_s);
   std::fprintf(stderr,
                "[explicit] step %lld  t = %.4e s  max|F|/<Fc> = %.3e (target %.1e)  torque %.3e  E_kin/E_el %.1e  "
                "unmet: %s%s  %.0f steps/s  ETA %s\n",
@@ -408,6 +408,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
         if (!w.empty()) {
           pl.has_worst = true;
           pl.worst = w.front();
+          pl.worst_speed_d_per_s = w.front().speed / sys.nominal_diameter();
         }
       }
       const ProgressEstimate est = progress_rate.estimate(1.0);
@@ -452,6 +453,9 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
                   static_cast<long long>(w.id), w.force_ratio, w.dynamic_force_ratio, w.torque_ratio, w.contacts, w.sliding,
                   w.speed / sys.nominal_diameter());
     s.message += buf;
+    // A creeper: its dashpots carry most of its imbalance. Say what balances it.
+    if (w.sliding > 0 && w.dynamic_force_ratio < 0.1 * w.force_ratio)
+      s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid solves for a static state directly)";
   }
   s.kinetic_energy_ratio = ke_ratio;
   s.n_mobile = sys.n_mobile();

@@ -168,6 +168,7 @@ struct ProgressLine {
   // With a force or torque criterion unmet: the most unbalanced sphere (static law), as in the summary.
   bool has_worst = false;
   dem::SphereResidual worst;
+  double worst_speed_d_per_s = 0;  // its speed in diameters per second
 };
 class ProgressSink {
  public:

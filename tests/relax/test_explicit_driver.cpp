@@ -148,6 +148,50 @@ TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTim
   EXPECT_GT(estimated, 0) << "no remaining-time estimate on the way to equilibrium";
 }
 
+// A creeper through the driver: a non-rotating sphere on a big fixed sphere, gravity tilted to
+// tan θ = 1.5 μ, slides at its dashpot terminal speed (DemPhysics.SphereSlidingAtItsDashpotTerminal-
+// Speed... checks the physics). The run cannot converge in the static law; its progress lines name
+// the sphere with its sliding contact while it runs, and the step-limit message says what balances it.
+TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
+  const double mu = 0.28, g = 9.81, th = std::atan(1.5 * mu), R = kD / 2, big = 200 * R;
+  Material m = Material::preset("acrylic");
+  m.friction = mu;
+  Packing p;
+  p.centres = {Vec3(0, 0, R + big - 1e-7), Vec3(0, 0, 0)};
+  p.radii = {R, big};
+  p.ids = {7, 8};
+  p.mobility = {Mobility::Mobile, Mobility::Fixed};
+  p.nominal_diameter = kD;
+  ExplicitOptions o = quiet();
+  o.integrator.gravity = g * Vec3(std::sin(th), 0, -std::cos(th));
+  o.integrator.rotations = dem::RotationMode::Frozen;
+  o.integrator.radii = dem::RadiusPolicy::Measured;
+  o.integrator.skin = 0.2;
+  o.progress_every_seconds = 1e-300;
+  o.stop.max_steps = 20000;
+  struct Lines : ProgressSink {
+    std::vector<ProgressLine> lines;
+    void progress(const ProgressLine& l) override { lines.push_back(l); }
+    void message(const std::string&) override {}
+  } rec;
+  const RelaxResult r = relax_explicit(p, m, o, &rec);
+  EXPECT_FALSE(r.summary.converged);
+  EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit);
+  const std::string& msg = r.summary.message;
+  EXPECT_NE(msg.find("worst sphere id 7"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("1 contacts (1 sliding)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--mode hybrid"), std::string::npos) << msg;
+  ASSERT_FALSE(rec.lines.empty());
+  const ProgressLine& l = rec.lines.back();
+  ASSERT_TRUE(l.has_worst);
+  EXPECT_EQ(l.worst.id, 7);
+  EXPECT_EQ(l.worst.sliding, 1);
+  EXPECT_NE(l.unmet.find("force"), std::string::npos) << l.unmet;
+  EXPECT_NEAR(l.worst_speed_d_per_s, l.worst.speed / kD, 1e-12 * l.worst_speed_d_per_s);
+  EXPECT_GT(l.worst_speed_d_per_s, 0);
+  std::printf("%s\n", msg.c_str());
+}
+
 TEST(ExplicitDriver, StepLimitIsNeverConverged) {
   const Packing p = small_block(2);
   ExplicitOptions o = quiet();
