@@ -163,6 +163,17 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   relax::StopSignals signals(true);
   io.stop_requested = [] { return relax::interrupt_flag().load() != 0; };
   if (route == Route::Implicit) {
+    // Measured (README, Known limitations): with friction, the implicit route from the input
+    // converges on the 155- and 334-mobile beds of the tests and not on the 2 836- and 6 980-mobile
+    // samples (above 1e-2 after 180 s). Say so before a user waits for it.
+    constexpr std::size_t kLargeBed = 1000;
+    std::size_t n_mobile = 0;
+    for (const Mobility m : p.mobility) n_mobile += m == Mobility::Mobile;
+    if (material.friction > 0 && n_mobile > kLargeBed)
+      std::cerr << "implicit: note: " << n_mobile
+                << " mobile spheres with friction. The implicit route from the input has converged on beds of up to"
+                   " 334 mobile spheres, not on the 2 836-mobile sample (still above a force ratio of 1e-2 after"
+                   " 180 s); --mode hybrid is the route for large beds (README, Known limitations).\n";
     implicit::ImplicitResult result = implicit::relax_implicit(p, material, io);
     const nlohmann::json summary = result.summary_json();
     relax::write_run_directory(out, result.state, summary);

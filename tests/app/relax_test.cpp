@@ -108,6 +108,8 @@ TEST(CliRelax, ImplicitRunStoppedBySigintWritesTheStateReached) {
                    "timeout --preserve-status -s INT -k 60 4");
   ASSERT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("relax: interrupted: stop requested with residual"), std::string::npos) << r.err;
+  // A large frictional bed on the implicit route is told what has been measured there.
+  EXPECT_NE(r.err.find("implicit: note: 2836 mobile spheres with friction"), std::string::npos) << r.err;
   auto s = read_json(out / "summary.json");
   EXPECT_FALSE(s["converged"].get<bool>());
   EXPECT_EQ(s["stop_reason"], "interrupted");
@@ -127,6 +129,7 @@ TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
   const std::string all = r.out + r.err;
   EXPECT_NE(all.find("stage 2 (Ipopt, main solve, warm start): iteration "), std::string::npos) << all;
   EXPECT_NE(all.find("friction stage (Ipopt): solved: admissible static force network found"), std::string::npos) << all;
+  EXPECT_EQ(all.find("implicit: note:"), std::string::npos) << "155 mobile spheres is not a large bed";
   auto s = read_json(out / "summary.json");
   ASSERT_TRUE(s["converged"].get<bool>());
   const auto& f = s["friction_stage"];
