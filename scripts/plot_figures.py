@@ -612,8 +612,15 @@ def fig_zr_erf(P, states):
         rm, m = finite(t.col("r"), t.col("erf_model"))
         draw_fit = len(rm) > 0 and status in (None, "converged")
         if not draw_fit and status is not None:
-            print("plot_figures: %s: erf fit of the %s state %s; its model curve is not drawn"
-                  % (name, key, status))
+            why = ""
+            if key == "relaxed":
+                # Not a failure of the relaxation: the erf model (a jump at d blurred by measurement
+                # noise) describes tomography, and the relaxed state has no blur — its contacts sit at
+                # d − ξ, inside d. z_DE is the input geometry's.
+                why = (" (expected: the relaxed state has no measurement blur, its contacts sit at"
+                       " d - overlap, so the erf centred at d does not describe it; z_DE is the input's)")
+            print("plot_figures: %s: erf fit of the %s state %s; its model curve is not drawn%s"
+                  % (name, key, status, why))
         for a in ax:
             pos = z > 0 if a is ax[1] else np.ones(len(z), dtype=bool)
             a.plot(r[pos], z[pos], ls="none", marker=st["marker"], ms=4, mfc="none",
