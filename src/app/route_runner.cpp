@@ -40,6 +40,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
       ->capture_default_str();
   cmd.add_option("--max-steps", o.max_steps, "Explicit: step limit (reaching it = not converged)")
       ->capture_default_str();
+  cmd.add_option("--stall-steps", o.stall_steps,
+                 "Explicit: end the run, not converged (stop_reason stalled), when its worst criterion has not "
+                 "fallen by 10 % in this many steps (0: off; converging runs have plateaus of up to ~1e6 steps)")
+      ->capture_default_str();
   cmd.add_option("--max-force-ratio", o.max_force_ratio,
                  "Stop criterion max|F_i + m_i g| / <|F_c|> (default: explicit 1e-4, implicit 1e-10)");
   cmd.add_option("--threads", o.threads, "Explicit: OpenMP threads of the force loop")->capture_default_str();
@@ -78,6 +82,7 @@ relax::ExplicitOptions explicit_options(const RouteCliOptions& a, const Vec3& gr
   o.integrator.mass_scaling = a.mass_scaling;
   o.integrator.gravity = gravity;
   o.stop.max_steps = a.max_steps;
+  o.stop.stall_steps = a.stall_steps;
   if (a.max_force_ratio > 0) o.stop.max_force_ratio = a.max_force_ratio;
   o.checkpoint_path = out / "checkpoint.bin";
   o.checkpoint_every_steps = a.checkpoint_every;

@@ -22,6 +22,7 @@ struct RouteCliOptions {
   std::optional<double> dt;
   double dt_fraction = 0.15;
   std::int64_t max_steps = 20'000'000;
+  std::int64_t stall_steps = 0;  // explicit: relax::StopCriteria::stall_steps (0 = off, the default)
   double max_force_ratio = -1;  // < 0: the route's default (explicit 1e-4, implicit 1e-10)
   int threads = 1;
   std::string resume;

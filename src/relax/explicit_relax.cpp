@@ -28,7 +28,10 @@ std::atomic<int> g_interrupt{0};
 
 extern "C" void on_signal(int sig) { g_interrupt.store(sig); }
 
-constexpr char kDriverMagic[8] = {'P', 'R', 'X', 'R', 'E', 'L', '0', '1'};
+// Format 02: the stall window (best criteria ratio and its step) follows the energy budget. Format 01
+// (before it) also had a shorter TraceRow; it is refused with a clear message, not misread.
+constexpr char kDriverMagic[8] = {'P', 'R', 'X', 'R', 'E', 'L', '0', '2'};
+constexpr char kDriverMagicPrefix[6] = {'P', 'R', 'X', 'R', 'E', 'L'};
 
 using binary::get;
 using binary::put;
@@ -38,6 +41,9 @@ struct DriverState {
   std::vector<TraceRow> traces;
   double z0 = 0;       // barycentre height at the start [m]
   double e_avail = 0;  // energy budget for the runaway test [J]
+  // Stall window (StopCriteria::stall_steps): the best worst-criterion ratio so far, and its step.
+  double best_criteria_ratio = std::numeric_limits<double>::infinity();
+  std::int64_t best_step = 0;
 };
 
 void save_checkpoint(const std::filesystem::path& path, const dem::DemSystem& sys, const DriverState& d) {
@@ -46,6 +52,8 @@ void save_checkpoint(const std::filesystem::path& path, const dem::DemSystem& sy
     put(o, d.events);
     put(o, d.z0);
     put(o, d.e_avail);
+    put(o, d.best_criteria_ratio);
+    put(o, d.best_step);
     put(o, static_cast<std::uint64_t>(d.traces.size()));
     o.write(reinterpret_cast<const char*>(d.traces.data()), static_cast<std::streamsize>(d.traces.size() * sizeof(TraceRow)));
     sys.save(o);
@@ -57,11 +65,16 @@ void load_checkpoint(const std::filesystem::path& path, dem::DemSystem& sys, Dri
   if (!in) throw InputError("cannot open checkpoint '" + path.string() + "'");
   char magic[8];
   in.read(magic, sizeof magic);
+  if (in && std::string(magic, 6) == std::string(kDriverMagicPrefix, 6) && std::string(magic, 8) != std::string(kDriverMagic, 8))
+    throw InputError("'" + path.string() + "' is a checkpoint of an older packrelax (format " + std::string(magic + 6, 2) +
+                     ", this one reads " + std::string(kDriverMagic + 6, 2) + "): start the run afresh");
   if (!in || std::string(magic, 8) != std::string(kDriverMagic, 8))
     throw InputError("'" + path.string() + "' is not a packrelax explicit-route checkpoint");
   get(in, d.events);
   get(in, d.z0);
   get(in, d.e_avail);
+  get(in, d.best_criteria_ratio);
+  get(in, d.best_step);
   std::uint64_t nt = 0;
   get(in, nt);
   if (nt > (std::uint64_t(1) << 32)) throw InputError("checkpoint: corrupt trace count");
@@ -142,6 +155,7 @@ const char* to_string(StopReason r) {
     case StopReason::TimeLimit: return "time_limit";
     case StopReason::Diverged: return "diverged";
     case StopReason::Interrupted: return "interrupted";
+    case StopReason::Stalled: return "stalled";
   }
   return "unknown";
 }
@@ -156,6 +170,8 @@ void ExplicitOptions::validate() const {
   if (!(stop.max_simulated_time >= 0 && std::isfinite(stop.max_simulated_time))) bad("stop.max_simulated_time must be >= 0");
   if (stop.check_every <= 0) bad("stop.check_every must be > 0 steps");
   if (stop.consecutive_checks < 1) bad("stop.consecutive_checks must be >= 1");
+  if (stop.stall_steps < 0) bad("stop.stall_steps must be >= 0 (0 = off)");
+  if (!(stop.stall_improvement > 0 && stop.stall_improvement < 1)) bad("stop.stall_improvement must lie in (0, 1)");
   if (!(divergence.max_overlap > 0 && divergence.max_overlap < 1)) bad("divergence.max_overlap must lie in (0, 1) diameters");
   if (!(divergence.runaway_factor > 1)) bad("divergence.runaway_factor must be > 1");
   if (trace_every <= 0) bad("trace_every must be > 0 steps");
@@ -358,6 +374,18 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
         std::max({res.max_force_ratio / opt.stop.max_force_ratio, res.max_torque_ratio / opt.stop.max_force_ratio,
                   res.mean_force_ratio / opt.stop.mean_force_ratio, ke_ratio / opt.stop.kinetic_energy_ratio});
     progress_rate.add(std::chrono::duration<double>(now - t_start).count(), sys.steps(), criteria_ratio);
+    // Stall: the worst criterion has not fallen by stall_improvement within stall_steps steps.
+    if (criteria_ratio < (1.0 - opt.stop.stall_improvement) * ds.best_criteria_ratio) {
+      ds.best_criteria_ratio = criteria_ratio;
+      ds.best_step = sys.steps();
+    } else if (opt.stop.stall_steps > 0 && sys.steps() - ds.best_step >= opt.stop.stall_steps) {
+      reason = StopReason::Stalled;
+      message = "stalled: the worst criterion (relative to its tolerance) has not fallen by " +
+                fmt("%g", 100 * opt.stop.stall_improvement) + " % in " + std::to_string(opt.stop.stall_steps) +
+                " steps (best " + fmt("%.3e", ds.best_criteria_ratio) + " at step " + std::to_string(ds.best_step) +
+                ", now " + fmt("%.3e", criteria_ratio) + "; max force ratio " + fmt("%.3e", res.max_force_ratio) + ")";
+      break;
+    }
     // Limits (never converged).
     if (opt.stop.max_simulated_time > 0 && sys.time() >= opt.stop.max_simulated_time) {
       reason = StopReason::TimeLimit;

@@ -63,6 +63,18 @@ struct StopCriteria {
   // uses Dynamic (its implicit stage balances the static law). Static costs one more pass over the
   // pairs per check (~1 % of the run at check_every = 100).
   dem::ResidualForces forces = dem::ResidualForces::Static;
+  // Stall: the run ends (converged = false, stop_reason "stalled") when the worst criterion relative
+  // to its tolerance, max(F/tol, T/tol, mean/tol_mean, (E_kin/E_el)/tol_E), has not fallen below
+  // (1 − stall_improvement) × its best value for stall_steps steps; 0 = off (default). Why it
+  // exists: in the static law a sphere creeping on its dashpots can hold a large bed just above the
+  // tolerance for as long as the step limit allows (6 980-mobile sample: 1.1e-4 from step ~300 000 to
+  // 856 000 and on). Why it is off by default: runs that converge have long plateaus too, mostly on
+  // E_kin/E_el — measured on the three tomo_5k samples (README; sampled at their progress lines,
+  // every ~20 000 steps), windows without a 10 % gain of
+  // 256 000, 493 000 and 956 000 steps before they converged at 483 100, 948 200 and 3 083 500
+  // steps (up to 1.6 times the step of the best value) — so no window is safe for every bed.
+  std::int64_t stall_steps = 0;
+  double stall_improvement = 0.1;
 };
 
 struct DivergenceCriteria {
@@ -85,7 +97,7 @@ struct ExplicitOptions {
   void validate() const;
 };
 
-enum class StopReason : std::uint8_t { Equilibrium, StepLimit, TimeLimit, Diverged, Interrupted };
+enum class StopReason : std::uint8_t { Equilibrium, StepLimit, TimeLimit, Diverged, Interrupted, Stalled };
 const char* to_string(StopReason r);
 
 struct TraceRow {

@@ -74,6 +74,24 @@ TEST(CliRelax, StepLimitIsReportedAsNotConverged) {
   EXPECT_EQ(s["stop_reason"], "step_limit");
 }
 
+// --stall-steps: a window shorter than the transient's own plateaus ends the run "stalled" (exit 3,
+// the state written); a negative window is an input error (exit 2, nothing written).
+TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
+  const auto out = scratch_dir("relax_stall");
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --stall-steps 200 -o " +
+                   out.string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("stalled: the worst criterion"), std::string::npos) << r.err;
+  auto s = read_json(out / "summary.json");
+  EXPECT_FALSE(s["converged"].get<bool>());
+  EXPECT_EQ(s["stop_reason"], "stalled");
+  const auto bad = scratch_dir("relax_stall_bad");
+  auto b = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --stall-steps -5 -o " + bad.string());
+  EXPECT_EQ(b.exit_code, 2) << b.err;
+  EXPECT_NE(b.err.find("stall_steps must be >= 0"), std::string::npos) << b.err;
+  EXPECT_FALSE(std::filesystem::exists(bad / "summary.json"));
+}
+
 TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {
   const auto out = scratch_dir("relax_nomobile");
   auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --shell 20 -o " + out.string());

@@ -152,21 +152,39 @@ TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTim
 // tan θ = 1.5 μ, slides at its dashpot terminal speed (DemPhysics.SphereSlidingAtItsDashpotTerminal-
 // Speed... checks the physics). The run cannot converge in the static law; its progress lines name
 // the sphere with its sliding contact while it runs, and the step-limit message says what balances it.
-TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
-  const double mu = 0.28, g = 9.81, th = std::atan(1.5 * mu), R = kD / 2, big = 200 * R;
-  Material m = Material::preset("acrylic");
-  m.friction = mu;
+namespace {
+constexpr double kCreepMu = 0.28;
+Packing creeper_packing() {
+  const double R = kD / 2, big = 200 * R;
   Packing p;
   p.centres = {Vec3(0, 0, R + big - 1e-7), Vec3(0, 0, 0)};
   p.radii = {R, big};
   p.ids = {7, 8};
   p.mobility = {Mobility::Mobile, Mobility::Fixed};
   p.nominal_diameter = kD;
+  return p;
+}
+Material creeper_material() {
+  Material m = Material::preset("acrylic");
+  m.friction = kCreepMu;
+  return m;
+}
+ExplicitOptions creeper_options() {
+  const double g = 9.81, th = std::atan(1.5 * kCreepMu);
   ExplicitOptions o = quiet();
   o.integrator.gravity = g * Vec3(std::sin(th), 0, -std::cos(th));
   o.integrator.rotations = dem::RotationMode::Frozen;
   o.integrator.radii = dem::RadiusPolicy::Measured;
   o.integrator.skin = 0.2;
+  o.stop.stall_steps = 0;
+  return o;
+}
+}  // namespace
+
+TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
+  const Packing p = creeper_packing();
+  const Material m = creeper_material();
+  ExplicitOptions o = creeper_options();
   o.progress_every_seconds = 1e-300;
   o.stop.max_steps = 20000;
   struct Lines : ProgressSink {
@@ -190,6 +208,74 @@ TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
   EXPECT_NEAR(l.worst_speed_d_per_s, l.worst.speed / kD, 1e-12 * l.worst_speed_d_per_s);
   EXPECT_GT(l.worst_speed_d_per_s, 0);
   std::printf("%s\n", msg.c_str());
+}
+
+// The stall stop on the same creeper: it never balances, so after the start-up (the contact loads
+// and the sphere accelerates to its terminal speed; the worst criterion there is E_kin/E_el) the worst
+// criterion stops falling and the run ends "stalled" exactly stall_steps after its best check. A run
+// cut at its step limit after that best check and resumed from its checkpoint keeps the window: it
+// stalls at the same step, not stall_steps after the resume.
+TEST(ExplicitDriver, CreeperStallsAndTheStallWindowSurvivesAResume) {
+  const Packing p = creeper_packing();
+  const Material m = creeper_material();
+  ExplicitOptions o = creeper_options();
+  o.stop.stall_steps = 3000;
+  const RelaxResult r = relax_explicit(p, m, o);
+  EXPECT_FALSE(r.summary.converged);
+  ASSERT_EQ(r.summary.stop_reason, StopReason::Stalled) << r.summary.message;
+  EXPECT_STREQ(to_string(r.summary.stop_reason), "stalled");
+  const std::string& msg = r.summary.message;
+  const auto at = msg.find(" at step ");
+  ASSERT_NE(at, std::string::npos) << msg;
+  const std::int64_t best_step = std::stoll(msg.substr(at + 9));
+  EXPECT_EQ(r.summary.steps, best_step + 3000) << msg;
+  EXPECT_GT(best_step, 0);
+  EXPECT_NE(msg.find("has not fallen by 10 % in 3000 steps (best"), std::string::npos) << msg;
+  EXPECT_NE(r.summary.message.find("worst sphere id 7"), std::string::npos) << r.summary.message;
+  EXPECT_EQ(r.summary.to_json()["stop_reason"], "stalled");
+
+  const auto dir = packrelax::testing::scratch_dir("explicit_stall_resume");
+  ExplicitOptions cut = o;
+  cut.stop.max_steps = best_step + 1000;  // after the best check, before the stall
+  cut.checkpoint_path = dir / "checkpoint.bin";
+  const RelaxResult part = relax_explicit(p, m, cut);
+  ASSERT_EQ(part.summary.stop_reason, StopReason::StepLimit);
+  ExplicitOptions cont = o;
+  cont.resume_from = cut.checkpoint_path;
+  const RelaxResult rest = relax_explicit(p, m, cont);
+  EXPECT_EQ(rest.summary.stop_reason, StopReason::Stalled);
+  EXPECT_EQ(rest.summary.steps, r.summary.steps);
+  EXPECT_EQ(rest.state.positions, r.state.positions);
+
+  // Off (0), the same run goes on to its step limit; bad values are refused.
+  ExplicitOptions off = o;
+  off.stop.stall_steps = 0;
+  off.stop.max_steps = 6000;
+  EXPECT_EQ(relax_explicit(p, m, off).summary.stop_reason, StopReason::StepLimit);
+  ExplicitOptions bad = o;
+  bad.stop.stall_steps = -1;
+  EXPECT_THROW(relax_explicit(p, m, bad), InputError);
+  bad = o;
+  bad.stop.stall_improvement = 1.0;
+  EXPECT_THROW(relax_explicit(p, m, bad), InputError);
+}
+
+// A checkpoint of the previous format (01: no stall window, a shorter trace row) is refused by name.
+TEST(ExplicitDriver, CheckpointOfAnOlderFormatIsRefusedClearly) {
+  const auto dir = packrelax::testing::scratch_dir("explicit_old_checkpoint");
+  const auto path = dir / "old.bin";
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "PRXREL01" << std::string(256, '\0');
+  }
+  ExplicitOptions o = quiet();
+  o.resume_from = path;
+  try {
+    relax_explicit(small_block(1), Material::preset("acrylic"), o);
+    FAIL() << "an old checkpoint was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("older packrelax (format 01"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ExplicitDriver, StepLimitIsNeverConverged) {
