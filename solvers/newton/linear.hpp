@@ -5,15 +5,18 @@
 // StaleLuGmres::solve(A, b, x) solves A x = b by GMRES (no restart, modified Gram–Schmidt, Givens
 // rotations), right-preconditioned by the sparse LU of an EARLIER matrix of the same size; when there
 // is none, or GMRES does not reach ‖A x − b‖ ≤ tol ‖b‖ within max_iterations, A itself is factorised
-// (Eigen::SparseLU, COLAMD ordering) and solved directly, and that LU becomes the preconditioner of
-// the next solves. Matrices of a 3-D contact network fill in badly (the factorisation of a 2 000 × 2 000
-// Jacobian costs ~100× one of its triangular solves), so while the matrix drifts slowly a few Krylov
-// iterations replace most factorisations. Eigen::SparseLU rather than UMFPACK: equal factorisation
-// cost here, but ~10× cheaper triangular solves (measured on the implicit route's Jacobians).
+// (Eigen::SparseLU with a symmetric fill-reducing ordering, newton/ordering.hpp) and solved directly,
+// and that LU becomes the preconditioner of the next solves. Matrices of a 3-D contact network fill
+// in badly (the factorisation of a 2 000 × 2 000 Jacobian costs ~100× one of its triangular solves),
+// so while the matrix drifts slowly a few Krylov iterations replace most factorisations.
+// Eigen::SparseLU rather than UMFPACK: with that ordering it factorises as fast as UMFPACK with
+// METIS and solves ~13× faster (measured on the 10 000-sphere sample's pattern, newton/ordering.hpp).
 #include <Eigen/Core>
 #include <Eigen/Sparse>
 #include <Eigen/SparseLU>
 #include <cmath>
+
+#include "newton/ordering.hpp"
 #include <vector>
 
 namespace packrelax::newton {
@@ -116,7 +119,7 @@ class StaleLuGmres {
     return (A * x - b).norm() <= abs_tol;
   }
 
-  Eigen::SparseLU<Matrix, Eigen::COLAMDOrdering<int>> lu_;
+  Eigen::SparseLU<Matrix, SymmetricFillOrdering<int>> lu_;
   Eigen::Index size_ = -1;
   bool valid_ = false;
 };

@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 
 #include "model/types.hpp"
 #include "newton/linear.hpp"
@@ -244,4 +245,69 @@ TEST(NewtonCore, StaleLuGmresReusesTheFactorisationWhileTheMatrixDriftsSlowly) {
   EXPECT_LT((A4 * x - b4).norm(), 1e-12 * b4.norm());
   ASSERT_TRUE(s.solve(A4, Eigen::VectorXd::Zero(3 * (nodes + 1)), x));  // zero right-hand side
   EXPECT_EQ(x.norm(), 0.0);
+}
+
+namespace {
+// A 3-D simple-cubic "contact network" of n³ nodes with 6 unknowns each: every bond couples its two
+// nodes by a non-symmetric 6×6 block both ways (the structure of the implicit route's Jacobians).
+StaleLuGmres::Matrix lattice_jacobian(int n) {
+  std::vector<Eigen::Triplet<double>> t;
+  const auto id = [n](int i, int j, int k) { return 6 * ((i * n + j) * n + k); };
+  const auto bond = [&](int a, int b) {
+    for (int p = 0; p < 6; ++p)
+      for (int q = 0; q < 6; ++q) {
+        const double v = (p == q ? 1.0 : 0.1) + 0.05 * (p - q);
+        t.emplace_back(a + p, a + q, v);
+        t.emplace_back(b + p, b + q, v);
+        t.emplace_back(a + p, b + q, -v);
+        t.emplace_back(b + p, a + q, -0.9 * v);
+      }
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        if (i + 1 < n) bond(id(i, j, k), id(i + 1, j, k));
+        if (j + 1 < n) bond(id(i, j, k), id(i, j + 1, k));
+        if (k + 1 < n) bond(id(i, j, k), id(i, j, k + 1));
+      }
+  const int N = 6 * n * n * n;
+  for (int q = 0; q < N; ++q) t.emplace_back(q, q, 0.5);
+  StaleLuGmres::Matrix m(N, N);
+  m.setFromTriplets(t.begin(), t.end());
+  m.makeCompressed();
+  return m;
+}
+}  // namespace
+
+// The LU's column ordering (newton/ordering.hpp): a permutation, CHOLMOD's nested dissection on this
+// machine's SuiteSparse, an exact solve, and less fill than COLAMD on a 3-D network's pattern
+// (the reason it replaced COLAMD; the measured times are in the header).
+TEST(NewtonCore, SymmetricFillOrderingIsAPermutationAndFillsLessThanColamd) {
+  const auto A = lattice_jacobian(12);  // 10 368 unknowns
+  Eigen::VectorXi p;
+  const FillOrdering used = symmetric_fill_ordering(A, p);
+  EXPECT_EQ(used, FillOrdering::NestedDissection);
+  ASSERT_EQ(p.size(), A.rows());
+  std::vector<int> seen(p.size(), 0);
+  for (Eigen::Index k = 0; k < p.size(); ++k) {
+    ASSERT_GE(p[k], 0);
+    ASSERT_LT(p[k], p.size());
+    ++seen[p[k]];
+  }
+  for (int s : seen) ASSERT_EQ(s, 1);
+  Eigen::SparseLU<StaleLuGmres::Matrix, SymmetricFillOrdering<int>> lu;
+  lu.compute(A);
+  ASSERT_EQ(lu.info(), Eigen::Success);
+  Eigen::SparseLU<StaleLuGmres::Matrix, Eigen::COLAMDOrdering<int>> ref;
+  ref.compute(A);
+  ASSERT_EQ(ref.info(), Eigen::Success);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 1.0);
+  const Eigen::VectorXd x = lu.solve(b);
+  EXPECT_LT((A * x - b).norm(), 1e-10 * b.norm());
+  EXPECT_LT((x - Eigen::VectorXd(ref.solve(b))).norm(), 1e-8 * x.norm());
+  const double fill = static_cast<double>(lu.nnzL() + lu.nnzU()), fill_colamd = static_cast<double>(ref.nnzL() + ref.nnzU());
+  std::printf("nnz(L+U): symmetric fill ordering %.0f, COLAMD %.0f (%.2fx)\n", fill, fill_colamd, fill_colamd / fill);
+  EXPECT_LT(fill, fill_colamd);
+  // Degenerate input: an empty matrix falls back to COLAMD without touching CHOLMOD.
+  EXPECT_EQ(symmetric_fill_ordering(StaleLuGmres::Matrix(0, 0), p), FillOrdering::Colamd);
 }
