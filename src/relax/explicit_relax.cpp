@@ -290,8 +290,8 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
   StopSignals guard(opt.handle_signals);
   const auto t_start = Clock::now();
   auto last_progress = t_start, last_checkpoint = t_start;
-  // Rate and ETA of the progress lines: a fit of ln(max(force, torque ratio)) over the checks of the
-  // last 30 s (model/progress_rate.hpp).
+  // Rate and ETA of the progress lines: a fit of ln(worst criterion / its tolerance) over the checks
+  // of the last 30 s (model/progress_rate.hpp).
   ProgressRate progress_rate(30.0);
   const std::int64_t start_step = sys.steps();
   StopReason reason = StopReason::StepLimit;
@@ -426,6 +426,7 @@ RelaxResult relax_explicit(const Packing& packing, const Material& material, con
       if (res.max_torque_ratio > opt.stop.max_force_ratio) pl.unmet += " torque";
       if (res.mean_force_ratio > opt.stop.mean_force_ratio) pl.unmet += " mean";
       if (ke_ratio > opt.stop.kinetic_energy_ratio) pl.unmet += " E_kin";
+      if (res.n_contacts == 0) pl.unmet += " contacts";  // no contact yet: nothing is balanced
       if (pl.unmet.empty()) pl.unmet = " hold";  // met at this check, not yet at consecutive_checks of them
       pl.unmet.erase(0, 1);
       // The sphere holding a force or torque criterion, so that a creeper (sliding contacts, moving at

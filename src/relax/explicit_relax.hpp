@@ -169,7 +169,8 @@ struct ProgressLine {
   std::int64_t step = 0;
   double simulated_time = 0, max_force_ratio = 0, target_force_ratio = 0;
   double max_torque_ratio = 0, kinetic_energy_ratio = 0;
-  std::string unmet;            // the equilibrium criteria not met at this check: "force torque mean E_kin",
+  std::string unmet;            // the equilibrium criteria not met at this check: "force torque mean E_kin
+                                // contacts" (the last: no contact yet),
                                 // or "hold" (all met, not yet at stop.consecutive_checks successive checks)
   double steps_per_second = 0;  // wall-clock rate
   // Estimated wall time to equilibrium: a log-linear fit over the checks of the last 30 s
