@@ -78,6 +78,12 @@ struct RatioRecorder : ProgressSink {
   void progress(const ProgressLine& l) override { checks.emplace_back(l.step, l.max_force_ratio); }
   void message(const std::string&) override {}
 };
+// Every progress line, whole.
+struct LineRecorder : ProgressSink {
+  std::vector<ProgressLine> lines;
+  void progress(const ProgressLine& l) override { lines.push_back(l); }
+  void message(const std::string&) override {}
+};
 }  // namespace
 
 // stop.consecutive_checks: the criteria must hold at that many successive checks (the hybrid switch
@@ -107,11 +113,7 @@ TEST(ExplicitDriver, ConsecutiveChecksHoldTheCriteria) {
 // Progress lines name the criteria still unmet and estimate the remaining time (the shared log-linear
 // fit, model/progress_rate.hpp): checked line by line against the ratios they carry.
 TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTime) {
-  struct Lines : ProgressSink {
-    std::vector<ProgressLine> lines;
-    void progress(const ProgressLine& l) override { lines.push_back(l); }
-    void message(const std::string&) override {}
-  } rec;
+  LineRecorder rec;
   ExplicitOptions o = quiet();
   o.stop.consecutive_checks = 20;
   o.progress_every_seconds = 1e-300;
@@ -187,11 +189,7 @@ TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
   ExplicitOptions o = creeper_options();
   o.progress_every_seconds = 1e-300;
   o.stop.max_steps = 20000;
-  struct Lines : ProgressSink {
-    std::vector<ProgressLine> lines;
-    void progress(const ProgressLine& l) override { lines.push_back(l); }
-    void message(const std::string&) override {}
-  } rec;
+  LineRecorder rec;
   const RelaxResult r = relax_explicit(p, m, o, &rec);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit);
