@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstdlib>
+#include <dlfcn.h>
 #include <cmath>
 #include <ctime>
 #include <limits>
@@ -43,6 +45,15 @@ const char* to_string(KktOrdering o) {
     case KktOrdering::Scotch: return "scotch";
     case KktOrdering::Pord: return "pord";
     case KktOrdering::Qamd: return "qamd";
+  }
+  return "?";
+}
+
+const char* to_string(WarmStart w) {
+  switch (w) {
+    case WarmStart::None: return "none";
+    case WarmStart::Primal: return "primal";
+    case WarmStart::Auto: return "auto";
   }
   return "?";
 }
@@ -406,6 +417,17 @@ enum class Purpose : std::uint8_t { Forces, LeastImbalance };
 // warm: the start is kept where it is (bounds pushed no further than 1e-8). There is no warm
 // barrier parameter: Ipopt reads mu_init only with mu_strategy monotone (an earlier mu_init of 1e-5
 // here gave the same iterations as 1e-1 on every bed measured).
+// SCOTCH (MUMPS's nested dissection) draws on one pseudo-random generator per process, so its
+// orderings, and with them Ipopt's iterates, differ from one solve to the next. Resetting the
+// generator before every solve makes them repeat. The symbol is looked up in the process (it
+// comes with MUMPS) rather than linked, so a MUMPS built without SCOTCH still links; without it
+// Scotch is not offered as reproducible (scotch_can_be_reset()).
+using ScotchReset = void (*)();
+ScotchReset scotch_random_reset() {
+  static const ScotchReset f = reinterpret_cast<ScotchReset>(dlsym(RTLD_DEFAULT, "SCOTCH_randomReset"));
+  return f;
+}
+
 IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, Purpose purpose,
                    const std::string& label) {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
@@ -450,6 +472,10 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   if (app->Initialize("") != Ipopt::Solve_Succeeded) {  // "" : never read a stray ./ipopt.opt
     run.status = Ipopt::Invalid_Option;
     return run;
+  }
+  if (o.ordering == KktOrdering::Scotch || o.ordering == KktOrdering::Automatic) {
+    setenv("SCOTCH_PTHREAD_NUMBER", "1", 0);
+    if (const ScotchReset reset = scotch_random_reset()) reset();
   }
   const auto t0 = std::chrono::steady_clock::now();
   run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
@@ -511,6 +537,9 @@ void FrictionOptions::validate() const {
   pos(slip_ratio_threshold, "slip_ratio_threshold");
   if (print_level < 0 || print_level > 12) fail("print_level must lie in [0, 12]");
   pos(progress_every_seconds, "progress_every_seconds");
+  if (warm_start != WarmStart::None && warm_start != WarmStart::Primal && warm_start != WarmStart::Auto)
+    fail("warm_start is not a WarmStart");
+  pos(warm_start_max_scale, "warm_start_max_scale");
   switch (ordering) {
     case KktOrdering::Automatic: case KktOrdering::Amd: case KktOrdering::Amf:
     case KktOrdering::Scotch: case KktOrdering::Pord: case KktOrdering::Qamd: break;
@@ -651,7 +680,27 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   sum.n_rows = s.n_bal_rows + s.n_cone;
   sum.n_variables = 3 * nc;
 
-  const bool have_warm = opt.warm_start == WarmStart::Primal && !prob.initial_forces.empty();
+  // The start (WarmStart): the stage-1 forces, when given and at the load's scale, else the cold one.
+  double initial_scale = 0;
+  for (std::size_t c = 0; c < prob.initial_forces.size(); ++c)
+    initial_scale += std::max(prob.initial_forces[c].dot(prob.contacts[c].normal), 0.0);
+  if (!prob.initial_forces.empty()) initial_scale /= static_cast<double>(prob.initial_forces.size()) * f0;
+  sum.initial_force_scale = initial_scale;
+  const bool can_warm = !prob.initial_forces.empty() && opt.warm_start != WarmStart::None;
+  const bool have_warm = can_warm && (opt.warm_start == WarmStart::Primal || initial_scale <= opt.warm_start_max_scale);
+  {
+    std::ostringstream why;
+    if (prob.initial_forces.empty()) why << "cold start: no initial forces given";
+    else if (opt.warm_start == WarmStart::None) why << "cold start: warm start off";
+    else if (opt.warm_start == WarmStart::Primal) why << "warm start: requested";
+    else if (have_warm)
+      why << "warm start: the initial forces are at the load's scale (mean f_n " << initial_scale << " F0 <= "
+          << opt.warm_start_max_scale << " F0)";
+    else
+      why << "cold start: the initial forces carry a self-stress (mean f_n " << initial_scale << " F0 > "
+          << opt.warm_start_max_scale << " F0; the solution carries only the load)";
+    sum.start_choice = why.str();
+  }
   // A start strictly inside every cone from forces on i [N] (world frame), scaled, contact frames.
   auto start_from = [&](const std::vector<Vec3>& forces) {
     std::vector<Vec3> x(nc);
@@ -752,19 +801,22 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     run = run_ipopt(nlp, opt, have_warm, Purpose::Forces, have_warm ? "main solve, warm start" : "main solve, cold start");
     log_attempt(have_warm ? "warm start" : "cold start", run);
     sum.warm_started = have_warm;
-    if (have_warm && !run.succeeded() && !stopped) {
-      // The barrier path from a warm start near the cone boundary can stall (iterates pinned near
-      // the apex of cones whose contacts the optimum opens), and either start can fail where the
-      // other solves (FrictionalBed.DISABLED_FrictionStageStarts). Both are reported; if both fail,
-      // the warm attempt's last iterate is kept.
-      s.start = cold_start;
-      Ipopt::SmartPtr<FrictionNlp> cold = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-      const IpoptRun rc = run_ipopt(cold, opt, false, Purpose::Forces, "main solve, cold start");
-      log_attempt("cold start", rc);
+    if (can_warm && !run.succeeded() && !stopped) {
+      // Either start can fail where the other solves (FrictionalBed.DISABLED_FrictionStageStarts):
+      // the barrier path from a warm start near the cone boundary can stall (iterates pinned near
+      // the apex of cones whose contacts the optimum opens), and one from the cold start can end in
+      // restoration. The other start is tried; both are reported; if both fail, the first
+      // attempt's last iterate is kept.
+      const bool other_warm = !have_warm;
+      s.start = other_warm ? start_from(prob.initial_forces) : cold_start;
+      Ipopt::SmartPtr<FrictionNlp> other = new FrictionNlp(s, FrictionNlp::Mode::Forces);
+      const IpoptRun rc = run_ipopt(other, opt, other_warm, Purpose::Forces,
+                                    other_warm ? "main solve, warm start" : "main solve, cold start");
+      log_attempt(other_warm ? "warm start" : "cold start", rc);
       if (rc.succeeded() || rc.interrupted || nlp->x_out.empty()) {
-        nlp = cold;
+        nlp = other;
         run = rc;
-        sum.warm_started = false;
+        sum.warm_started = other_warm;
       }
     }
     if (sum.attempts > 1) {
@@ -793,7 +845,8 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   } else if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
     sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
     msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
-        << " iterations, max imbalance " << im.ratio << " F0, F0 = " << f0 << " N)";
+        << " iterations from the " << (sum.warm_started ? "warm" : "cold") << " start, max imbalance " << im.ratio
+        << " F0, F0 = " << f0 << " N)";
   } else {
     sum.status = FrictionStatus::Failed;
     msg << "Ipopt ended with " << sum.ipopt_status_name;

@@ -92,20 +92,35 @@ FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const s
                                        const std::vector<std::pair<Index, Index>>& pairs,
                                        const Material& material, const Vec3& gravity);
 
+// Where the main solve starts. The solution is the history-free network: it carries the load and no
+// self-stress, so its forces are of the order of F0 (the mean external force on the balanced
+// spheres). Stage-1 forces on a tomography bed held by its fixed shell carry a trapped self-stress of
+// ~10³ F0 per contact (10 000-sphere sample: stage 1 ⟨f_n⟩ = 1 378 F0, stage 2 5.9 F0); started
+// there, the barrier path first has to unload every contact by that factor. Measured on that bed's
+// hybrid state (7 748 contacts, AMD, OpenBLAS, one thread): from the stage-1 forces 147 Ipopt
+// iterations, 128 s (within 8 s of the 120 s CPU cap); from the cold start 80 iterations, 61 s; the
+// same network (3 633 sliding, the same mean f_n). Auto therefore starts from the stage-1 forces
+// only when they are at the scale of the load, and the other start is the fallback either way.
 enum class WarmStart : std::uint8_t {
-  None = 0,    // Ipopt's default start (f_n = 1 mean load, f_t = 0 after scaling)
+  None = 0,    // the cold start (f_n = 0.5 F0, f_t = 0)
   Primal = 1,  // start from FrictionProblem::initial_forces (projected strictly inside the cone)
+  Auto = 2,    // Primal when the initial forces' mean normal force is ≤ warm_start_max_scale F0, else None
 };
+const char* to_string(WarmStart w);
 
 // Fill-reducing ordering of Ipopt's KKT factorisation (MUMPS ICNTL(7), Ipopt `mumps_pivot_order`).
 // Debian's MUMPS is built with SCOTCH and PORD, not METIS. Measured on the 10 000-sphere bed's
 // stage 2 (7 748 contacts, a 48 000-row KKT system), five cold iterations with OpenBLAS, set-up
 // included: Scotch 3.2 s, Amd 4.3–5.4 s, Pord 4.0–5.1 s, Qamd 4.3 s, Automatic 5.0 s (with the
 // reference BLAS, three warm then three cold iterations: Automatic 40.6 + 10.9 s, Amd 18.4 + 9.1 s,
-// Scotch 8.3 + 3.3 s). Amd is the default because it is deterministic: SCOTCH's orderings vary
-// from one solve to the next within a process (FrictionalBed.FrictionStageIsReproducibleWithinAProcess:
-// 111 and 116 iterations for the same problem; Automatic can pick SCOTCH), and stage 2's outcome
-// on a large bed depends on round-off at that level.
+// Scotch 8.3 + 3.3 s); whole cold solves of that problem (bench_friction, 80 iterations each):
+// Amd 60.8 s, Scotch 49.5 s. SCOTCH's orderings used to vary from one solve to the next within a
+// process (111 and 116 iterations for the same problem): it orders on several threads and draws on
+// a process-wide pseudo-random generator. The solves now set SCOTCH_PTHREAD_NUMBER=1 (unless the
+// environment sets it) and reset the generator before every solve (Scotch and Automatic), which
+// makes them repeat (FrictionalBed.FrictionStageIsReproducibleWithinAProcess, both orderings).
+// Amd stays the default: stage 2's outcome on a large bed depends on round-off at the ordering's
+// level, and one measured 20 % on one bed is not enough to move every result.
 enum class KktOrdering : std::uint8_t {
   Automatic = 7,  // MUMPS's own choice
   Amd = 0,
@@ -128,7 +143,8 @@ struct FrictionOptions {
   double max_seconds = 120;  // Ipopt max_cpu_time per solve (main, retry, each diagnosis); 0 = none
   // ε of the smooth-safe normal term, in units of F0 (see header comment).
   double normal_smoothing = 1e-8;
-  WarmStart warm_start = WarmStart::Primal;  // used only when initial_forces are given
+  WarmStart warm_start = WarmStart::Auto;  // initial_forces are used only when given
+  double warm_start_max_scale = 100.0;     // Auto: largest ⟨f_n⟩ / F0 of initial_forces used as a start
   // Sliding classifications reported (counts per threshold):
   std::vector<double> mobilisation_tolerances{1e-2, 1e-4, 1e-6};  // |f_t| ≥ μ f_n (1 − ε)
   std::vector<double> slip_ratio_thresholds{1e-2, 1e-4, 1e-6};    // |λ|/(|F̂| b) > τ
@@ -182,6 +198,8 @@ struct FrictionSummary {
   int iterations = 0;
   double seconds = 0;            // wall time including the diagnosis
   bool warm_started = false;     // the reported solution started from initial_forces
+  std::string start_choice;      // why the main solve started where it did (WarmStart::Auto's reason)
+  double initial_force_scale = 0;  // ⟨f_n⟩ / F0 of initial_forces (0 when none were given)
   int attempts = 0;              // Ipopt solves of the main problem (warm, cold, from the ℓ1 network)
   std::string first_attempt_status;  // Ipopt status of the failed first attempt (attempts ≥ 2)
   int first_attempt_iterations = 0;

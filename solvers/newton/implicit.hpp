@@ -354,6 +354,12 @@ struct ImplicitResult {
   nlohmann::json summary_json() const;
 };
 
+// Stage 2's problem at a finished state (a route's result, or a run directory read back): the program
+// the routes solve after stage 1 — centres relative to their centroid (round-off), torque length d,
+// mobile spheres balanced in force and torque, the state's contacts with their recorded forces as the
+// warm start. Throws InputError when a listed contact does not overlap at the state's geometry.
+friction::FrictionProblem friction_problem_at(const StaticState& state);
+
 // Runs stage 1 (and stage 2 when enabled) from the packing's centres; every sphere gets the
 // nominal diameter (packing.nominal_diameter, or material.bead_diameter when 0). The packing must
 // have its mobility selected. Throws InputError for invalid input/options; solver outcomes are

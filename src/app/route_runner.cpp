@@ -59,6 +59,11 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Implicit/hybrid: Ipopt friction-constrained force stage (on: after a converged stage 1)")
       ->check(CLI::IsMember({"off", "on", "always"}))
       ->capture_default_str();
+  cmd.add_option("--friction-start", o.friction_start,
+                 "Implicit/hybrid: where Ipopt starts (auto: from the stage-1 forces unless they carry a "
+                 "self-stress above 100 bead weights per contact; warm: from them; cold: uniform)")
+      ->check(CLI::IsMember({"auto", "warm", "cold"}))
+      ->capture_default_str();
   cmd.add_option("--hybrid-switch-ratio", o.hybrid_switch_ratio,
                  "Hybrid: run the DEM until this max force ratio (or --max-steps), then the implicit stages")
       ->capture_default_str();
@@ -106,6 +111,9 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
   o.friction_stage = a.friction_stage == "always" ? implicit::FrictionStage::Always
                      : a.friction_stage == "on"   ? implicit::FrictionStage::On
                                                   : implicit::FrictionStage::Off;
+  o.friction.warm_start = a.friction_start == "warm"   ? friction::WarmStart::Primal
+                          : a.friction_start == "cold" ? friction::WarmStart::None
+                                                       : friction::WarmStart::Auto;
   return o;
 }
 

@@ -145,7 +145,9 @@ TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
                    out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string all = r.out + r.err;
-  EXPECT_NE(all.find("stage 2 (Ipopt, main solve, warm start): iteration "), std::string::npos) << all;
+  // The stage-1 forces of this bed carry the self-stress its fixed shell traps: Ipopt starts cold.
+  EXPECT_NE(all.find("stage 2 (Ipopt, main solve, cold start): iteration "), std::string::npos) << all;
+  EXPECT_NE(all.find("iterations from the cold start"), std::string::npos) << all;
   EXPECT_NE(all.find("friction stage (Ipopt): solved: admissible static force network found"), std::string::npos) << all;
   EXPECT_EQ(all.find("implicit: note:"), std::string::npos) << "155 mobile spheres is not a large bed";
   auto s = read_json(out / "summary.json");
@@ -153,6 +155,10 @@ TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
   const auto& f = s["friction_stage"];
   EXPECT_EQ(f["status"], "solved");
   EXPECT_EQ(f["kkt_ordering"], "amd");
+  EXPECT_EQ(f["warm_start"], "auto");
+  EXPECT_FALSE(f["warm_started"].get<bool>());
+  EXPECT_GT(f["initial_force_scale_F0"].get<double>(), 100.0);
+  EXPECT_NE(f["start_choice"].get<std::string>().find("self-stress"), std::string::npos) << f["start_choice"];
   ASSERT_FALSE(f["attempt_log"].empty());
   EXPECT_EQ(f["attempt_log"].size(), f["attempts"].get<std::size_t>());
   EXPECT_EQ(f["attempt_log"].back()["ipopt_status"], "Solve_Succeeded");

@@ -152,6 +152,57 @@ TEST(FrictionNest, WarmStartGivesTheSameForces) {
   for (std::size_t c = 0; c < 3; ++c) EXPECT_NEAR(warm.forces[c].normal / cold.forces[c].normal, 1.0, 1e-8);
 }
 
+// WarmStart::Auto (the default) starts from the given forces only when they are at the load's scale:
+// stage-1 forces of a bed held by its fixed shell carry a trapped self-stress ~10³ times the load,
+// which the history-free solution does not. The same nest's solution times 2 000 (a network ~1 000 F0
+// per contact) is refused as a start and the cold start is used; the solution itself is used. Every
+// start gives the same forces (the program is strictly convex), and the choice is reported.
+TEST(FrictionNest, AutoStartRefusesForcesFarAboveTheLoad) {
+  const double R = 0.795e-3, mu = 0.28;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
+  FrictionOptions cold_only;
+  cold_only.warm_start = WarmStart::None;
+  const auto ref = solve_friction(p, cold_only);
+  ASSERT_TRUE(ref.ok()) << ref.summary.message;
+  EXPECT_FALSE(ref.summary.warm_started);
+  EXPECT_NE(ref.summary.start_choice.find("no initial forces"), std::string::npos) << ref.summary.start_choice;
+  auto with_start = [&](double scale) {
+    FrictionProblem q = p;
+    for (std::size_t k = 0; k < ref.forces.size(); ++k)
+      q.initial_forces.push_back(scale * (ref.forces[k].normal * q.contacts[k].normal + ref.forces[k].tangential));
+    return q;
+  };
+  const FrictionProblem self_stressed = with_start(2000.0), at_load = with_start(1.0);
+  const auto a = solve_friction(self_stressed);  // default options: Auto
+  ASSERT_TRUE(a.ok()) << a.summary.message;
+  std::printf("  x2000: %s (%d iterations)\n", a.summary.start_choice.c_str(), a.summary.iterations);
+  EXPECT_FALSE(a.summary.warm_started);
+  EXPECT_GT(a.summary.initial_force_scale, 100.0);
+  EXPECT_NE(a.summary.start_choice.find("self-stress"), std::string::npos) << a.summary.start_choice;
+  EXPECT_NE(a.summary.message.find("from the cold start"), std::string::npos) << a.summary.message;
+  const auto b = solve_friction(at_load);
+  ASSERT_TRUE(b.ok()) << b.summary.message;
+  std::printf("  x1: %s (%d iterations)\n", b.summary.start_choice.c_str(), b.summary.iterations);
+  EXPECT_TRUE(b.summary.warm_started);
+  EXPECT_LT(b.summary.initial_force_scale, 100.0);
+  EXPECT_NE(b.summary.start_choice.find("load's scale"), std::string::npos) << b.summary.start_choice;
+  FrictionOptions forced;
+  forced.warm_start = WarmStart::Primal;  // the stage-1 forces whatever their scale
+  const auto c = solve_friction(self_stressed, forced);
+  ASSERT_TRUE(c.ok()) << c.summary.message;
+  EXPECT_TRUE(c.summary.warm_started);
+  const auto d = solve_friction(at_load, cold_only);
+  ASSERT_TRUE(d.ok()) << d.summary.message;
+  EXPECT_FALSE(d.summary.warm_started);
+  EXPECT_NE(d.summary.start_choice.find("warm start off"), std::string::npos) << d.summary.start_choice;
+  for (std::size_t k = 0; k < 3; ++k)
+    for (const auto* r : {&a, &b, &c, &d}) EXPECT_NEAR(r->forces[k].normal / ref.forces[k].normal, 1.0, 1e-8);
+  FrictionOptions bad;
+  bad.warm_start_max_scale = 0;
+  EXPECT_THROW(bad.validate(), InputError);
+}
+
 // A non-rotating body (BalanceMode::ForceOnly, rotation held) on a single fixed sphere whose
 // contact normal is tilted by θ from the vertical: the tangent plane is a slope of angle θ.
 // Statics: f_n = W cos θ, f_t = W sin θ up the slope; admissible iff tan θ ≤ μ. Above the

@@ -194,19 +194,10 @@ std::size_t count_mobile(const Packing& p) {
 // Stage 2's program at a relaxed state, built through the public API (build_friction_problem), warm
 // start = the state's own contact forces (force on the problem's sphere i).
 friction::FrictionProblem stage2_problem(const StaticState& s, const Material& m) {
-  std::vector<friction::BalanceMode> balance(s.size(), friction::BalanceMode::Fixed);
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.mobility[i] == Mobility::Mobile) balance[i] = friction::BalanceMode::ForceAndTorque;
-  std::vector<std::pair<Index, Index>> pairs;
-  for (const auto& c : s.contacts) pairs.emplace_back(c.i, c.j);
-  friction::FrictionProblem fp = friction::build_friction_problem(s.positions, s.radii, balance, pairs, m, s.gravity);
+  EXPECT_EQ(s.material.friction, m.friction);
+  friction::FrictionProblem fp = implicit::friction_problem_at(s);
   EXPECT_EQ(fp.contacts.size(), s.contacts.size());
-  for (std::size_t c = 0; c < fp.contacts.size() && c < s.contacts.size(); ++c) {
-    const auto& k = s.contacts[c];
-    EXPECT_EQ(fp.contacts[c].i, k.i);
-    const double sign = fp.contacts[c].normal.dot(k.normal) > 0 ? 1.0 : -1.0;
-    fp.initial_forces.push_back(sign * (k.normal_force * k.normal + k.tangential_force));
-  }
+  for (std::size_t c = 0; c < fp.contacts.size() && c < s.contacts.size(); ++c) EXPECT_EQ(fp.contacts[c].i, s.contacts[c].i);
   return fp;
 }
 
@@ -493,7 +484,9 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   };
 
   const auto t0 = std::chrono::steady_clock::now();
-  const friction::FrictionResult res = friction::solve_friction(fp);
+  friction::FrictionOptions warm;
+  warm.warm_start = friction::WarmStart::Primal;  // from the stage-1 forces, whatever their scale
+  const friction::FrictionResult res = friction::solve_friction(fp, warm);
   std::printf("  stage 2 warm: %s | %s | %.2f s\n", friction::to_string(res.summary.status), res.summary.message.c_str(),
               seconds_since(t0));
   ASSERT_TRUE(res.ok()) << res.summary.message;
@@ -534,12 +527,16 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
               "%.4e N; sliding %zu of %zu\n",
               worst, e2, e1, mean_stage2, mean_stage1, res.summary.n_sliding, res.forces.size());
 
-  // Without the warm start the barrier path may fail on this bed, but it must never certify a
-  // feasible problem infeasible (the squared-slack diagnosis once did, at an imbalance of 4e-6).
+  // The default start (WarmStart::Auto) refuses the stage-1 forces on this bed: they carry the
+  // trapped self-stress (~10³ bead weights per contact, printed above), so it starts cold. A failed
+  // start must never certify a feasible problem infeasible (the squared-slack diagnosis once did, at
+  // an imbalance of 4e-6).
   friction::FrictionOptions cold;
-  cold.warm_start = friction::WarmStart::None;
   const friction::FrictionResult rc = friction::solve_friction(fp, cold);
-  std::printf("  stage 2 cold: %s | %s\n", friction::to_string(rc.summary.status), rc.summary.message.c_str());
+  std::printf("  stage 2 default: %s | %s | %s\n", friction::to_string(rc.summary.status), rc.summary.start_choice.c_str(),
+              rc.summary.message.c_str());
+  EXPECT_GT(rc.summary.initial_force_scale, cold.warm_start_max_scale);
+  EXPECT_EQ(rc.summary.attempt_log.front().start, "cold start");
   EXPECT_NE(rc.summary.status, friction::FrictionStatus::Infeasible) << rc.summary.message;
   if (!rc.ok()) {
     EXPECT_TRUE(rc.summary.diagnosed);
@@ -549,27 +546,33 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   }
 }
 
-// The same stage-2 problem solved twice in one process gives the same network, bit for bit. (With
-// KktOrdering::Scotch it does not: 111 and 116 iterations; PACKRELAX_KKT_ORDERING=3 runs this test with it.)
+// The same stage-2 problem solved twice in one process gives the same network, bit for bit, with
+// the default ordering (AMD) and with SCOTCH. SCOTCH's orderings used to differ from solve to solve
+// (111 and 116 iterations; 77 and 90 on this bed): its threads and its pseudo-random generator. The
+// friction stage now runs it on one thread and resets the generator before every solve.
 TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
   const Material m = Material::preset("acrylic");
   const auto r = run_implicit("tomography bed implicit (stage 2 twice)", shipped_tomography_bed(m), m);
   expect_converged(r.summary);
   const friction::FrictionProblem fp = stage2_problem(r.state, m);
-  friction::FrictionOptions fo;
-  if (const char* e = std::getenv("PACKRELAX_KKT_ORDERING")) fo.ordering = static_cast<friction::KktOrdering>(std::atoi(e));
-  const friction::FrictionResult a = friction::solve_friction(fp, fo), b = friction::solve_friction(fp, fo);
-  for (const auto* r : {&a, &b})
-    for (const auto& at : r->summary.attempt_log)
-      std::printf("  %s: %s, %d iterations\n", at.start.c_str(), at.ipopt_status.c_str(), at.iterations);
-  ASSERT_TRUE(a.ok()) << a.summary.message;
-  std::printf("stage 2 twice: %d and %d Ipopt iterations\n", a.summary.iterations, b.summary.iterations);
-  EXPECT_EQ(a.summary.iterations, b.summary.iterations);
-  ASSERT_EQ(a.forces.size(), b.forces.size());
-  std::size_t differ = 0;
-  for (std::size_t c = 0; c < a.forces.size(); ++c)
-    differ += a.forces[c].normal != b.forces[c].normal || a.forces[c].tangential != b.forces[c].tangential;
-  EXPECT_EQ(differ, 0u) << "contacts whose force differs between the two solves";
+  for (const auto ordering : {friction::KktOrdering::Amd, friction::KktOrdering::Scotch}) {
+    friction::FrictionOptions fo;
+    fo.ordering = ordering;
+    const friction::FrictionResult a = friction::solve_friction(fp, fo), b = friction::solve_friction(fp, fo);
+    for (const auto* r : {&a, &b})
+      for (const auto& at : r->summary.attempt_log)
+        std::printf("  %s, %s: %s, %d iterations\n", friction::to_string(ordering), at.start.c_str(), at.ipopt_status.c_str(),
+                    at.iterations);
+    ASSERT_TRUE(a.ok()) << a.summary.message;
+    std::printf("stage 2 twice (%s): %d and %d Ipopt iterations\n", friction::to_string(ordering), a.summary.iterations,
+                b.summary.iterations);
+    EXPECT_EQ(a.summary.iterations, b.summary.iterations) << friction::to_string(ordering);
+    ASSERT_EQ(a.forces.size(), b.forces.size());
+    std::size_t differ = 0;
+    for (std::size_t c = 0; c < a.forces.size(); ++c)
+      differ += a.forces[c].normal != b.forces[c].normal || a.forces[c].tangential != b.forces[c].tangential;
+    EXPECT_EQ(differ, 0u) << "contacts whose force differs between the two solves, " << friction::to_string(ordering);
+  }
 }
 
 // Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
