@@ -417,11 +417,13 @@ enum class Purpose : std::uint8_t { Forces, LeastImbalance };
 // warm: the start is kept where it is (bounds pushed no further than 1e-8). There is no warm
 // barrier parameter: Ipopt reads mu_init only with mu_strategy monotone (an earlier mu_init of 1e-5
 // here gave the same iterations as 1e-1 on every bed measured).
-// SCOTCH (MUMPS's nested dissection) draws on one pseudo-random generator per process, so its
-// orderings, and with them Ipopt's iterates, differ from one solve to the next. Resetting the
-// generator before every solve makes them repeat. The symbol is looked up in the process (it
-// comes with MUMPS) rather than linked, so a MUMPS built without SCOTCH still links; without it
-// Scotch is not offered as reproducible (scotch_can_be_reset()).
+// SCOTCH (MUMPS's nested dissection) orders on several threads and draws on one pseudo-random
+// generator per process, so its orderings, and with them Ipopt's iterates, differ from one solve to
+// the next. Both causes are needed to be removed (measured on the shipped bed's stage 2: 77 and 90
+// iterations with one thread alone, 77 and 77 with the reset too): run_ipopt sets
+// SCOTCH_PTHREAD_NUMBER=1 unless the environment sets it, and resets the generator before every
+// solve. The symbol is looked up in the process (it comes with MUMPS) rather than linked, so a MUMPS
+// built without SCOTCH still links (MUMPS then orders with something else anyway).
 using ScotchReset = void (*)();
 ScotchReset scotch_random_reset() {
   static const ScotchReset f = reinterpret_cast<ScotchReset>(dlsym(RTLD_DEFAULT, "SCOTCH_randomReset"));
