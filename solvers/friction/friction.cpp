@@ -853,7 +853,21 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     sum.status = FrictionStatus::Failed;
     msg << "Ipopt ended with " << sum.ipopt_status_name;
     if (ipopt_ok) msg << " but the balance residual " << im.ratio << " exceeds " << opt.feasibility_threshold;
-    if (opt.diagnose_infeasibility && nb > 0) {
+    // Every start stopped by the CPU cap says nothing about feasibility, and the diagnosis solves a
+    // program of the same size under the same cap (the 6 980-mobile bed: ~9 s per iteration against
+    // 120 s): it is not run, and the message says what would help.
+    bool all_capped = !sum.attempt_log.empty();
+    int capped_iterations = 0;
+    for (const auto& at : sum.attempt_log) {
+      all_capped = all_capped && at.ipopt_status == ipopt_status_name(Ipopt::Maximum_CpuTime_Exceeded);
+      capped_iterations += at.iterations;
+    }
+    if (all_capped) {
+      msg << ": every start (" << sum.attempts << ") reached the CPU cap of " << opt.max_seconds
+          << " s per solve, after " << capped_iterations
+          << " iterations in all; this bed needs a larger cap (FrictionOptions::max_seconds, --friction-seconds) or "
+             "no stage 2 (--friction-stage off); no infeasibility diagnosis was run (it would meet the same cap)";
+    } else if (opt.diagnose_infeasibility && nb > 0) {
       s.start = cold_start;
       Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
       el->stop_below = 1e-2 * opt.feasibility_threshold;

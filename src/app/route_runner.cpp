@@ -64,6 +64,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "self-stress above 100 bead weights per contact; warm: from them; cold: uniform)")
       ->check(CLI::IsMember({"auto", "warm", "cold"}))
       ->capture_default_str();
+  cmd.add_option("--friction-seconds", o.friction_seconds,
+                 "Implicit/hybrid: Ipopt CPU cap per stage-2 solve [s] (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--hybrid-switch-ratio", o.hybrid_switch_ratio,
                  "Hybrid: run the DEM until this max force ratio (or --max-steps), then the implicit stages")
       ->capture_default_str();
@@ -114,6 +118,7 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
   o.friction.warm_start = a.friction_start == "warm"   ? friction::WarmStart::Primal
                           : a.friction_start == "cold" ? friction::WarmStart::None
                                                        : friction::WarmStart::Auto;
+  o.friction.max_seconds = a.friction_seconds;
   return o;
 }
 

@@ -92,6 +92,18 @@ TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
   EXPECT_FALSE(std::filesystem::exists(bad / "summary.json"));
 }
 
+// The stage-2 options are checked before anything runs: a negative CPU cap, an unknown start.
+TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
+  for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm"}) {
+    const auto out = scratch_dir("relax_bad_stage2");
+    auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit " + opt + " -o " +
+                     out.string());
+    EXPECT_EQ(r.exit_code, 2) << opt << ": " << r.err;
+    EXPECT_NE(r.err.find(opt.substr(0, opt.find(' '))), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << opt;
+  }
+}
+
 TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {
   const auto out = scratch_dir("relax_nomobile");
   auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --shell 20 -o " + out.string());

@@ -575,6 +575,28 @@ TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
   }
 }
 
+// A stage 2 stopped by the CPU cap on every start is reported failed for that reason, with what would
+// help, and without an infeasibility diagnosis, which would solve a program of the same size under
+// the same cap (the 6 980-mobile bed: ~9 s per Ipopt iteration against the default 120 s).
+TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
+  const Material m = Material::preset("acrylic");
+  const auto r = run_implicit("tomography bed implicit (stage 2 capped)", shipped_tomography_bed(m), m);
+  expect_converged(r.summary);
+  const friction::FrictionProblem fp = stage2_problem(r.state, m);
+  friction::FrictionOptions fo;
+  fo.max_seconds = 0.02;  // the solve needs ~0.4 s of CPU
+  fo.warm_start = friction::WarmStart::Primal;  // then the cold start: both are tried
+  const friction::FrictionResult res = friction::solve_friction(fp, fo);
+  std::printf("  %s\n", res.summary.message.c_str());
+  EXPECT_EQ(res.summary.status, friction::FrictionStatus::Failed);
+  EXPECT_FALSE(res.summary.diagnosed);
+  ASSERT_EQ(res.summary.attempt_log.size(), 2u);
+  for (const auto& at : res.summary.attempt_log) EXPECT_EQ(at.ipopt_status, "Maximum_CpuTime_Exceeded");
+  EXPECT_NE(res.summary.message.find("reached the CPU cap of 0.02 s per solve"), std::string::npos) << res.summary.message;
+  EXPECT_NE(res.summary.message.find("--friction-stage off"), std::string::npos) << res.summary.message;
+  EXPECT_NE(res.summary.message.find("no infeasibility diagnosis"), std::string::npos) << res.summary.message;
+}
+
 // Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
 // relaxed beds. PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
 TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
