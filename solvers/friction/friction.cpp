@@ -1,6 +1,7 @@
 #include "friction/friction.hpp"
 
 #include "contact/hertz_mindlin.hpp"
+#include "model/heap_retention.hpp"
 
 #include <Eigen/Geometry>
 #include <IpIpoptApplication.hpp>
@@ -480,6 +481,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
     if (const ScotchReset reset = scotch_random_reset()) reset();
   }
   const auto t0 = std::chrono::steady_clock::now();
+  const HeapRetention keep_workspaces;  // MUMPS reallocates its factors every iteration (model/heap_retention.hpp)
   run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
