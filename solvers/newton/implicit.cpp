@@ -10,6 +10,7 @@
 #include <limits>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "contact/energy.hpp"
 #include "contact/hertz_mindlin.hpp"
@@ -1497,28 +1498,19 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   if (opt.friction_stage != FrictionStage::Off && S.stop_reason == "interrupted") S.friction_stage = "skipped: interrupted";
   if (S.friction_stage == "run") {
     const auto t2 = Clock::now();
-    friction::FrictionProblem fp;
-    fp.centres = X;  // centroid-relative: same lever arms, better round-off
-    fp.balance.resize(n);
-    fp.external_force.assign(n, Vec3::Zero());
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool bal = !fixed[i] && !frozen(i);
-      fp.balance[i] = bal ? friction::BalanceMode::ForceAndTorque : friction::BalanceMode::Fixed;
-      if (bal) fp.external_force[i] = mg;
-    }
+    // The program friction_problem_at builds for a finished state, here at the route's own
+    // centroid-relative geometry, with the frozen spheres held like the fixed ones.
+    std::vector<friction::BalanceMode> balance(n, friction::BalanceMode::Fixed);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!fixed[i] && !frozen(i)) balance[i] = friction::BalanceMode::ForceAndTorque;
+    std::vector<std::pair<Index, Index>> contact_pairs;
+    for (const auto& c : st.contacts) contact_pairs.push_back(c.key);
+    friction::FrictionProblem fp =
+        friction::build_friction_problem(X, std::vector<double>(n, R), balance, contact_pairs, material, opt.gravity);
+    if (fp.contacts.size() != st.contacts.size())
+      throw std::logic_error("implicit: a stage-1 contact does not overlap at the stage-1 geometry");
     fp.length_scale = d;
-    for (const auto& c : st.contacts) {
-      friction::FrictionContact fc;
-      fc.i = c.key.first;
-      fc.j = c.key.second;
-      fc.normal = c.force.normal;
-      fc.point = X[fc.i] - (R - 0.5 * c.force.overlap) * fc.normal;
-      fc.normal_stiffness = pp.kn;
-      fc.tangential_stiffness = pp.kt * std::sqrt(c.force.overlap);
-      fc.friction = pp.mu;
-      fp.contacts.push_back(fc);
-      fp.initial_forces.push_back(c.force.force_on_i);
-    }
+    for (const auto& c : st.contacts) fp.initial_forces.push_back(c.force.force_on_i);
     friction::FrictionOptions fo = opt.friction;
     if (!fo.stop_requested) fo.stop_requested = opt.stop_requested;
     res.friction = friction::solve_friction(fp, fo);
