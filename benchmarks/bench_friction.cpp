@@ -4,18 +4,20 @@
 // the warm start).
 //
 // Usage: bench_friction RUN_DIR [--orderings amd,scotch,...] [--starts auto,cold,warm]
-//                       [--max-seconds S] [--repeat K]
+//                       [--max-seconds S] [--repeat K] [--progress-every S]
 //   RUN_DIR is a `packrelax relax` output directory (summary.json, spheres.csv, contacts.csv).
 // Prints one row per (ordering, start): Ipopt status, iterations, wall seconds, seconds per
 // iteration, sliding contacts, mean normal force, and how far its network is from the first row's
 // (max |Δf| / F0 over the contacts: every row solves the same strictly convex program).
 // --repeat K solves each combination K times in the process and reports whether the iterations
-// and forces repeat exactly.
+// and forces repeat exactly. --progress-every S prints Ipopt's progress line (iteration,
+// infeasibilities, barrier parameter, rate) to stderr every S seconds of a solve.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -43,13 +45,14 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) try {
   if (argc < 2) {
     std::fprintf(stderr, "usage: bench_friction RUN_DIR [--orderings amd,scotch] [--starts auto,cold,warm] "
-                         "[--max-seconds S] [--repeat K]\n");
+                         "[--max-seconds S] [--repeat K] [--progress-every S]\n");
     return 2;
   }
   const std::string dir = argv[1];
   std::vector<std::string> orderings{"amd", "scotch"}, starts{"auto"};
   double max_seconds = 600;
   int repeat = 1;
+  double progress_every = 0;  // 0: no progress lines
   for (int a = 2; a < argc; ++a) {
     const std::string s = argv[a];
     if (a + 1 >= argc) throw InputError(s + " needs a value");
@@ -58,6 +61,7 @@ int main(int argc, char** argv) try {
     else if (s == "--starts") starts = split(v);
     else if (s == "--max-seconds") max_seconds = std::stod(v);
     else if (s == "--repeat") repeat = std::stoi(v);
+    else if (s == "--progress-every") progress_every = std::stod(v);
     else throw InputError("unknown option " + s);
   }
   const std::map<std::string, friction::KktOrdering> ordering_of{
@@ -84,6 +88,10 @@ int main(int argc, char** argv) try {
       o.warm_start = start_of.at(sn);
       o.max_seconds = max_seconds;
       o.diagnose_infeasibility = false;  // a timing run: no diagnosis solves after a failure
+      if (progress_every > 0) {
+        o.progress = &std::cerr;
+        o.progress_every_seconds = progress_every;
+      }
       friction::FrictionResult r;
       std::string repeats = "-";
       for (int k = 0; k < repeat; ++k) {
