@@ -119,13 +119,20 @@ const char* to_string(WarmStart w);
 // a process-wide pseudo-random generator. The solves now set SCOTCH_PTHREAD_NUMBER=1 (unless the
 // environment sets it) and reset the generator before every solve (Scotch and Automatic), which
 // makes them repeat (FrictionalBed.FrictionStageIsReproducibleWithinAProcess, both orderings).
-// Amd stays the default: stage 2's outcome on a large bed depends on round-off at the ordering's
-// level, and one measured 20 % on one bed is not enough to move every result.
+// Scotch is the default: it costs less per iteration wherever measured (cold start, one thread,
+// with HeapRetention; bench_friction, FrictionalBed.DISABLED_FrictionStageStarts, which runs both):
+//   10 000-sphere hybrid state (7 748 contacts)   Amd 80 it 38.6 s        Scotch 80 it 25.8 s
+//   its 1.4 d shell state (18 607 contacts)        Amd 6.8-7.6 s/it        Scotch 2.1-2.4 s/it
+// The iteration count moves with round-off either way (the path of the barrier method, not its end:
+// the same networks): shipped tomography bed after the implicit route Amd 104 / Scotch 86 through
+// friction_problem_at, Amd 86 / Scotch 98 through the route's own construction (the centroid
+// differs); after the hybrid 67 / 68; shipped cylinder 56 / 56; suite case 59 / 59.
+// Amd remains selectable (--friction-ordering amd): deterministic without any reset.
 enum class KktOrdering : std::uint8_t {
   Automatic = 7,  // MUMPS's own choice
   Amd = 0,
   Amf = 2,
-  Scotch = 3,     // fastest, not reproducible from solve to solve
+  Scotch = 3,     // nested dissection (default; reproducible: see above)
   Pord = 4,
   Qamd = 6,
 };
@@ -153,7 +160,7 @@ struct FrictionOptions {
   double slip_ratio_threshold = 1e-4;
   bool diagnose_infeasibility = true;  // run the elastic problem when the main solve fails
   int print_level = 0;                 // Ipopt print_level (0 = silent)
-  KktOrdering ordering = KktOrdering::Amd;
+  KktOrdering ordering = KktOrdering::Scotch;
   // Progress: a line on *progress at most every progress_every_seconds of wall time while Ipopt
   // iterates (each solve: main, cold retry, diagnosis), with its rate and the CPU cap still left.
   // Not serialised; null = silent.

@@ -64,6 +64,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "self-stress above 100 bead weights per contact; warm: from them; cold: uniform)")
       ->check(CLI::IsMember({"auto", "warm", "cold"}))
       ->capture_default_str();
+  cmd.add_option("--friction-ordering", o.friction_ordering,
+                 "Implicit/hybrid: fill-reducing ordering of Ipopt's KKT factorisation (MUMPS)")
+      ->check(CLI::IsMember({"scotch", "amd"}))
+      ->capture_default_str();
   cmd.add_option("--friction-seconds", o.friction_seconds,
                  "Implicit/hybrid: Ipopt CPU cap per stage-2 solve [s] (0: none)")
       ->check(CLI::NonNegativeNumber)
@@ -119,6 +123,7 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
                           : a.friction_start == "cold" ? friction::WarmStart::None
                                                        : friction::WarmStart::Auto;
   o.friction.max_seconds = a.friction_seconds;
+  o.friction.ordering = a.friction_ordering == "amd" ? friction::KktOrdering::Amd : friction::KktOrdering::Scotch;
   return o;
 }
 

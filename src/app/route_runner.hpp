@@ -33,6 +33,7 @@ struct RouteCliOptions {
   // Ipopt stage 2 (friction-constrained force network), run after a converged stage 1 ("on").
   std::string friction_stage = "on";
   std::string friction_start = "auto";
+  std::string friction_ordering = "scotch";  // FrictionOptions::ordering
   double friction_seconds = 120;  // FrictionOptions::max_seconds
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks

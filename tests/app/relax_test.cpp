@@ -3,6 +3,8 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "io/state_io.hpp"
@@ -94,7 +96,7 @@ TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
 
 // The stage-2 options are checked before anything runs: a negative CPU cap, an unknown start.
 TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
-  for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm"}) {
+  for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm", "--friction-ordering metis"}) {
     const auto out = scratch_dir("relax_bad_stage2");
     auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit " + opt + " -o " +
                      out.string());
@@ -102,6 +104,24 @@ TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
     EXPECT_NE(r.err.find(opt.substr(0, opt.find(' '))), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << opt;
   }
+}
+
+// --friction-ordering reaches stage 2, and both orderings find the same network (the program is
+// strictly convex: only the path differs).
+TEST(CliRelax, FrictionOrderingOptionReachesStage2) {
+  std::map<std::string, nlohmann::json> stage2;
+  for (const std::string ordering : {"amd", "scotch"}) {
+    const auto out = scratch_dir("relax_ordering_" + ordering);
+    auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit --friction-ordering " +
+                     ordering + " -o " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    stage2[ordering] = read_json(out / "summary.json")["friction_stage"];
+    EXPECT_EQ(stage2[ordering]["status"], "solved") << ordering;
+    EXPECT_EQ(stage2[ordering]["kkt_ordering"], ordering);
+  }
+  EXPECT_EQ(stage2["amd"]["n_sliding"], stage2["scotch"]["n_sliding"]);
+  EXPECT_NEAR(stage2["amd"]["mean_normal_force_N"].get<double>(), stage2["scotch"]["mean_normal_force_N"].get<double>(),
+              1e-8 * stage2["amd"]["mean_normal_force_N"].get<double>());
 }
 
 TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {
@@ -166,7 +186,7 @@ TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
   ASSERT_TRUE(s["converged"].get<bool>());
   const auto& f = s["friction_stage"];
   EXPECT_EQ(f["status"], "solved");
-  EXPECT_EQ(f["kkt_ordering"], "amd");
+  EXPECT_EQ(f["kkt_ordering"], "scotch");
   EXPECT_EQ(f["warm_start"], "auto");
   EXPECT_FALSE(f["warm_started"].get<bool>());
   EXPECT_GT(f["initial_force_scale_F0"].get<double>(), 100.0);

@@ -613,16 +613,18 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
   }
   for (const auto& [name, s] : states) {
     const friction::FrictionProblem fp = stage2_problem(s, m);
-    // the default start only; the warm start (then the default one if it fails)
+    // per KKT ordering: the cold start (then the warm one if it fails); the warm start (then the cold one)
+    for (const auto ordering : {friction::KktOrdering::Amd, friction::KktOrdering::Scotch})
     for (int start = 0; start < 2; ++start) {
       friction::FrictionOptions o;
+      o.ordering = ordering;
       if (const char* pl = std::getenv("PACKRELAX_IPOPT_PRINT")) o.print_level = std::atoi(pl);
       if (const char* ms = std::getenv("PACKRELAX_IPOPT_SECONDS")) o.max_seconds = std::atof(ms);
       static const char* names[] = {"cold", "warm"};
       o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
       const auto r = friction::solve_friction(fp, o);
-      std::printf("%-16s %-9s: %s it %d %.2f s |", name.c_str(), names[start], friction::to_string(r.summary.status),
-                  r.summary.iterations, r.summary.seconds);
+      std::printf("%-16s %-6s %-5s: %s it %d %.2f s |", name.c_str(), ordering == friction::KktOrdering::Amd ? "amd" : "scotch",
+                  names[start], friction::to_string(r.summary.status), r.summary.iterations, r.summary.seconds);
       for (const auto& at : r.summary.attempt_log)
         std::printf(" [%s: %s %d it %.2f s]", at.start.c_str(), at.ipopt_status.c_str(), at.iterations, at.seconds);
       std::printf("\n");
