@@ -30,9 +30,9 @@ HeapRetention::~HeapRetention() {
   std::lock_guard<std::mutex> lock(retention_mutex());
   if (--retention_depth == 0) {
 #if defined(__GLIBC__)
-    // glibc's documented defaults (mallopt(3)); setting them also keeps the mmap threshold fixed at
-    // 128 KiB from here on instead of glibc's dynamic one: a larger threshold only ever moved
-    // allocations of up to 32 MiB into the heap, which is what this class does on purpose anyway.
+    // glibc's documented defaults (mallopt(3)). Setting them also ends glibc's dynamic adjustment
+    // of the mmap threshold: it stays at the value it had reached (128 KiB to 32 MiB), which only
+    // decides whether blocks below 32 MiB come from mmap or from the heap.
     mallopt(M_MMAP_MAX, 65536);
     mallopt(M_TRIM_THRESHOLD, 128 * 1024);
     malloc_trim(0);
