@@ -123,6 +123,8 @@ int main(int argc, char** argv) try {
                   its, s.seconds, its > 0 ? s.seconds / its : 0.0, s.n_sliding,
                   r.forces.empty() ? 0.0 : fn / static_cast<double>(r.forces.size()), r.ok() ? diff : NAN,
                   repeats.c_str());
+      if (s.dependent_rows > 0)
+        std::printf("  (%zu dependent balance rows dropped, on %zu spheres)\n", s.dependent_rows, s.reduced_spheres.size());
       std::fflush(stdout);
     }
   }

@@ -218,6 +218,10 @@ struct FrictionSummary {
   };
   std::vector<Attempt> attempt_log;  // every solve of the main problem, in order
   std::size_t n_contacts = 0, n_balanced_spheres = 0, n_rows = 0, n_variables = 0;
+  // Balance rows dropped as linear combinations of the others (a sphere on two contacts has one;
+  // solve_friction), and the spheres whose rows were replaced by a basis of their row space.
+  std::size_t dependent_rows = 0;
+  std::vector<Index> reduced_spheres;
   double force_scale = 0;        // F0 [N]
   double length_scale = 0;       // L0 [m]
   double complementary_energy = 0;  // J at the solution [J]

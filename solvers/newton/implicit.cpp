@@ -286,6 +286,13 @@ nlohmann::json ImplicitResult::summary_json() const {
     fj["initial_force_scale_F0"] = f.initial_force_scale;
     fj["attempts"] = f.attempts;
     fj["kkt_ordering"] = friction::to_string(options.friction.ordering);
+    fj["dependent_balance_rows"] = f.dependent_rows;
+    {
+      nlohmann::json ids = nlohmann::json::array();
+      for (const Index i : f.reduced_spheres)
+        ids.push_back(static_cast<std::size_t>(i) < state.ids.size() ? state.ids[i] : static_cast<std::int64_t>(i));
+      fj["spheres_with_dependent_rows"] = ids;
+    }
     if (f.attempts > 1) fj["first_attempt"] = {{"ipopt_status", f.first_attempt_status}, {"iterations", f.first_attempt_iterations}};
     nlohmann::json log = nlohmann::json::array();
     for (const auto& at : f.attempt_log)

@@ -441,3 +441,63 @@ TEST(FrictionApi, TangentFrameIsOrthonormal) {
     EXPECT_NEAR(t1.cross(t2).dot(n), 1.0, 1e-15);
   }
 }
+
+// A mobile sphere resting on two fixed spheres side by side (a V-groove), its centre in their
+// vertical plane. Its six balance rows have rank 5 (a sphere on two contacts: nothing balances a
+// torque in the normals' plane, so no force across it either) with friction, 2 without; solve_friction
+// replaces them by a basis of their row space (FrictionSummary::dependent_rows), which Ipopt needs:
+// without friction the six rows on two unknowns would be "too few degrees of freedom".
+struct Groove {
+  FrictionProblem p;
+  double cos_beta;
+};
+
+Groove make_groove(double mu, const Vec3& gravity) {
+  const double R = 0.795e-3, xi = 1e-7, a = 0.8 * R;
+  const double dist = 2 * R - xi, h = std::sqrt(dist * dist - a * a);
+  const Vec3 o(0.2e-3, -0.1e-3, 0.05e-3);
+  const std::vector<Vec3> x = {o + Vec3(0, 0, h), o + Vec3(-a, 0, 0), o + Vec3(a, 0, 0)};
+  Groove gr;
+  gr.p = build_friction_problem(x, {R, R, R}, {BalanceMode::ForceAndTorque, BalanceMode::Fixed, BalanceMode::Fixed},
+                                {{0, 1}, {0, 2}}, acrylic(mu), gravity);
+  gr.cos_beta = h / dist;
+  return gr;
+}
+
+TEST(FrictionGroove, FrictionlessSphereOnTwoContactsGetsTheClosedFormForces) {
+  const Groove gr = make_groove(0.0, g);
+  const auto res = solve_friction(gr.p);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  EXPECT_EQ(res.summary.dependent_rows, 4u);
+  ASSERT_EQ(res.summary.reduced_spheres.size(), 1u);
+  EXPECT_EQ(res.summary.reduced_spheres[0], 0);
+  const double W = weight(gr.p);
+  for (const auto& f : res.forces) EXPECT_NEAR(f.normal / (W / (2 * gr.cos_beta)), 1.0, 1e-9);
+  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-9);
+}
+
+TEST(FrictionGroove, FrictionalSphereOnTwoContactsIsBalancedSymmetrically) {
+  const Groove gr = make_groove(0.28, g);
+  const auto res = solve_friction(gr.p);
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  EXPECT_EQ(res.summary.dependent_rows, 1u);
+  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-9);  // all six rows, from the physical forces
+  ASSERT_EQ(res.forces.size(), 2u);
+  // mirror symmetry of the groove: equal normal forces, mirrored tangential ones
+  EXPECT_NEAR(res.forces[0].normal / res.forces[1].normal, 1.0, 1e-7);
+  EXPECT_NEAR(res.forces[0].tangential.x(), -res.forces[1].tangential.x(), 1e-7 * weight(gr.p));
+  EXPECT_NEAR(res.forces[0].tangential.z(), res.forces[1].tangential.z(), 1e-7 * weight(gr.p));
+  EXPECT_LT(std::abs(res.forces[0].tangential.y()), 1e-9 * weight(gr.p));
+  EXPECT_LT(res.forces[0].mobilisation, 1.0);
+}
+
+// Gravity out of the groove's plane: no forces at two contacts can balance it (a real imbalance,
+// not a dependency). The rows are kept, and the infeasibility is reported with its size.
+TEST(FrictionGroove, LoadOutOfTheGroovePlaneIsInfeasibleNotReduced) {
+  const double tilt = 0.05;
+  const Groove gr = make_groove(0.28, Vec3(0, 9.81 * std::sin(tilt), -9.81 * std::cos(tilt)));
+  const auto res = solve_friction(gr.p);
+  EXPECT_EQ(res.summary.status, FrictionStatus::Infeasible) << res.summary.message;
+  EXPECT_EQ(res.summary.dependent_rows, 0u);
+  EXPECT_GT(res.summary.least_imbalance_ratio, 1e-3);
+}
