@@ -695,9 +695,9 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   // a real imbalance (for a sphere on two contacts: the load out of the plane of its normals) and
   // is left for Ipopt and the infeasibility diagnosis to report. The imbalance check after the
   // solve is on the physical forces, all rows. The program's feasible set is unchanged, so is its
-  // solution; the barrier path is not. Measured (Ipopt iterations, cold start, AMD / SCOTCH):
-  // shipped tomography bed after the implicit route 104 / 86 before, 104 / 77 after; after the
-  // hybrid 67 / 68 → 66 / 69; shipped cylinder and suite case unchanged. Not a cure on the
+  // solution; the barrier path is not (and neither is it when the same entries come in another
+  // order: the rows are rebuilt only when a block is reduced; none of the shipped beds' states in
+  // FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). Not a cure on the
   // 6 980-mobile state (one sphere on two contacts): before, SCOTCH reached primal feasibility
   // 1.5e-8 in 261 iterations with its dual infeasibility stalled at 20–40; after, 59 iterations
   // in 452 s with iterations of up to 40 s (stopped); holding that one sphere fixed instead solved
@@ -759,12 +759,14 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       row_of[i] = next_row;
       next_row += rows_of[i];
     }
-    const int shift = next_row - static_cast<int>(s.n_bal_rows);
-    for (auto& r : s.cone_row_of)
-      if (r >= 0) r += shift;
-    s.bal_entries = std::move(entries);
-    s.rhs = std::move(rhs);
-    s.n_bal_rows = static_cast<std::size_t>(next_row);
+    if (!sum.reduced_spheres.empty()) {  // else keep the entries in their order: MUMPS's path depends on it
+      const int shift = next_row - static_cast<int>(s.n_bal_rows);
+      for (auto& r : s.cone_row_of)
+        if (r >= 0) r += shift;
+      s.bal_entries = std::move(entries);
+      s.rhs = std::move(rhs);
+      s.n_bal_rows = static_cast<std::size_t>(next_row);
+    }
   }
   sum.n_rows = s.n_bal_rows + s.n_cone;
   sum.n_variables = 3 * nc;

@@ -623,8 +623,9 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
       static const char* names[] = {"cold", "warm"};
       o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
       const auto r = friction::solve_friction(fp, o);
-      std::printf("%-16s %-6s %-5s: %s it %d %.2f s |", name.c_str(), ordering == friction::KktOrdering::Amd ? "amd" : "scotch",
-                  names[start], friction::to_string(r.summary.status), r.summary.iterations, r.summary.seconds);
+      std::printf("%-16s %-6s %-5s: %s it %d %.2f s, %zu dependent rows |", name.c_str(),
+                  ordering == friction::KktOrdering::Amd ? "amd" : "scotch", names[start], friction::to_string(r.summary.status),
+                  r.summary.iterations, r.summary.seconds, r.summary.dependent_rows);
       for (const auto& at : r.summary.attempt_log)
         std::printf(" [%s: %s %d it %.2f s]", at.start.c_str(), at.ipopt_status.c_str(), at.iterations, at.seconds);
       std::printf("\n");
