@@ -490,6 +490,99 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   return run;
 }
 
+// Dependent balance rows. A sphere's six rows involve only its own contacts' variables, so a
+// combination y of them with yᵀ B_i = 0 on those columns is a dependency of the whole Jacobian.
+// A sphere on two contacts always has one: its torque about the line of the two normals' cross
+// product can only come from tangential forces in the normals' plane, its force along that line
+// only from tangential forces across it, and those make a torque in the plane that nothing else
+// balances (6 rows of rank 5; without friction, rank 2). Dependent equality rows violate Ipopt's
+// constraint qualification, and on a small problem leave it fewer unknowns than rows
+// (FrictionGroove tests). So each rank-deficient block is replaced by an orthonormal basis of its
+// row space (rows Uᵣᵀ B_i, right-hand sides Uᵣᵀ b_i, from the SVD of B_i), provided the dropped
+// combinations are consistent (|U⊥ᵀ b_i| ≤ 1e-2 × feasibility_threshold): an inconsistent one is
+// a real imbalance (for a sphere on two contacts: the load out of the plane of its normals) and
+// is left for Ipopt and the infeasibility diagnosis to report. The imbalance check after the
+// solve is on the physical forces, all rows. The program's feasible set is unchanged, so is its
+// solution; the barrier path is not (and neither is it when the same entries come in another
+// order: the rows are rebuilt only when a block is reduced; none of the shipped beds' states in
+// FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). Not a cure on the
+// 6 980-mobile state (one sphere on two contacts): before, SCOTCH reached primal feasibility
+// 1.5e-8 in 261 iterations with its dual infeasibility stalled at 20–40; after, 59 iterations
+// in 452 s with iterations of up to 40 s (stopped); holding that one sphere fixed instead solved
+// in 131 iterations (250 s) — so the sphere's near-determined forces, not the dependent row
+// alone, are what that bed's stage 2 trips on.
+// Returns the number of rows dropped and lists the reduced spheres; row_of / rows_of (each balanced
+// sphere's first row and row count) follow the new numbering.
+std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vector<int>& rows_of,
+                                  double feasibility_threshold, std::vector<Index>& reduced_spheres) {
+  const std::size_t n = row_of.size();
+  std::size_t dropped = 0;
+  std::vector<std::vector<Scaled::Entry>> block(n);
+  std::vector<int> owner(s.n_bal_rows, -1);
+  for (std::size_t i = 0; i < n; ++i)
+    if (row_of[i] >= 0)
+      for (int r = 0; r < rows_of[i]; ++r) owner[row_of[i] + r] = static_cast<int>(i);
+  for (const auto& e : s.bal_entries) block[owner[e.row]].push_back(e);
+  std::vector<Scaled::Entry> entries;
+  std::vector<double> rhs;
+  entries.reserve(s.bal_entries.size());
+  rhs.reserve(s.n_bal_rows);
+  int next_row = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (row_of[i] < 0) continue;
+    const int base = row_of[i], rows = rows_of[i];
+    std::vector<int> cols;
+    for (const auto& e : block[i]) cols.push_back(e.col);
+    std::sort(cols.begin(), cols.end());
+    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
+    int rank = rows;
+    Eigen::MatrixXd B, U;
+    Eigen::VectorXd b(rows);
+    for (int r = 0; r < rows; ++r) b[r] = s.rhs[base + r];
+    if (!cols.empty()) {
+      B = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(cols.size()));
+      for (const auto& e : block[i])
+        B(e.row - base, std::lower_bound(cols.begin(), cols.end(), e.col) - cols.begin()) += e.v;
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU);
+      const auto& sv = svd.singularValues();
+      rank = 0;
+      for (Eigen::Index k = 0; k < sv.size(); ++k) rank += sv[k] > 1e-10 * sv[0];
+      U = svd.matrixU();
+    }
+    const bool reduce = !cols.empty() && rank > 0 && rank < rows &&
+                        (U.rightCols(rows - rank).transpose() * b).norm() <= 1e-2 * feasibility_threshold;
+    if (reduce) {
+      const Eigen::MatrixXd R = U.leftCols(rank).transpose() * B;  // rank × cols
+      const Eigen::VectorXd rb = U.leftCols(rank).transpose() * b;
+      for (int r = 0; r < rank; ++r) {
+        for (std::size_t k = 0; k < cols.size(); ++k)
+          if (R(r, static_cast<Eigen::Index>(k)) != 0.0) entries.push_back({next_row + r, cols[k], R(r, static_cast<Eigen::Index>(k))});
+        rhs.push_back(rb[r]);
+      }
+      dropped += static_cast<std::size_t>(rows - rank);
+      reduced_spheres.push_back(static_cast<Index>(i));
+      rows_of[i] = rank;
+    } else {
+      for (auto e : block[i]) {
+        e.row = next_row + (e.row - base);
+        entries.push_back(e);
+      }
+      for (int r = 0; r < rows; ++r) rhs.push_back(s.rhs[base + r]);
+    }
+    row_of[i] = next_row;
+    next_row += rows_of[i];
+  }
+  if (!reduced_spheres.empty()) {  // else keep the entries in their order: MUMPS's path depends on it
+    const int shift = next_row - static_cast<int>(s.n_bal_rows);
+    for (auto& r : s.cone_row_of)
+      if (r >= 0) r += shift;
+    s.bal_entries = std::move(entries);
+    s.rhs = std::move(rhs);
+    s.n_bal_rows = static_cast<std::size_t>(next_row);
+  }
+  return dropped;
+}
+
 bool finite(const Vec3& v) { return v.allFinite(); }
 
 }  // namespace
@@ -682,92 +775,7 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     }
   }
   s.n_cone = static_cast<std::size_t>(cone_row - nrow);
-  // Dependent balance rows. A sphere's six rows involve only its own contacts' variables, so a
-  // combination y of them with yᵀ B_i = 0 on those columns is a dependency of the whole Jacobian.
-  // A sphere on two contacts always has one: its torque about the line of the two normals' cross
-  // product can only come from tangential forces in the normals' plane, its force along that line
-  // only from tangential forces across it, and those make a torque in the plane that nothing else
-  // balances (6 rows of rank 5; without friction, rank 2). Dependent equality rows violate Ipopt's
-  // constraint qualification, and on a small problem leave it fewer unknowns than rows
-  // (FrictionGroove tests). So each rank-deficient block is replaced by an orthonormal basis of its
-  // row space (rows Uᵣᵀ B_i, right-hand sides Uᵣᵀ b_i, from the SVD of B_i), provided the dropped
-  // combinations are consistent (|U⊥ᵀ b_i| ≤ 1e-2 × feasibility_threshold): an inconsistent one is
-  // a real imbalance (for a sphere on two contacts: the load out of the plane of its normals) and
-  // is left for Ipopt and the infeasibility diagnosis to report. The imbalance check after the
-  // solve is on the physical forces, all rows. The program's feasible set is unchanged, so is its
-  // solution; the barrier path is not (and neither is it when the same entries come in another
-  // order: the rows are rebuilt only when a block is reduced; none of the shipped beds' states in
-  // FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). Not a cure on the
-  // 6 980-mobile state (one sphere on two contacts): before, SCOTCH reached primal feasibility
-  // 1.5e-8 in 261 iterations with its dual infeasibility stalled at 20–40; after, 59 iterations
-  // in 452 s with iterations of up to 40 s (stopped); holding that one sphere fixed instead solved
-  // in 131 iterations (250 s) — so the sphere's near-determined forces, not the dependent row
-  // alone, are what that bed's stage 2 trips on.
-  {
-    std::vector<std::vector<Scaled::Entry>> block(n);
-    std::vector<int> owner(s.n_bal_rows, -1);
-    for (std::size_t i = 0; i < n; ++i)
-      if (row_of[i] >= 0)
-        for (int r = 0; r < rows_of[i]; ++r) owner[row_of[i] + r] = static_cast<int>(i);
-    for (const auto& e : s.bal_entries) block[owner[e.row]].push_back(e);
-    std::vector<Scaled::Entry> entries;
-    std::vector<double> rhs;
-    entries.reserve(s.bal_entries.size());
-    rhs.reserve(s.n_bal_rows);
-    int next_row = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (row_of[i] < 0) continue;
-      const int base = row_of[i], rows = rows_of[i];
-      std::vector<int> cols;
-      for (const auto& e : block[i]) cols.push_back(e.col);
-      std::sort(cols.begin(), cols.end());
-      cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
-      int rank = rows;
-      Eigen::MatrixXd B, U;
-      Eigen::VectorXd b(rows);
-      for (int r = 0; r < rows; ++r) b[r] = s.rhs[base + r];
-      if (!cols.empty()) {
-        B = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(cols.size()));
-        for (const auto& e : block[i])
-          B(e.row - base, std::lower_bound(cols.begin(), cols.end(), e.col) - cols.begin()) += e.v;
-        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU);
-        const auto& sv = svd.singularValues();
-        rank = 0;
-        for (Eigen::Index k = 0; k < sv.size(); ++k) rank += sv[k] > 1e-10 * sv[0];
-        U = svd.matrixU();
-      }
-      const bool reduce = !cols.empty() && rank > 0 && rank < rows &&
-                          (U.rightCols(rows - rank).transpose() * b).norm() <= 1e-2 * opt.feasibility_threshold;
-      if (reduce) {
-        const Eigen::MatrixXd R = U.leftCols(rank).transpose() * B;  // rank × cols
-        const Eigen::VectorXd rb = U.leftCols(rank).transpose() * b;
-        for (int r = 0; r < rank; ++r) {
-          for (std::size_t k = 0; k < cols.size(); ++k)
-            if (R(r, static_cast<Eigen::Index>(k)) != 0.0) entries.push_back({next_row + r, cols[k], R(r, static_cast<Eigen::Index>(k))});
-          rhs.push_back(rb[r]);
-        }
-        sum.dependent_rows += static_cast<std::size_t>(rows - rank);
-        sum.reduced_spheres.push_back(static_cast<Index>(i));
-        rows_of[i] = rank;
-      } else {
-        for (auto e : block[i]) {
-          e.row = next_row + (e.row - base);
-          entries.push_back(e);
-        }
-        for (int r = 0; r < rows; ++r) rhs.push_back(s.rhs[base + r]);
-      }
-      row_of[i] = next_row;
-      next_row += rows_of[i];
-    }
-    if (!sum.reduced_spheres.empty()) {  // else keep the entries in their order: MUMPS's path depends on it
-      const int shift = next_row - static_cast<int>(s.n_bal_rows);
-      for (auto& r : s.cone_row_of)
-        if (r >= 0) r += shift;
-      s.bal_entries = std::move(entries);
-      s.rhs = std::move(rhs);
-      s.n_bal_rows = static_cast<std::size_t>(next_row);
-    }
-  }
+  sum.dependent_rows = reduce_dependent_rows(s, row_of, rows_of, opt.feasibility_threshold, sum.reduced_spheres);
   sum.n_rows = s.n_bal_rows + s.n_cone;
   sum.n_variables = 3 * nc;
 
