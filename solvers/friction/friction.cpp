@@ -1,4 +1,5 @@
 #include "friction/friction.hpp"
+#include "friction/contact_terms.hpp"
 
 #include "contact/hertz_mindlin.hpp"
 #include "model/heap_retention.hpp"
@@ -47,6 +48,14 @@ const char* to_string(KktOrdering o) {
     case KktOrdering::Scotch: return "scotch";
     case KktOrdering::Pord: return "pord";
     case KktOrdering::Qamd: return "qamd";
+  }
+  return "?";
+}
+
+const char* to_string(ConeCurvature c) {
+  switch (c) {
+    case ConeCurvature::Convex: return "convex";
+    case ConeCurvature::Exact: return "exact";
   }
   return "?";
 }
@@ -111,6 +120,8 @@ struct Scaled {
   std::vector<Entry> bal_entries;  // constant Jacobian of the balance rows (force variables)
   std::vector<Vec3> start;         // start (f̂_n, f̂_t1, f̂_t2) per contact
   double eps = 1e-8;
+  ConeCurvature curvature = ConeCurvature::Convex;
+  double cone_delta = 1e-8;  // FrictionOptions::cone_smoothing
 };
 
 // The Coulomb cone as a concave function: the contact force must lie inside the cone of half-angle
@@ -125,17 +136,9 @@ struct Scaled {
 // form failed (restoration phase, CPU cap), 51 / 67. (The quadratic form μ² f_n² − |f_t|² ≥ 0 is not
 // concave: Ipopt needed large inertia corrections and did not converge on a 465-contact bed within
 // 1000 iterations.)
+// (contact_terms.hpp has the cone's and the energy's value, gradient and Hessian.)
 double force_norm(const double* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
-double cone(double mu, const double* f) { return std::sqrt(1.0 + mu * mu) * f[0] - force_norm(f); }
-
-double phi(double f, double eps) {  // smooth-safe f^{5/3}
-  return std::pow(f * f + eps * eps, 5.0 / 6.0) - std::pow(eps, 5.0 / 3.0);
-}
-double dphi(double f, double eps) { return (5.0 / 3.0) * f * std::pow(f * f + eps * eps, -1.0 / 6.0); }
-double d2phi(double f, double eps) {
-  const double q = f * f + eps * eps;
-  return (5.0 / 3.0) * std::pow(q, -7.0 / 6.0) * ((2.0 / 3.0) * f * f + eps * eps);
-}
+Vec3 force_at(const double* x, std::size_t c) { return Vec3(x[3 * c], x[3 * c + 1], x[3 * c + 2]); }
 
 class FrictionNlp : public Ipopt::TNLP {
  public:
@@ -145,6 +148,9 @@ class FrictionNlp : public Ipopt::TNLP {
 
   std::vector<double> x_out, lambda_out;
   Ipopt::SolverReturn solver_return = Ipopt::INTERNAL_ERROR;
+  // Hessian evaluations, and those at which some cone multiplier estimate had the sign of an
+  // infeasible cone (λ_c > 0; ConeCurvature, contact_terms.hpp).
+  int hessian_evaluations = 0, positive_multiplier_hessians = 0;
   double objective = 0;
 
   // Elastic problems. ElasticL1: per balance row two slacks p, n ≥ 0 (B f + p − n = rhs), objective
@@ -199,10 +205,7 @@ class FrictionNlp : public Ipopt::TNLP {
 
   bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
     double e = 0;
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      const double* v = x + 3 * c;
-      e += 0.6 * s_.a[c] * phi(v[0], s_.eps) + 0.5 * s_.b[c] * (v[1] * v[1] + v[2] * v[2]);
-    }
+    for (std::size_t c = 0; c < s_.nc; ++c) e += complementary_energy(s_.a[c], s_.b[c], s_.eps, force_at(x, c)).value;
     if (elastic_) {
       double r = 0;
       for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r += l1_ ? x[k] : 0.5 * x[k] * x[k];
@@ -215,10 +218,8 @@ class FrictionNlp : public Ipopt::TNLP {
   bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
     const double w = elastic_ ? energy_weight() : 1.0;
     for (std::size_t c = 0; c < s_.nc; ++c) {
-      const double* v = x + 3 * c;
-      g[3 * c] = w * 0.6 * s_.a[c] * dphi(v[0], s_.eps);
-      g[3 * c + 1] = w * s_.b[c] * v[1];
-      g[3 * c + 2] = w * s_.b[c] * v[2];
+      const Vec3 gc = w * complementary_energy(s_.a[c], s_.b[c], s_.eps, force_at(x, c)).gradient;
+      for (int k = 0; k < 3; ++k) g[3 * c + k] = gc[k];
     }
     for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) g[k] = l1_ ? 1.0 : x[k];
     return true;
@@ -232,8 +233,7 @@ class FrictionNlp : public Ipopt::TNLP {
         g[r] += l1_ ? x[3 * s_.nc + 2 * r] - x[3 * s_.nc + 2 * r + 1] : x[3 * s_.nc + r];
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
-      const double* v = x + 3 * c;
-      g[s_.cone_row_of[c]] = cone(s_.mu[c], v);
+      g[s_.cone_row_of[c]] = coulomb_cone(s_.mu[c], s_.cone_delta, force_at(x, c)).value;
     }
     return true;
   }
@@ -272,12 +272,8 @@ class FrictionNlp : public Ipopt::TNLP {
       }
     for (std::size_t c = 0; c < s_.nc; ++c) {
       if (s_.cone_row_of[c] < 0) continue;
-      const double* f = x + 3 * c;
-      const double r = force_norm(f);
-      if (!(r > 0)) return false;  // the apex, where |F| has no gradient: Ipopt cuts the step
-      v[k++] = std::sqrt(1.0 + s_.mu[c] * s_.mu[c]) - f[0] / r;
-      v[k++] = -f[1] / r;
-      v[k++] = -f[2] / r;
+      const Vec3 gc = coulomb_cone(s_.mu[c], s_.cone_delta, force_at(x, c)).gradient;
+      for (int q = 0; q < 3; ++q) v[k++] = gc[q];
     }
     return true;
   }
@@ -302,28 +298,26 @@ class FrictionNlp : public Ipopt::TNLP {
     const double w = elastic_ ? energy_weight() : 1.0;
     if (elastic_ && !l1_)
       for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[6 * s_.nc + q] = sigma;
+    bool positive_multiplier = false;
     for (std::size_t c = 0; c < s_.nc; ++c) {
-      const double* f = x + 3 * c;
+      const Vec3 f = force_at(x, c);
+      Mat3 hc = sigma * w * complementary_energy(s_.a[c], s_.b[c], s_.eps, f).hessian;
+      if (s_.cone_row_of[c] >= 0) {
+        const double lam = lambda[s_.cone_row_of[c]];
+        positive_multiplier = positive_multiplier || lam > 0;
+        hc += cone_hessian_weight(lam, s_.curvature) * coulomb_cone(s_.mu[c], s_.cone_delta, f).hessian;
+      }
+      // The lower triangle (n,n) (t1,n) (t1,t1) (t2,n) (t2,t1) (t2,t2), in the structure's order.
       double* h = v + 6 * c;
-      h[0] = sigma * w * 0.6 * s_.a[c] * d2phi(f[0], s_.eps);
-      h[1] = 0.0;
-      h[2] = sigma * w * s_.b[c];
-      h[3] = 0.0;
-      h[4] = 0.0;
-      h[5] = sigma * w * s_.b[c];
-      if (s_.cone_row_of[c] < 0) continue;
-      const double r = force_norm(f);
-      if (!(r > 0)) return false;
-      // + λ ∇²g with ∇²g = −(I − F Fᵀ/|F|²)/|F|; Ipopt's multiplier of a ≥ constraint is ≤ 0 and
-      // ∇²g is negative semi-definite, so this block is positive semi-definite.
-      const double lam = lambda[s_.cone_row_of[c]], r3 = r * r * r;
-      h[0] -= lam * (1.0 / r - f[0] * f[0] / r3);
-      h[1] += lam * f[1] * f[0] / r3;
-      h[2] -= lam * (1.0 / r - f[1] * f[1] / r3);
-      h[3] += lam * f[2] * f[0] / r3;
-      h[4] += lam * f[2] * f[1] / r3;
-      h[5] -= lam * (1.0 / r - f[2] * f[2] / r3);
+      h[0] = hc(0, 0);
+      h[1] = hc(1, 0);
+      h[2] = hc(1, 1);
+      h[3] = hc(2, 0);
+      h[4] = hc(2, 1);
+      h[5] = hc(2, 2);
     }
+    hessian_evaluations += 1;
+    positive_multiplier_hessians += positive_multiplier;
     return true;
   }
 
@@ -410,6 +404,7 @@ struct IpoptRun {
   int iterations = 0;
   double seconds = 0;
   bool interrupted = false;  // FrictionOptions::stop_requested ended it (User_Requested_Stop)
+  int hessian_evaluations = 0, positive_multiplier_hessians = 0;  // FrictionNlp's counters
   bool succeeded() const { return status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level; }
 };
 
@@ -487,6 +482,8 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
   run.interrupted = nlp->interrupted;
+  run.hessian_evaluations = nlp->hessian_evaluations;
+  run.positive_multiplier_hessians = nlp->positive_multiplier_hessians;
   return run;
 }
 
@@ -505,12 +502,13 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
 // solve is on the physical forces, all rows. The program's feasible set is unchanged, so is its
 // solution; the barrier path is not (and neither is it when the same entries come in another
 // order: the rows are rebuilt only when a block is reduced; none of the shipped beds' states in
-// FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). Not a cure on the
-// 6 980-mobile state (one sphere on two contacts): before, SCOTCH reached primal feasibility
-// 1.5e-8 in 261 iterations with its dual infeasibility stalled at 20–40; after, 59 iterations
-// in 452 s with iterations of up to 40 s (stopped); holding that one sphere fixed instead solved
-// in 131 iterations (250 s) — so the sphere's near-determined forces, not the dependent row
-// alone, are what that bed's stage 2 trips on.
+// FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). The 6 980-mobile state has one
+// (a sphere on two contacts, index 2742). Its stage 2 failed with and without the reduction, and
+// solved once with that sphere held fixed; that sphere was not the cause: its own forces have a wide
+// admissible interval (bench_friction --describe), the held run's first 40 iterations were those
+// of the failing one, and the failures were the cone rows' curvature (contact_terms.hpp: Hessian
+// perturbations up to 1e6 from multiplier estimates of the wrong sign). With the convex curvature
+// and the rounded apex it solves with the reduction in 71 iterations.
 // Returns the number of rows dropped and lists the reduced spheres; row_of / rows_of (each balanced
 // sphere's first row and row count) follow the new numbering.
 std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vector<int>& rows_of,
@@ -626,6 +624,8 @@ void FrictionOptions::validate() const {
   pos(normal_smoothing, "normal_smoothing");
   if (!(std::isfinite(max_seconds) && max_seconds >= 0)) fail("max_seconds must be >= 0 and finite");
   if (normal_smoothing > 1e-2) fail("normal_smoothing must be <= 1e-2 (it biases small normal forces)");
+  pos(cone_smoothing, "cone_smoothing");
+  if (cone_smoothing > 1e-2) fail("cone_smoothing must be <= 1e-2 (it biases small forces and the mobilisation)");
   if (constraint_tolerance > feasibility_threshold) fail("constraint_tolerance must not exceed feasibility_threshold");
   if (max_iterations < 1) fail("max_iterations must be >= 1");
   for (double t : mobilisation_tolerances)
@@ -638,6 +638,8 @@ void FrictionOptions::validate() const {
   if (warm_start != WarmStart::None && warm_start != WarmStart::Primal && warm_start != WarmStart::Auto)
     fail("warm_start is not a WarmStart");
   pos(warm_start_max_scale, "warm_start_max_scale");
+  if (cone_curvature != ConeCurvature::Convex && cone_curvature != ConeCurvature::Exact)
+    fail("cone_curvature is not a ConeCurvature");
   switch (ordering) {
     case KktOrdering::Automatic: case KktOrdering::Amd: case KktOrdering::Amf:
     case KktOrdering::Scotch: case KktOrdering::Pord: case KktOrdering::Qamd: break;
@@ -724,6 +726,8 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   Scaled s;
   s.nc = nc;
   s.eps = opt.normal_smoothing;
+  s.curvature = opt.cone_curvature;
+  s.cone_delta = opt.cone_smoothing;
   std::vector<int> row_of(n, -1);
   std::vector<int> rows_of(n, 0);
   int nrow = 0;
@@ -805,10 +809,12 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     std::vector<Vec3> x(nc);
     for (std::size_t c = 0; c < nc; ++c) {
       const Vec3 F = forces[c] / f0;
-      const double fn = std::max(F.dot(frame[c][0]), 1e-6);
+      const double fn = std::max(F.dot(frame[c][0]), std::max(1e-6, 10 * s.cone_delta / std::max(s.mu[c], 1e-3)));
       double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
       double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
-      const double cap = 0.999 * s.mu[c] * fn, ft = std::hypot(ft1, ft2);
+      // strictly inside the rounded cone μ² f_n² ≥ |f_t|² + δ² (contact_terms.hpp)
+      const double cap = 0.999 * std::sqrt(std::max(s.mu[c] * s.mu[c] * fn * fn - s.cone_delta * s.cone_delta, 0.0));
+      const double ft = std::hypot(ft1, ft2);
       if (ft > cap && ft > 0) {
         ft1 *= cap / ft;
         ft2 *= cap / ft;
@@ -889,7 +895,8 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
   bool stopped = false;  // a solve was ended by FrictionOptions::stop_requested
   auto log_attempt = [&](const char* start, const IpoptRun& r) {
     stopped = stopped || r.interrupted;
-    sum.attempt_log.push_back({start, ipopt_status_name(r.status), r.iterations, r.seconds});
+    sum.attempt_log.push_back({start, ipopt_status_name(r.status), r.iterations, r.seconds, r.hessian_evaluations,
+                               r.positive_multiplier_hessians});
     sum.attempts = static_cast<int>(sum.attempt_log.size());
   };
   if (nb == 0 && nc == 0) {

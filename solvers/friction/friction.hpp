@@ -8,7 +8,9 @@
 //     BalanceMode::ForceAndTorque, Σ_c (p_c − x_i) × F_c + T_ext = 0 (3 more rows);
 //   * Coulomb:  √(1 + μ²) f_n − |F| ≥ 0 with |F| = √(f_n² + f_t1² + f_t2²), and f_n ≥ 0 (f_t ≡ 0
 //     when μ = 0 or K_t = 0): |f_t| ≤ μ f_n written as "the force lies in the cone of half-angle
-//     atan μ", a concave function (linear minus a norm), so that the whole program is convex;
+//     atan μ", a concave function (linear minus a norm), so that the whole program is convex; its
+//     apex is rounded off, |F| → √(|F|² + δ²), so that the row is smooth where contacts open
+//     (friction/contact_terms.hpp: the feasible set is inside the cone, by δ = 1e-8 F0 at the apex);
 //
 // minimising the complementary elastic energy of the contacts
 //
@@ -48,6 +50,7 @@
 #include <utility>
 #include <vector>
 
+#include "friction/contact_terms.hpp"
 #include "model/material.hpp"
 #include "model/packing.hpp"
 #include "model/types.hpp"
@@ -150,6 +153,8 @@ struct FrictionOptions {
   double max_seconds = 120;  // Ipopt max_cpu_time per solve (main, retry, each diagnosis); 0 = none
   // ε of the smooth-safe normal term, in units of F0 (see header comment).
   double normal_smoothing = 1e-8;
+  // δ of the rounded cone apex μ² f_n² ≥ |f_t|² + δ², in units of F0 (friction/contact_terms.hpp).
+  double cone_smoothing = 1e-8;
   WarmStart warm_start = WarmStart::Auto;  // initial_forces are used only when given
   double warm_start_max_scale = 100.0;     // Auto: largest ⟨f_n⟩ / F0 of initial_forces used as a start
   // Sliding classifications reported (counts per threshold):
@@ -161,6 +166,9 @@ struct FrictionOptions {
   bool diagnose_infeasibility = true;  // run the elastic problem when the main solve fails
   int print_level = 0;                 // Ipopt print_level (0 = silent)
   KktOrdering ordering = KktOrdering::Scotch;
+  // The cone rows' curvature in the Hessian of the Lagrangian (contact_terms.hpp): Convex keeps it
+  // positive semi-definite at every iterate and is exact at a solution.
+  ConeCurvature cone_curvature = ConeCurvature::Convex;
   // Progress: a line on *progress at most every progress_every_seconds of wall time while Ipopt
   // iterates (each solve: main, cold retry, diagnosis), with its rate and the CPU cap still left.
   // Not serialised; null = silent.
@@ -215,6 +223,10 @@ struct FrictionSummary {
     std::string ipopt_status;
     int iterations = 0;
     double seconds = 0;
+    // Hessian evaluations, and those at which some cone multiplier estimate was > 0 (with
+    // ConeCurvature::Convex those rows' curvature was left out of that Hessian).
+    int hessian_evaluations = 0;
+    int positive_multiplier_hessians = 0;
   };
   std::vector<Attempt> attempt_log;  // every solve of the main problem, in order
   std::size_t n_contacts = 0, n_balanced_spheres = 0, n_rows = 0, n_variables = 0;

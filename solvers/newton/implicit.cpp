@@ -286,6 +286,8 @@ nlohmann::json ImplicitResult::summary_json() const {
     fj["initial_force_scale_F0"] = f.initial_force_scale;
     fj["attempts"] = f.attempts;
     fj["kkt_ordering"] = friction::to_string(options.friction.ordering);
+    fj["cone_curvature"] = friction::to_string(options.friction.cone_curvature);
+    fj["cone_smoothing_F0"] = options.friction.cone_smoothing;
     fj["dependent_balance_rows"] = f.dependent_rows;
     {
       nlohmann::json ids = nlohmann::json::array();
@@ -296,7 +298,12 @@ nlohmann::json ImplicitResult::summary_json() const {
     if (f.attempts > 1) fj["first_attempt"] = {{"ipopt_status", f.first_attempt_status}, {"iterations", f.first_attempt_iterations}};
     nlohmann::json log = nlohmann::json::array();
     for (const auto& at : f.attempt_log)
-      log.push_back({{"start", at.start}, {"ipopt_status", at.ipopt_status}, {"iterations", at.iterations}, {"seconds", at.seconds}});
+      log.push_back({{"start", at.start},
+                     {"ipopt_status", at.ipopt_status},
+                     {"iterations", at.iterations},
+                     {"seconds", at.seconds},
+                     {"hessian_evaluations", at.hessian_evaluations},
+                     {"hessians_with_positive_cone_multipliers", at.positive_multiplier_hessians}});
     fj["attempt_log"] = log;
     fj["force_scale_N"] = f.force_scale;
     fj["complementary_energy_J"] = f.complementary_energy;

@@ -68,6 +68,11 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Implicit/hybrid: fill-reducing ordering of Ipopt's KKT factorisation (MUMPS)")
       ->check(CLI::IsMember({"scotch", "amd"}))
       ->capture_default_str();
+  cmd.add_option("--friction-curvature", o.friction_curvature,
+                 "Implicit/hybrid: the Coulomb cones' curvature in Ipopt's Hessian (convex: only multipliers "
+                 "of the solution's sign, positive semi-definite at every iterate; exact: as Ipopt estimates them)")
+      ->check(CLI::IsMember({"convex", "exact"}))
+      ->capture_default_str();
   cmd.add_option("--friction-seconds", o.friction_seconds,
                  "Implicit/hybrid: Ipopt CPU cap per stage-2 solve [s] (0: none)")
       ->check(CLI::NonNegativeNumber)
@@ -124,6 +129,8 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
                                                        : friction::WarmStart::Auto;
   o.friction.max_seconds = a.friction_seconds;
   o.friction.ordering = a.friction_ordering == "amd" ? friction::KktOrdering::Amd : friction::KktOrdering::Scotch;
+  o.friction.cone_curvature =
+      a.friction_curvature == "exact" ? friction::ConeCurvature::Exact : friction::ConeCurvature::Convex;
   return o;
 }
 

@@ -34,6 +34,7 @@ struct RouteCliOptions {
   std::string friction_stage = "on";
   std::string friction_start = "auto";
   std::string friction_ordering = "scotch";  // FrictionOptions::ordering
+  std::string friction_curvature = "convex";  // FrictionOptions::cone_curvature
   double friction_seconds = 120;  // FrictionOptions::max_seconds
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks

@@ -96,7 +96,8 @@ TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
 
 // The stage-2 options are checked before anything runs: a negative CPU cap, an unknown start.
 TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
-  for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm", "--friction-ordering metis"}) {
+  for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm", "--friction-ordering metis",
+                                "--friction-curvature concave"}) {
     const auto out = scratch_dir("relax_bad_stage2");
     auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit " + opt + " -o " +
                      out.string());
@@ -122,6 +123,29 @@ TEST(CliRelax, FrictionOrderingOptionReachesStage2) {
   EXPECT_EQ(stage2["amd"]["n_sliding"], stage2["scotch"]["n_sliding"]);
   EXPECT_NEAR(stage2["amd"]["mean_normal_force_N"].get<double>(), stage2["scotch"]["mean_normal_force_N"].get<double>(),
               1e-8 * stage2["amd"]["mean_normal_force_N"].get<double>());
+}
+
+// --friction-curvature reaches stage 2: both treatments of the cones' curvature find the same network
+// (friction/contact_terms.hpp), and summary.json names the one used and counts the Hessians at which
+// a cone multiplier estimate had the wrong sign.
+TEST(CliRelax, FrictionCurvatureOptionReachesStage2) {
+  std::map<std::string, nlohmann::json> stage2;
+  for (const std::string curvature : {"convex", "exact"}) {
+    const auto out = scratch_dir("relax_curvature_" + curvature);
+    auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit --friction-curvature " +
+                     curvature + " -o " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    stage2[curvature] = read_json(out / "summary.json")["friction_stage"];
+    EXPECT_EQ(stage2[curvature]["status"], "solved") << curvature;
+    EXPECT_EQ(stage2[curvature]["cone_curvature"], curvature);
+    ASSERT_FALSE(stage2[curvature]["attempt_log"].empty());
+    const auto& at = stage2[curvature]["attempt_log"][0];
+    EXPECT_GE(at["hessian_evaluations"].get<int>(), at["iterations"].get<int>());
+    EXPECT_LE(at["hessians_with_positive_cone_multipliers"].get<int>(), at["hessian_evaluations"].get<int>());
+  }
+  EXPECT_EQ(stage2["convex"]["n_sliding"], stage2["exact"]["n_sliding"]);
+  EXPECT_NEAR(stage2["convex"]["mean_normal_force_N"].get<double>(), stage2["exact"]["mean_normal_force_N"].get<double>(),
+              1e-7 * stage2["exact"]["mean_normal_force_N"].get<double>());
 }
 
 TEST(CliRelax, RegionWithNoMobileSphereIsAnInputError) {

@@ -293,6 +293,9 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   o.ordering = static_cast<KktOrdering>(5);  // METIS: not in Debian's MUMPS
   EXPECT_THROW(o.validate(), InputError);
   o = {};
+  o.cone_curvature = static_cast<ConeCurvature>(2);
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
   EXPECT_NO_THROW(o.validate());
   Slope s = make_slope(0.1, 0.3, BalanceMode::ForceOnly);
   auto p = s.p;
@@ -326,6 +329,51 @@ TEST_P(FrictionOrdering, SlipNestGivesTheClosedFormForces) {
 INSTANTIATE_TEST_SUITE_P(AllOrderings, FrictionOrdering,
                          ::testing::Values(KktOrdering::Scotch, KktOrdering::Automatic, KktOrdering::Amd,
                                            KktOrdering::Amf, KktOrdering::Pord, KktOrdering::Qamd),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+// The cone rows' Hessian treatment (contact_terms.hpp) changes Ipopt's path, never the program:
+// both give the closed forms of the slip nest, of the slope below the friction angle, and the same
+// least imbalance above it; the Hessian evaluations are counted.
+class FrictionCurvature : public ::testing::TestWithParam<ConeCurvature> {
+ protected:
+  FrictionOptions options() const {
+    FrictionOptions o;
+    o.cone_curvature = GetParam();
+    return o;
+  }
+};
+TEST_P(FrictionCurvature, SlipNestGivesTheClosedFormForces) {
+  const double R = 0.795e-3, mu = 0.28;
+  Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
+  auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
+  auto res = solve_friction(p, options());
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  const double fn = weight(p) / (3 * (n.cos_beta + mu * n.sin_beta));
+  for (const auto& f : res.forces) {
+    EXPECT_NEAR(f.normal / fn, 1.0, 1e-8);
+    EXPECT_NEAR(f.mobilisation, 1.0, 1e-8);
+  }
+  ASSERT_EQ(res.summary.attempt_log.size(), 1u);
+  const auto& at = res.summary.attempt_log[0];
+  EXPECT_GE(at.hessian_evaluations, at.iterations);
+  EXPECT_LE(at.positive_multiplier_hessians, at.hessian_evaluations);
+}
+TEST_P(FrictionCurvature, SlopeGivesTheClosedFormsOnBothSidesOfTheFrictionAngle) {
+  const double mu = 0.28;
+  const double below = 0.8 * std::atan(mu), above = 1.3 * std::atan(mu);
+  Slope s = make_slope(below, mu, BalanceMode::ForceOnly);
+  auto res = solve_friction(s.p, options());
+  ASSERT_TRUE(res.ok()) << res.summary.message;
+  const double W = weight(s.p);
+  EXPECT_NEAR(res.forces[0].normal / (W * std::cos(below)), 1.0, 1e-8);
+  EXPECT_NEAR(res.forces[0].mobilisation, std::tan(below) / mu, 1e-8);
+  s = make_slope(above, mu, BalanceMode::ForceOnly);
+  res = solve_friction(s.p, options());
+  EXPECT_EQ(res.summary.status, FrictionStatus::Infeasible) << res.summary.message;
+  EXPECT_NEAR(res.summary.least_imbalance_ratio, std::sin(above - std::atan(mu)), 1e-6);
+}
+INSTANTIATE_TEST_SUITE_P(BothCurvatures, FrictionCurvature,
+                         ::testing::Values(ConeCurvature::Convex, ConeCurvature::Exact),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 // Progress lines name the solve, its iteration and rate and a bound on the time left, and printing

@@ -598,7 +598,7 @@ TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
 }
 
 // Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
-// relaxed beds. PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
+// relaxed beds, per KKT ordering and cone curvature (friction/contact_terms.hpp). PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
 TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
   const Material m = Material::preset("acrylic");
   std::vector<std::pair<std::string, StaticState>> states;
@@ -614,16 +614,18 @@ TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
   for (const auto& [name, s] : states) {
     const friction::FrictionProblem fp = stage2_problem(s, m);
     // per KKT ordering: the cold start (then the warm one if it fails); the warm start (then the cold one)
+    for (const auto curvature : {friction::ConeCurvature::Convex, friction::ConeCurvature::Exact})
     for (const auto ordering : {friction::KktOrdering::Amd, friction::KktOrdering::Scotch})
     for (int start = 0; start < 2; ++start) {
       friction::FrictionOptions o;
       o.ordering = ordering;
+      o.cone_curvature = curvature;
       if (const char* pl = std::getenv("PACKRELAX_IPOPT_PRINT")) o.print_level = std::atoi(pl);
       if (const char* ms = std::getenv("PACKRELAX_IPOPT_SECONDS")) o.max_seconds = std::atof(ms);
       static const char* names[] = {"cold", "warm"};
       o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
       const auto r = friction::solve_friction(fp, o);
-      std::printf("%-16s %-6s %-5s: %s it %d %.2f s, %zu dependent rows |", name.c_str(),
+      std::printf("%-16s %-6s %-6s %-5s: %s it %d %.2f s, %zu dependent rows |", name.c_str(), friction::to_string(curvature),
                   ordering == friction::KktOrdering::Amd ? "amd" : "scotch", names[start], friction::to_string(r.summary.status),
                   r.summary.iterations, r.summary.seconds, r.summary.dependent_rows);
       for (const auto& at : r.summary.attempt_log)
