@@ -127,16 +127,15 @@ struct Scaled {
 // The Coulomb cone as a concave function: the contact force must lie inside the cone of half-angle
 // atan μ about the normal,
 //   g = √(1 + μ²) f_n − |F| ≥ 0,   |F| = √(f_n² + |f_t|²)   ⇔   |f_t| ≤ μ f_n   (f_n ≥ 0).
-// A linear function minus a norm: concave, exact, and smooth everywhere except at F = 0, which the
-// interior-point iterates never reach (f_n > 0 strictly). Its curvature, ∇²|F| = (I − F Fᵀ/|F|²)/|F|,
-// is bounded by 1/f_n. It replaced the hyperbolic form μ f_n − |f_t|²/(μ f_n), whose curvature
+// A linear function minus a norm: concave and exact, smooth everywhere except at the apex F = 0,
+// which the rows now round off by δ (contact_terms.hpp: iterates did reach it, on every contact the
+// solution opens). Its curvature, ∇²|F| = (I − F Fᵀ/|F|²)/|F|, is bounded by 1/f_n. It replaced the hyperbolic form μ f_n − |f_t|²/(μ f_n), whose curvature
 // 2/(μ f_n) in every direction blows up as contacts open (f_n → 0, many of them in the history-free
 // network): measured on the shipped tomography bed 55 / 68 Ipopt iterations (warm / cold start)
 // instead of 112 / 425, and on a 10 000-sphere stage-1 state where both starts of the hyperbolic
 // form failed (restoration phase, CPU cap), 51 / 67. (The quadratic form μ² f_n² − |f_t|² ≥ 0 is not
 // concave: Ipopt needed large inertia corrections and did not converge on a 465-contact bed within
-// 1000 iterations.)
-// (contact_terms.hpp has the cone's and the energy's value, gradient and Hessian.)
+// 1000 iterations.) contact_terms.hpp has the cone's and the energy's value, gradient and Hessian.
 double force_norm(const double* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
 Vec3 force_at(const double* x, std::size_t c) { return Vec3(x[3 * c], x[3 * c + 1], x[3 * c + 2]); }
 
