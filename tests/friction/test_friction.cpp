@@ -296,6 +296,11 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   o.cone_curvature = static_cast<ConeCurvature>(2);
   EXPECT_THROW(o.validate(), InputError);
   o = {};
+  for (const double delta : {0.0, -1e-8, 0.1, std::nan("")}) {
+    o.cone_smoothing = delta;
+    EXPECT_THROW(o.validate(), InputError) << delta;
+  }
+  o = {};
   EXPECT_NO_THROW(o.validate());
   Slope s = make_slope(0.1, 0.3, BalanceMode::ForceOnly);
   auto p = s.p;
