@@ -507,7 +507,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
 // admissible interval (bench_friction --describe), the held run's first 40 iterations were those
 // of the failing one, and the failures were the cone rows' curvature (contact_terms.hpp: Hessian
 // perturbations up to 1e6 from multiplier estimates of the wrong sign). With the convex curvature
-// and the rounded apex it solves with the reduction in 71 iterations.
+// and the rounded apex it solves with the reduction in 83 iterations (82 in the route).
 // Returns the number of rows dropped and lists the reduced spheres; row_of / rows_of (each balanced
 // sphere's first row and row count) follow the new numbering.
 std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vector<int>& rows_of,
