@@ -24,6 +24,8 @@ find_package(CGAL 5.5 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# UMFPACK (non-symmetric sparse LU) for the implicit stages; Eigen::SparseLU is used when it is absent.
+find_package(UMFPACK)
 
 # Warnings for our own targets only (never for dependency headers: they are SYSTEM includes).
 add_library(packrelax_warnings INTERFACE)
@@ -31,6 +33,7 @@ target_compile_options(packrelax_warnings INTERFACE -Wall -Wextra -Wpedantic -Wn
 
 # Every module is its own library, so that one module's build failure does not hide another's
 # and so that CGAL's -frounding-math stays inside the analysis Voronoi translation unit.
+# src/relax (the route layer) links the solvers/ numerics, which are defined after it.
 add_subdirectory(src)
 add_subdirectory(solvers)
 add_subdirectory(src/app)

@@ -35,7 +35,7 @@
 
 #include "friction/friction.hpp"
 #include "io/state_io.hpp"
-#include "newton/implicit.hpp"
+#include "relax/implicit/implicit.hpp"
 
 using namespace packrelax;
 

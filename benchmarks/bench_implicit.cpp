@@ -21,7 +21,7 @@
 #include "geometry/container.hpp"
 #include "geometry/perturb.hpp"
 #include "geometry/region.hpp"
-#include "newton/implicit.hpp"
+#include "relax/implicit/implicit.hpp"
 
 using namespace packrelax;
 

@@ -87,9 +87,9 @@
 #include "analysis/contacts.hpp"
 #include "app/cli_common.hpp"
 #include "explicit/dem.hpp"
-#include "newton/implicit.hpp"
-#include "relax/explicit_relax.hpp"
-#include "relax/hybrid.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "relax/explicit/explicit_relax.hpp"
+#include "relax/hybrid/hybrid.hpp"
 #include "relax/run_dir.hpp"
 
 using namespace packrelax;

@@ -31,7 +31,7 @@
 #include "io/atomic_file.hpp"
 #include "io/json_io.hpp"
 #include "io/vtk.hpp"
-#include "relax/explicit_relax.hpp"
+#include "relax/explicit/explicit_relax.hpp"
 #include "route_runner.hpp"
 
 namespace packrelax::cli {

@@ -5,9 +5,9 @@
 
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
-#include "newton/implicit.hpp"
-#include "relax/explicit_relax.hpp"
-#include "relax/hybrid.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "relax/explicit/explicit_relax.hpp"
+#include "relax/hybrid/hybrid.hpp"
 #include "relax/run_dir.hpp"
 
 namespace packrelax::cli {

@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "geometry/perturb.hpp"
-#include "relax/explicit_relax.hpp"
-#include "relax/hybrid.hpp"
+#include "relax/explicit/explicit_relax.hpp"
+#include "relax/hybrid/hybrid.hpp"
 #include "testing.hpp"
 
 namespace packrelax::suite {

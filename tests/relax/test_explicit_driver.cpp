@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "relax/explicit_relax.hpp"
+#include "relax/explicit/explicit_relax.hpp"
 #include "testing.hpp"
 
 using namespace packrelax;

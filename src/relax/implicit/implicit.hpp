@@ -45,8 +45,8 @@
 // lagged residual contracts by less than polish_contraction per outer iteration twice in a row,
 // stops improving, or is below polish_start_ratio (1e-3: a hybrid start goes straight to it), each
 // outer iteration is instead a pass of Newton's method on the residual of the static law itself,
-//   R(u, θ) = Σ_c kernel force/torque (detail::static_pair_force, the convergence check's law) + λ m g,
-// with its exact non-symmetric Jacobian (detail::static_pair_jacobian: Hertz, the spring re-projected
+//   R(u, θ) = Σ_c kernel force/torque (contact::static_pair_force, the convergence check's law) + λ m g,
+// with its exact non-symmetric Jacobian (contact::static_pair_jacobian: Hertz, the spring re-projected
 // on the current tangent plane, the Coulomb cap μ k_n ξ^{3/2} with its dependence on the current
 // overlap and on the spring direction, frac of closing pairs), factorised by UMFPACK (Eigen::SparseLU
 // when UMFPACK is not found). Scaled rows (force/F0, torque/(F0 R)) and unknowns (u/d, θ); the same
@@ -70,7 +70,7 @@
 // relax suite's case, and 4e-12 on the test cylinder only after freezing 5 spheres that were left
 // unbalanced at 1.5e-3). Instead the route first follows an overdamped quasi-static path, as the DEM
 // does but with implicit steps: each step is one consistent Newton step on the static law with a
-// per-sphere drag, (K + D) δ = R (K = −∂R/∂z from detail::static_pair_jacobian, history committed at
+// per-sphere drag, (K + D) δ = R (K = −∂R/∂z from contact::static_pair_jacobian, history committed at
 // the step start), then the kernel is evaluated at the new geometry and its capped springs are
 // COMMITTED exactly as a DEM step stores them — the history is measured from the starting geometry
 // along this path. A step that makes ‖R‖₂ grow more than transient_reject_growth is discarded without a
@@ -86,7 +86,7 @@
 // tomography bed (155 mobile, 460 contacts) 7e-12 in ~1.5 s, the suite case (334 mobile) 8e-12 in
 // ~5 s, every mobile sphere balanced, none frozen. The path is not monotone (a Newton step from below
 // overshoots the convex Hertz law and comes back, unloading springs into stick), so closed forms of a
-// monotone loading path (tests/newton/test_implicit.cpp) are checked with PseudoTransient::Off.
+// monotone loading path (tests/relax/test_implicit.cpp) are checked with PseudoTransient::Off.
 //
 // Local patches (ImplicitOptions::patch_fraction; on in the hybrid route). Near balance the residual
 // of a large bed sits on a few spheres, mostly on ≤ 3 contacts or sliding ones (10 000-sphere sample
@@ -186,7 +186,7 @@ enum class LagRelaxation : std::uint8_t {
   Aitken = 2,  // ω adapted by Aitken's Δ² (Irons–Tuck) on the residual vector ξ − ξ̄ (default)
 };
 
-// The consistent Newton polish (see newton/consistent.hpp and the header comment of implicit.cpp).
+// The consistent Newton polish (see contact/static_law.hpp and the header comment of implicit.cpp).
 enum class ConsistentPolish : std::uint8_t {
   Off = 0,   // lagged outer iterations only
   Auto = 1,  // switch to the consistent Newton once the lagged iteration converges slowly (default)
@@ -194,8 +194,8 @@ enum class ConsistentPolish : std::uint8_t {
 
 // How the consistent polish treats the stick/slip kink of the Coulomb cap (see implicit.cpp).
 // ActiveSet makes each step's line search minimise a smooth ‖R‖² (the branches are those of the
-// kernel at the iterate; detail::static_pair_force_on), updated after every accepted step. Measured
-// (tests/newton/test_frictional_bed.cpp, disabled cases included): the hybrid switching at 3e-4 on
+// kernel at the iterate; contact::static_pair_force_on), updated after every accepted step. Measured
+// (tests/relax/test_frictional_bed.cpp, disabled cases included): the hybrid switching at 3e-4 on
 // the shipped cylinder 28 polish steps instead of 126; every other converging case unchanged; the
 // one-step path (PseudoTransient::Off) from the input on the same bed stalls at 1.3e-3 where Kernel
 // converges. On the 10 000-sphere bed neither makes progress (README, Performance): not the kink but

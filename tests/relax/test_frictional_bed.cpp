@@ -26,8 +26,8 @@
 #include "geometry/container.hpp"
 #include "geometry/perturb.hpp"
 #include "geometry/region.hpp"
-#include "newton/implicit.hpp"
-#include "relax/hybrid.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "relax/hybrid/hybrid.hpp"
 
 using namespace packrelax;
 using namespace packrelax::implicit;

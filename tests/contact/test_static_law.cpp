@@ -1,4 +1,4 @@
-// The static pair law of a load step and its exact Jacobian (newton/consistent.hpp) against central
+// The static pair law of a load step and its exact Jacobian (contact/static_law.hpp) against central
 // finite differences of the kernel itself (contact::hertz_mindlin_step through static_pair_force):
 // stick and slip with a carried-over spring, rotations, a pair that closed during the step (frac),
 // a spring that must be re-projected, frictionless.
@@ -7,10 +7,10 @@
 #include <cmath>
 
 #include "contact/hertz_mindlin.hpp"
-#include "newton/consistent.hpp"
+#include "contact/static_law.hpp"
 
 using namespace packrelax;
-using namespace packrelax::implicit::detail;
+using namespace packrelax::contact;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "relax/hybrid.hpp"
+#include "relax/hybrid/hybrid.hpp"
 
 #include <algorithm>
 #include <chrono>

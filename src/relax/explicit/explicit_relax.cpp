@@ -1,4 +1,4 @@
-#include "relax/explicit_relax.hpp"
+#include "relax/explicit/explicit_relax.hpp"
 #include "relax/run_dir.hpp"
 
 #include <algorithm>

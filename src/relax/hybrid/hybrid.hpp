@@ -6,15 +6,15 @@
 // of the implicit route.
 //
 // The switch defaults to the explicit route's own quasi-static stop (1e-4). The implicit stage's
-// consistent Newton polish (solvers/newton/consistent.hpp) also converges from earlier switches
+// consistent Newton polish (contact/static_law.hpp) also converges from earlier switches
 // (measured on the perturbed shipped cylinder: 1e-3 and 3e-4 both reach ~1e-11, in ~2 s instead of
 // 0.03 s), but the later switch is the cheaper and the better tested one.
 #include <cstdint>
 
 #include <nlohmann/json.hpp>
 
-#include "newton/implicit.hpp"
-#include "relax/explicit_relax.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "relax/explicit/explicit_relax.hpp"
 
 namespace packrelax::relax {
 

@@ -14,7 +14,7 @@
 // with its dependence on the current overlap and on the spring direction, frac). It is not symmetric
 // (Coulomb friction is non-associated): the lagged potential's Hessian cannot see ∂cap/∂ξ.
 // Damping must be off (the implicit route uses DampingOptions::none()); checked against finite
-// differences of hertz_mindlin_step in tests/newton/test_consistent.cpp.
+// differences of hertz_mindlin_step in tests/contact/test_static_law.cpp.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cassert>
@@ -25,7 +25,7 @@
 #include "contact/hertz_mindlin.hpp"
 #include "model/types.hpp"
 
-namespace packrelax::implicit::detail {
+namespace packrelax::contact {
 
 using Mat9x12 = Eigen::Matrix<double, 9, 12>;
 
@@ -210,4 +210,4 @@ inline contact::ContactForce static_pair_jacobian(const contact::PairProperties&
   return cf;
 }
 
-}  // namespace packrelax::implicit::detail
+}  // namespace packrelax::contact

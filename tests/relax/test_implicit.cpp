@@ -19,8 +19,8 @@
 #include "geometry/container.hpp"
 #include "geometry/perturb.hpp"
 #include "geometry/region.hpp"
-#include "newton/implicit.hpp"
-#include "newton/stage1.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "relax/implicit/stage1.hpp"
 
 using namespace packrelax;
 using namespace packrelax::implicit;
@@ -616,7 +616,7 @@ TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
 // The shipped cylinder sample (2300 spheres, 155 mobile 4 d inside the fitted cylinder), made
 // tomography-like (S = 0.02, E = 0.001 d: initial overlaps up to ~5e-3 d, forces ~1e3 m g),
 // frictionless: contact-set changes, large initial unbalance, force and torque balance to 1e-10.
-// (The frictional beds: tests/newton/test_frictional_bed.cpp.)
+// (The frictional beds: tests/relax/test_frictional_bed.cpp.)
 TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
   const std::filesystem::path file =
       std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt";

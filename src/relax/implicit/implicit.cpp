@@ -1,4 +1,4 @@
-#include "newton/implicit.hpp"
+#include "relax/implicit/implicit.hpp"
 
 #include <Eigen/Geometry>
 
@@ -16,9 +16,9 @@
 #include "contact/hertz_mindlin.hpp"
 #include "geometry/neighbors.hpp"
 #include "model/progress_rate.hpp"
-#include "newton/consistent.hpp"
+#include "contact/static_law.hpp"
 #include "newton/linear.hpp"
-#include "newton/stage1.hpp"
+#include "relax/implicit/stage1.hpp"
 
 #include <Eigen/SparseLU>
 #ifdef PACKRELAX_HAVE_UMFPACK
@@ -406,7 +406,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   // The DEM kernel for one pair at the current geometry X, with the history of the step start and
   // the displacements since (fraction `frac` of them for a pair that closed during the step).
   auto pair_input = [&](const NeighborPair& p) {
-    detail::StaticPairInput in;
+    contact::StaticPairInput in;
     in.xi = X[p.i];
     in.xj = X[p.j];
     in.xi0 = Xn[p.i];
@@ -422,7 +422,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     return in;
   };
   auto pair_force = [&](const NeighborPair& p, const contact::PairProperties& props, Vec3& spring) {
-    return detail::static_pair_force(props, pair_input(p), spring);
+    return contact::static_pair_force(props, pair_input(p), spring);
   };
 
   auto state_forces = [&](double lambda) {
@@ -483,25 +483,25 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   // block order of `dof`) and, when `trip` is given, the triplets of K = −∂R/∂z (unknowns u/d, θ),
   // at the current X, theta with the history of the step start (Xn, springs_n).
   auto assemble_static = [&](double lambda, const std::vector<int>& dof, std::size_t nblocks, newton::Vector& r,
-                             std::vector<Eigen::Triplet<double>>* trip, const std::vector<detail::Branch>* branch = nullptr) {
+                             std::vector<Eigen::Triplet<double>>* trip, const std::vector<contact::Branch>* branch = nullptr) {
     const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
     const Vec3 w = lambda * mg;
     const Eigen::Index N = 6 * static_cast<Eigen::Index>(nblocks);
     r.setZero(N);
     for (std::size_t b = 0; b < nblocks; ++b) r.segment<3>(6 * b) = fs * w;
-    detail::Mat9x12 J;
+    contact::Mat9x12 J;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const auto& p = pairs[k];
       const int di = dof[p.i], dj = dof[p.j];
       if (di < 0 && dj < 0) continue;
       const auto in = pair_input(p);
-      const detail::Branch b = branch ? (*branch)[k] : detail::Branch::Kernel;
+      const contact::Branch b = branch ? (*branch)[k] : contact::Branch::Kernel;
       contact::ContactForce cf;
       if (trip) {
-        cf = detail::static_pair_jacobian(pp, in, J, nullptr, b);
+        cf = contact::static_pair_jacobian(pp, in, J, nullptr, b);
       } else {
         Vec3 spring;
-        cf = detail::static_pair_force_on(pp, in, b, spring);
+        cf = contact::static_pair_force_on(pp, in, b, spring);
       }
       if (!cf.in_contact) continue;
       if (di >= 0) {
@@ -534,7 +534,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
 
   // ---- consistent Newton polish -----------------------------------------------------------------
   // Newton on the residual of the static law R(u, θ) = Σ kernel forces/torques + λ m g over the
-  // active mobile spheres, with the exact Jacobian of detail::static_pair_jacobian (non-symmetric,
+  // active mobile spheres, with the exact Jacobian of contact::static_pair_jacobian (non-symmetric,
   // sparse LU). Scaled: rows force/F0 and torque/(F0 R), unknowns u/d and θ. Per-sphere
   // Levenberg–Marquardt damping as in Stage1 (vanishes with the residual) plus a tiny relative floor
   // for exactly free modes; per-sphere step limits; backtracking line search on ½‖R‖². Returns after
@@ -563,17 +563,17 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     // iteration: at convergence every pair is on the branch the kernel itself takes, so the residual
     // is the true one).
     const bool active_set = opt.polish_branches == PolishBranches::ActiveSet && pp.mu > 0;
-    std::vector<detail::Branch> branch;
+    std::vector<contact::Branch> branch;
     auto classify = [&]() {
       int changed = 0;
       if (!active_set) return changed;
-      branch.resize(pairs.size(), detail::Branch::Kernel);
+      branch.resize(pairs.size(), contact::Branch::Kernel);
       for (std::size_t k = 0; k < pairs.size(); ++k) {
         Vec3 spring;
         bool slip = false;
-        detail::static_pair_force_on(pp, pair_input(pairs[k]), detail::Branch::Kernel, spring, &slip);
-        const detail::Branch b = slip ? detail::Branch::Slip : detail::Branch::Stick;
-        changed += branch[k] != detail::Branch::Kernel && branch[k] != b;
+        contact::static_pair_force_on(pp, pair_input(pairs[k]), contact::Branch::Kernel, spring, &slip);
+        const contact::Branch b = slip ? contact::Branch::Slip : contact::Branch::Stick;
+        changed += branch[k] != contact::Branch::Kernel && branch[k] != b;
         branch[k] = b;
       }
       return changed;
