@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Re-makes the generated samples: the shipped 10 000-sphere tomography-like cylinder
 # (data/poured_cylinder_10k_tomo.csv) and the three pours of different friction (hence packing
-# fraction) used for the combined table in the README. Every step is seeded: same bytes each run
-# (for any --threads). Pours take minutes each (see the README for measured times).
+# fraction) used for the combined table of docs/samples.md. Every step is seeded: same bytes each run
+# (for any --threads). Pours take minutes each (docs/samples.md lists measured times).
 #   bash scripts/make_samples.sh [OUT_DIR]   (default out/samples; needs ./build/src/app/packrelax)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -18,7 +18,7 @@ INPUT is one of
     (same fields, without local_phi);
   * a relax run directory (uses its state.vtp and contacts.vtp).
 
-Pipeline (the same clicks in the GUI, see README "ParaView (Figure 1)"):
+Pipeline (the same clicks in the GUI, see docs/output-format.md, "ParaView"):
   spheres -> Threshold quarter_cut in [0, 0] (removes x > c_x, y > c_y)
           -> Threshold mobile in [1, 1] -> Glyph (Sphere, scale array radius, factor 2)
              coloured by --colour (default total_force = sum of |F_c| of the sphere's contacts)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Max force ratio against wall time for each route of a bench_routes run (issue 4's comparison).
+"""Max force ratio against wall time for each route of a bench_routes run (docs/performance.md).
 
     python3 scripts/plot_routes.py OUT_DIR/routes_traces.csv [-o routes_convergence] [--formats png,pdf]
 

@@ -11,7 +11,7 @@
 //   <sample>/relaxed/        the route's run directory (summary.json, spheres.csv, ...)
 //   <sample>/analysis_relaxed/, <sample>/analysis_input/   analysis.json, curves, tables;
 //                            analysis_relaxed/ also spheres.vtp + contacts.vtp (ParaView, with local φ)
-//   <sample>/<sample>.pvd    ParaView collection of those two files (paper Figure 1; README)
+//   <sample>/<sample>.pvd    ParaView collection of those two files (paper Figure 1; docs/output-format.md)
 //   <sample>/report.md       input vs relaxed
 //   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
 // SIGINT/SIGTERM during a relaxation end the run after that sample (its state analysed as reached):

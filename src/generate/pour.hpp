@@ -14,7 +14,7 @@
 //      constant τ = drag_time · √(d/g) (DEM option drag_time) is switched on. Without it spheres on the
 //      floor and the free surface keep rolling (pure rolling dissipates nothing) and set off small
 //      avalanches for millions of steps (measured: 500 spheres still at 10⁻⁸–10⁻⁴ m g d after 2·10⁶
-//      steps; a Cundall-type local damping ∝ |F| did not help: a rolling sphere has F = 0). The drag
+//      steps; a Cundall-type local damping ∝ |F| does not stop them: a rolling sphere has F = 0). The drag
 //      vanishes at rest, so it never changes a static state.
 //   4. Stop when at rest: ⟨E_kin⟩ per sphere ≤ settle_kinetic · m g d (default 10⁻⁶: mean speed
 //      ≈ 1.4·10⁻³ √(g d)) and max_i |F_i| / ⟨|F_c|⟩ ≤ settle_force_ratio (default 0.1; net force with
