@@ -50,3 +50,9 @@ if(_pv_python)
   set_tests_properties(scripts_paraview_figure1 PROPERTIES TIMEOUT 900 LABELS "scripts"
                        ENVIRONMENT "PACKRELAX_BINARY=$<TARGET_FILE:packrelax>")
 endif()
+
+# No commit hashes or development-history references in src/, solvers/, README.md, docs/
+# (scripts/check_history.sh; needs only bash and GNU grep).
+add_test(NAME docs_no_history
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_history.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_no_history PROPERTIES TIMEOUT 60 LABELS "scripts")
