@@ -5,7 +5,8 @@
 # Searched: ROOT/src, ROOT/solvers, ROOT/README.md, ROOT/docs (text files only). Reported, one a
 # line as FILE:LINE: MATCH, and exit status 1 when any is found (0 when none, 2 on bad usage):
 #   - a hex word of 7 to 40 characters with both a letter and a digit (a commit hash such as
-#     b28c19b); hex literals such as 0x9e3779b9 are one word with their 0x and do not match;
+#     b28c19b); hex literals such as 0x9e3779b9 are one word with their 0x, and numbers such as
+#     1.397959e-04 or 12345e6 are left out, so neither matches;
 #   - "session N", "issue N" (N a digit) and "before commit", in any case.
 set -u
 root=${1:-"$(cd "$(dirname "$0")/.." && pwd)"}
@@ -23,10 +24,11 @@ if [ ${#targets[@]} -eq 0 ]; then
   exit 2
 fi
 
-hex='\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b'
-narration='\b(session [0-9]|issue [0-9]|before commit)'
+# (?![0-9]+e[0-9]*\b): not a number in scientific notation such as the 397959e of 1.397959e-04
+hex='\b(?![0-9]+e[0-9]*\b)(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b'
+narration='\b(session [0-9]+|issue [0-9]+|before commit)'
 
-found=$( { grep -rInoP "$hex" "${targets[@]}"; grep -rInoiP "$narration" "${targets[@]}"; } | sort -t: -k1,1 -k2,2n -u)
+found=$( { grep -rInoP "$hex" "${targets[@]}"; grep -rInoiP "$narration" "${targets[@]}"; } | sort -t: -k1,1 -k2,2n -s | uniq)
 if [ -n "$found" ]; then
   echo "$found"
   n=$(printf '%s\n' "$found" | wc -l)
