@@ -149,7 +149,7 @@ struct ExplicitSummary {
   EventCounts events;
   double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
   int threads = 1;
-  // Every field above, with the names required by issue 3 (route, converged, stop_reason, steps,
+  // Every field above, with the names summary.json uses (route, converged, stop_reason, steps,
   // simulated_time_s, dt_s, dt_over_rayleigh, residual{max_force_ratio, mean_force_ratio}, n_mobile,
   // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events).
   nlohmann::json to_json() const;
