@@ -7,6 +7,7 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "io/state_io.hpp"
+#include "output_dir.hpp"
 
 namespace packrelax::cli {
 namespace {
@@ -22,6 +23,7 @@ struct AnalyzeArgs {
 };
 
 int run_analyze(const AnalyzeArgs& a) {
+  prepare_output_directory(a.out);
   StaticState state;
   if (std::filesystem::is_directory(a.input.path)) {
     state = read_state(a.input.path);
@@ -43,7 +45,6 @@ int run_analyze(const AnalyzeArgs& a) {
   opt.q_epsilon = a.q_epsilon;
   opt.validate();
   const analysis::AnalysisResult result = analysis::analyze(state, opt);
-  std::filesystem::create_directories(a.out);
   analysis::write_analysis(a.out, result);
   analysis::write_analysis_vtk(a.out, state, result);
   std::cerr << "analyze: wrote " << a.out << "/analysis.json, tables.md, the curves and spheres.vtp/contacts.vtp\n";

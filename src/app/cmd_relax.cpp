@@ -6,6 +6,7 @@
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "output_dir.hpp"
 #include "route_runner.hpp"
 
 namespace packrelax::cli {
@@ -22,6 +23,7 @@ struct RelaxArgs {
 int run_relax(const RelaxArgs& a) {
   parse_route(a.route.mode);
   const Material material = make_material(a.material);
+  prepare_output_directory(a.out);
   LoadedPacking lp = load_packing(a.input, material, 2);
   Packing& p = lp.packing;
   const ContainerFit fit = fit_container(p, make_container_options(a.region));

@@ -31,6 +31,7 @@
 #include "io/atomic_file.hpp"
 #include "io/json_io.hpp"
 #include "io/vtk.hpp"
+#include "output_dir.hpp"
 #include "relax/explicit/explicit_relax.hpp"
 #include "route_runner.hpp"
 
@@ -53,6 +54,7 @@ struct SampleRow {
   bool converged = false;
   analysis::AnalysisResult input, relaxed;
   double mean_disp = 0, max_disp = 0, height_change_percent = 0;
+  std::string failure;  // non-empty: the sample could not be relaxed (why); no analysis
 };
 
 std::string f(double v, const char* fmt) {
@@ -156,120 +158,175 @@ void write_tables(const std::filesystem::path& out, const std::vector<SampleRow>
   write_file_atomically(out / "tables.csv", [&](std::ostream& os) {
     os << "sample,N,phi,z_c,q,z_iso,l_star,z_DE_input,gz_0004_relaxed,max_gz_relaxed,alpha_relaxed,"
           "mean_displacement_d,max_displacement_d,height_change_percent,converged\n";
-    for (const auto& r : rows)
+    for (const auto& r : rows) {
+      if (!r.failure.empty()) {
+        os << r.name << ",,,,,,,,,,,,,,0\n";
+        continue;
+      }
       os << r.name << "," << r.relaxed.n << "," << f(r.relaxed.phi, "%.6f") << "," << f(r.relaxed.z_c, "%.6f") << ","
          << f(r.relaxed.q, "%.6f") << "," << f(r.relaxed.z_iso, "%.6f") << "," << f(lstar_value(r.relaxed), "%.4f")
          << "," << f(r.input.z_de(), "%.4f") << "," << f(r.relaxed.gz.at_probe, "%.4f") << ","
          << f(r.relaxed.gz.max, "%.4f") << "," << f(r.relaxed.alpha.alpha, "%.4f") << "," << f(r.mean_disp, "%.6f")
          << "," << f(r.max_disp, "%.6f") << "," << f(r.height_change_percent, "%.6f") << ","
          << (r.converged ? 1 : 0) << "\n";
+    }
   });
   write_file_atomically(out / "tables.md", [&](std::ostream& os) {
     os << "# Virtual packings (paper Tables I–II form)\n\n"
        << "| Sample | N | φ | z_c | q | z_iso | l* |\n|---|---|---|---|---|---|---|\n";
-    for (const auto& r : rows)
+    for (const auto& r : rows) {
+      if (!r.failure.empty()) {
+        os << "| " << r.name << " (failed: see run_info.json) | — | — | — | — | — | — |\n";
+        continue;
+      }
       os << "| " << r.name << (r.converged ? "" : " (not converged)") << " | " << r.relaxed.n << " | "
          << f(r.relaxed.phi, "%.4f") << " | " << f(r.relaxed.z_c, "%.2f") << " | " << f(r.relaxed.q, "%.3f") << " | "
          << f(r.relaxed.z_iso, "%.2f") << " | " << f(lstar_value(r.relaxed), "%.1f") << " |\n";
+    }
     os << "\n# Near neighbours (paper Table III form)\n\n"
        << "| Sample | z_DE (input) | g_z(0.004d + d/2) | max g_z | z_c |\n|---|---|---|---|---|\n";
     for (const auto& r : rows)
-      os << "| " << r.name << " | " << f(r.input.z_de(), "%.2f") << " | " << f(r.relaxed.gz.at_probe, "%.2f")
+      if (r.failure.empty())
+        os << "| " << r.name << " | " << f(r.input.z_de(), "%.2f") << " | " << f(r.relaxed.gz.at_probe, "%.2f")
          << " | " << f(r.relaxed.gz.max, "%.2f") << " | " << f(r.relaxed.z_c, "%.2f") << " |\n";
     os << "\nz_DE is the error-function deconvolution of the input geometry's z(r < d) (Aste et al. 2005); "
           "g_z and z_c are of the relaxed state. A dash: not available (see the sample's analysis.json).\n";
   });
 }
 
-int run_run(RunArgs& a, const std::string& config_text, const std::string& command_line) {
-  parse_route(a.route.mode);
-  const Material material = make_material(a.material);
-  const std::filesystem::path out = a.out;
-  std::filesystem::create_directories(out);
-  analysis::AnalysisOptions aopt;
-  aopt.q_epsilon = a.q_epsilon;
-  aopt.validate();
-
-  // Names must be unique: the file stem, suffixed when two inputs share one.
+// Names must be unique: the file stem, suffixed when two inputs share one.
+std::vector<std::string> sample_names(const std::vector<std::string>& files) {
   std::vector<std::string> names;
-  for (const auto& file : a.files) {
+  for (const auto& file : files) {
     std::string n = std::filesystem::path(file).stem().string();
     std::string u = n;
     for (int k = 2; std::find(names.begin(), names.end(), u) != names.end(); ++k) u = n + "_" + std::to_string(k);
     names.push_back(u);
   }
+  return names;
+}
+
+// One input, read and selected (virtual-packing protocol steps 1–2).
+struct PreparedSample {
+  std::string file, name;
+  LoadedPacking loaded;
+  ContainerFit fit;
+  RegionSummary region;
+};
+
+// Every input is read and its region selected before the first relaxation, so that a bad file
+// stops the run (exit 2) before any work is spent on the others. All bad files are named at once.
+std::vector<PreparedSample> prepare_samples(const RunArgs& a, const Material& material) {
+  const std::vector<std::string> names = sample_names(a.files);
+  std::vector<PreparedSample> samples;
+  std::string errors;
+  for (std::size_t s = 0; s < a.files.size(); ++s) {
+    try {
+      PackingInputOptions in = a.input;
+      in.path = a.files[s];
+      PreparedSample ps{a.files[s], names[s], load_packing(in, material, 2), {}, {}};
+      ps.fit = fit_container(ps.loaded.packing, make_container_options(a.region));
+      ps.region = select_region(ps.loaded.packing, ps.fit, make_region_options(a.region));
+      samples.push_back(std::move(ps));
+    } catch (const InputError& e) {
+      errors += std::string("\n  ") + e.what();
+    }
+  }
+  if (!errors.empty()) throw InputError("run: no sample was relaxed, these inputs are invalid:" + errors);
+  return samples;
+}
+
+// Mean and max displacement of the mobile centres [d] and the barycentre height change [%].
+void fill_displacements(SampleRow& row, const StaticState& st) {
+  std::size_t nm = 0;
+  for (std::size_t i = 0; i < st.size(); ++i)
+    if (st.mobility[i] == Mobility::Mobile) {
+      const double dd = (st.positions[i] - st.initial_positions[i]).norm() / st.diameter;
+      row.mean_disp += dd;
+      row.max_disp = std::max(row.max_disp, dd);
+      ++nm;
+    }
+  if (nm) row.mean_disp /= static_cast<double>(nm);
+  const double h0 = barycentre_height(st.initial_positions, st), h1 = barycentre_height(st.positions, st);
+  row.height_change_percent = h0 > 0 ? 100.0 * (h1 - h0) / h0 : 0.0;
+}
+
+// One sample: input analysis, relaxation, relaxed analysis, ParaView collection, report. Returns
+// its run_info.json entry; the row is filled as far as the sample got.
+nlohmann::json run_sample(const RunArgs& a, const PreparedSample& ps, const Material& material,
+                          const analysis::AnalysisOptions& aopt, SampleRow& row) {
+  using clock = std::chrono::steady_clock;
+  auto seconds_since = [](clock::time_point t0) { return std::chrono::duration<double>(clock::now() - t0).count(); };
+  const std::filesystem::path dir = std::filesystem::path(a.out) / ps.name;
+  nlohmann::json timing;
+  auto t0 = clock::now();
+  std::cerr << "run: analysing the input geometry\n";
+  row.input = analysis::analyze(raw_state(ps.loaded.packing, material), aopt);
+  analysis::write_analysis((dir / "analysis_input").string(), row.input);
+  timing["analysis_input_s"] = seconds_since(t0);
+
+  std::cerr << "run: relaxing (" << a.route.mode << ")\n";
+  t0 = clock::now();
+  const RelaxOutcome r = relax_to_directory(ps.loaded.packing, material, a.route, dir / "relaxed");
+  timing["relax_s"] = seconds_since(t0);
+  row.converged = r.converged;
+  std::cerr << "run: " << r.message << "\nrun: analysing the relaxed state\n";
+  t0 = clock::now();
+  row.relaxed = analysis::analyze(r.state, aopt);
+  analysis::write_analysis((dir / "analysis_relaxed").string(), row.relaxed);
+  // The quarter of Figure 1 is cut about the fitted container axis (fit lengths are in d).
+  analysis::write_analysis_vtk((dir / "analysis_relaxed").string(), r.state, row.relaxed,
+                               Vec3(ps.fit.centre * ps.fit.diameter));
+  write_pvd(dir / (ps.name + ".pvd"), {{"analysis_relaxed/spheres.vtp", "spheres", 0, 0.0},
+                                       {"analysis_relaxed/contacts.vtp", "contacts", 1, 0.0}});
+  timing["analysis_relaxed_s"] = seconds_since(t0);
+  std::cerr << "run: stage times: input analysis " << timing["analysis_input_s"].get<double>() << " s, relaxation "
+            << timing["relax_s"].get<double>() << " s, relaxed analysis " << timing["analysis_relaxed_s"].get<double>()
+            << " s\n";
+  fill_displacements(row, r.state);
+  write_report(dir / "report.md", row, r.state, r);
+  return {{"name", ps.name},       {"file", ps.file},         {"converged", r.converged}, {"message", r.message},
+          {"n_mobile", ps.region.mobile}, {"n_fixed", ps.region.fixed}, {"seconds", timing}};
+}
+
+int run_run(RunArgs& a, const std::string& config_text, const std::string& command_line) {
+  parse_route(a.route.mode);
+  const Material material = make_material(a.material);
+  const std::filesystem::path out = a.out;
+  prepare_output_directory(out, "--out");
+  analysis::AnalysisOptions aopt;
+  aopt.q_epsilon = a.q_epsilon;
+  aopt.validate();
+  const std::vector<PreparedSample> prepared = prepare_samples(a, material);
 
   std::vector<SampleRow> rows;
+  std::vector<std::string> names;
   nlohmann::json samples = nlohmann::json::array();
   std::vector<std::string> not_run;
   bool interrupted = false;
-  for (std::size_t s = 0; s < a.files.size(); ++s) {
+  for (std::size_t s = 0; s < prepared.size(); ++s) {
+    const PreparedSample& ps = prepared[s];
+    std::cerr << "run: [" << (s + 1) << "/" << prepared.size() << "] " << ps.file << "\nrun: " << ps.region.describe()
+              << "\n";
     SampleRow row;
-    row.name = names[s];
-    const std::filesystem::path dir = out / row.name;
-    std::cerr << "run: [" << (s + 1) << "/" << a.files.size() << "] " << a.files[s] << "\n";
-    PackingInputOptions in = a.input;
-    in.path = a.files[s];
-    LoadedPacking lp = load_packing(in, material, 2);
-    const ContainerFit fit = fit_container(lp.packing, make_container_options(a.region));
-    const RegionSummary region = select_region(lp.packing, fit, make_region_options(a.region));
-    std::cerr << "run: " << region.describe() << "\n";
-
-    using clock = std::chrono::steady_clock;
-    auto seconds_since = [](clock::time_point t0) {
-      return std::chrono::duration<double>(clock::now() - t0).count();
-    };
-    nlohmann::json timing;
-    auto t0 = clock::now();
-    std::cerr << "run: analysing the input geometry\n";
-    row.input = analysis::analyze(raw_state(lp.packing, material), aopt);
-    analysis::write_analysis((dir / "analysis_input").string(), row.input);
-    timing["analysis_input_s"] = seconds_since(t0);
-
-    std::cerr << "run: relaxing (" << a.route.mode << ")\n";
-    t0 = clock::now();
-    const RelaxOutcome r = relax_to_directory(lp.packing, material, a.route, dir / "relaxed");
-    timing["relax_s"] = seconds_since(t0);
-    row.converged = r.converged;
-    std::cerr << "run: " << r.message << "\nrun: analysing the relaxed state\n";
-    t0 = clock::now();
-    row.relaxed = analysis::analyze(r.state, aopt);
-    analysis::write_analysis((dir / "analysis_relaxed").string(), row.relaxed);
-    // The quarter of Figure 1 is cut about the fitted container axis (fit lengths are in d).
-    analysis::write_analysis_vtk((dir / "analysis_relaxed").string(), r.state, row.relaxed,
-                                 Vec3(fit.centre * fit.diameter));
-    write_pvd(dir / (row.name + ".pvd"), {{"analysis_relaxed/spheres.vtp", "spheres", 0, 0.0},
-                                          {"analysis_relaxed/contacts.vtp", "contacts", 1, 0.0}});
-    timing["analysis_relaxed_s"] = seconds_since(t0);
-    std::cerr << "run: stage times: input analysis " << timing["analysis_input_s"].get<double>() << " s, relaxation "
-              << timing["relax_s"].get<double>() << " s, relaxed analysis " << timing["analysis_relaxed_s"].get<double>()
-              << " s\n";
-
-    const StaticState& st = r.state;
-    std::size_t nm = 0;
-    for (std::size_t i = 0; i < st.size(); ++i)
-      if (st.mobility[i] == Mobility::Mobile) {
-        const double dd = (st.positions[i] - st.initial_positions[i]).norm() / st.diameter;
-        row.mean_disp += dd;
-        row.max_disp = std::max(row.max_disp, dd);
-        ++nm;
-      }
-    if (nm) row.mean_disp /= static_cast<double>(nm);
-    const double h0 = barycentre_height(st.initial_positions, st), h1 = barycentre_height(st.positions, st);
-    row.height_change_percent = h0 > 0 ? 100.0 * (h1 - h0) / h0 : 0.0;
-    write_report(dir / "report.md", row, st, r);
-    samples.push_back({{"name", row.name},
-                       {"file", a.files[s]},
-                       {"converged", r.converged},
-                       {"message", r.message},
-                       {"n_mobile", region.mobile},
-                       {"n_fixed", region.fixed},
-                       {"seconds", timing}});
-    rows.push_back(std::move(row));
+    row.name = ps.name;
+    // A sample that cannot be relaxed (an input error found only by the relaxation) is recorded
+    // and the run goes on with the others: a batch is not lost to one sample.
+    try {
+      samples.push_back(run_sample(a, ps, material, aopt, row));
+      names.push_back(ps.name);
+      rows.push_back(std::move(row));
+    } catch (const InputError& e) {
+      std::cerr << "run: sample " << ps.name << " failed: " << e.what() << "\n";
+      row.failure = e.what();
+      rows.push_back(std::move(row));
+      samples.push_back({{"name", ps.name}, {"file", ps.file}, {"converged", false}, {"failed", true},
+                         {"message", e.what()}, {"n_mobile", ps.region.mobile}, {"n_fixed", ps.region.fixed}});
+    }
     // Ctrl-C stops the run, not just this sample's relaxation (the next one's guard would clear the
     // flag): the samples done are tabulated, the rest listed as not run, no figures, exit 3.
     if (const int sig = relax::interrupt_flag().load(); sig != 0) {
-      for (std::size_t k = s + 1; k < a.files.size(); ++k) not_run.push_back(a.files[k]);
+      for (std::size_t k = s + 1; k < prepared.size(); ++k) not_run.push_back(prepared[k].file);
       std::cerr << "run: interrupted by signal " << sig << ": " << not_run.size() << " remaining sample(s) not run\n";
       interrupted = true;
       break;
@@ -306,7 +363,8 @@ Command add_report_command(CLI::App& app) {
     if (!std::filesystem::exists(info_path)) throw InputError(*dir + ": no run_info.json: not a `packrelax run` directory");
     const nlohmann::json info = read_json(info_path);
     std::vector<std::string> names;
-    for (const auto& s : info.at("samples")) names.push_back(s.at("name").get<std::string>());
+    for (const auto& s : info.at("samples"))
+      if (!s.value("failed", false)) names.push_back(s.at("name").get<std::string>());
     draw_figures("on", *dir, names);
     return 0;
   };
