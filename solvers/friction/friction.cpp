@@ -1,5 +1,6 @@
 #include "friction/friction.hpp"
 #include "friction/contact_terms.hpp"
+#include "friction/friction_nlp.hpp"
 
 #include "contact/hertz_mindlin.hpp"
 #include "model/heap_retention.hpp"
@@ -81,410 +82,13 @@ std::pair<Vec3, Vec3> tangent_frame(const Vec3& n) {
 
 namespace {
 
-const char* ipopt_status_name(Ipopt::ApplicationReturnStatus s) {
-  using namespace Ipopt;
-  switch (s) {
-    case Solve_Succeeded: return "Solve_Succeeded";
-    case Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Diverging_Iterates: return "Diverging_Iterates";
-    case User_Requested_Stop: return "User_Requested_Stop";
-    case Feasible_Point_Found: return "Feasible_Point_Found";
-    case Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Restoration_Failed: return "Restoration_Failed";
-    case Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Invalid_Option: return "Invalid_Option";
-    case Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Insufficient_Memory: return "Insufficient_Memory";
-    case Internal_Error: return "Internal_Error";
-  }
-  return "unknown";
-}
-
-// The scaled program shared by the main and the elastic (diagnosis) solves.
-struct Scaled {
-  std::size_t nc = 0;            // contacts
-  std::size_t n_bal_rows = 0;    // balance rows
-  std::size_t n_cone = 0;        // cone rows
-  std::vector<int> cone_row_of;  // per contact: cone row index (−1 if frictionless)
-  std::vector<double> mu, a, b;  // per contact: μ, normal coefficient, tangential coefficient
-  std::vector<bool> frictional;
-  std::vector<double> rhs;       // balance-row right-hand sides (= −external, scaled)
-  struct Entry { int row, col; double v; };
-  std::vector<Entry> bal_entries;  // constant Jacobian of the balance rows (force variables)
-  std::vector<Vec3> start;         // start (f̂_n, f̂_t1, f̂_t2) per contact
-  double eps = 1e-8;
-  ConeCurvature curvature = ConeCurvature::Convex;
-  double cone_delta = 1e-8;  // FrictionOptions::cone_smoothing
-};
-
-// The Coulomb cone as a concave function: the contact force must lie inside the cone of half-angle
-// atan μ about the normal,
-//   g = √(1 + μ²) f_n − |F| ≥ 0,   |F| = √(f_n² + |f_t|²)   ⇔   |f_t| ≤ μ f_n   (f_n ≥ 0).
-// A linear function minus a norm: concave and exact, smooth everywhere except at the apex F = 0,
-// which the rows now round off by δ (contact_terms.hpp: iterates did reach it, on every contact the
-// solution opens). Its curvature, ∇²|F| = (I − F Fᵀ/|F|²)/|F|, is bounded by 1/f_n. It replaced the hyperbolic form μ f_n − |f_t|²/(μ f_n), whose curvature
-// 2/(μ f_n) in every direction blows up as contacts open (f_n → 0, many of them in the history-free
-// network): measured on the shipped tomography bed 55 / 68 Ipopt iterations (warm / cold start)
-// instead of 112 / 425, and on a 10 000-sphere stage-1 state where both starts of the hyperbolic
-// form failed (restoration phase, CPU cap), 51 / 67. (The quadratic form μ² f_n² − |f_t|² ≥ 0 is not
-// concave: Ipopt needed large inertia corrections and did not converge on a 465-contact bed within
-// 1000 iterations.) contact_terms.hpp has the cone's and the energy's value, gradient and Hessian.
-double force_norm(const double* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
-Vec3 force_at(const double* x, std::size_t c) { return Vec3(x[3 * c], x[3 * c + 1], x[3 * c + 2]); }
-
-class FrictionNlp : public Ipopt::TNLP {
- public:
-  enum class Mode : std::uint8_t { Forces, ElasticL1, ElasticL2 };
-  FrictionNlp(const Scaled& s, Mode mode)
-      : s_(s), elastic_(mode != Mode::Forces), l1_(mode == Mode::ElasticL1), per_row_(l1_ ? 2 : 1) {}
-
-  std::vector<double> x_out, lambda_out;
-  Ipopt::SolverReturn solver_return = Ipopt::INTERNAL_ERROR;
-  // Hessian evaluations, and those at which some cone multiplier estimate had the sign of an
-  // infeasible cone (λ_c > 0; ConeCurvature, contact_terms.hpp).
-  int hessian_evaluations = 0, positive_multiplier_hessians = 0;
-  double objective = 0;
-
-  // Elastic problems. ElasticL1: per balance row two slacks p, n ≥ 0 (B f + p − n = rhs), objective
-  // Σ (p + n) + w J(f), an exact ℓ1 penalty: it decides feasibility. ElasticL2: one free slack per row,
-  // ½ Σ s² + w J(f): the least Euclidean imbalance, reported once infeasibility is established. (The
-  // squared form alone is degenerate at a feasible optimum, where the barrier leaves slacks of ~√μ: it
-  // certified a feasible bed infeasible at 4e-6.)
-  int n_var() const { return static_cast<int>(3 * s_.nc + (elastic_ ? per_row_ * s_.n_bal_rows : 0)); }
-  int n_con() const { return static_cast<int>(s_.n_bal_rows + s_.n_cone); }
-
-  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
-                    IndexStyleEnum& style) override {
-    n = n_var();
-    m = n_con();
-    nnz_jac = static_cast<int>(s_.bal_entries.size() + 3 * s_.n_cone + (elastic_ ? per_row_ * s_.n_bal_rows : 0));
-    // lower triangle of a 3×3 block per contact, then the ℓ2 slacks' diagonal
-    nnz_h = static_cast<int>(6 * s_.nc + (elastic_ && !l1_ ? s_.n_bal_rows : 0));
-    style = C_STYLE;
-    return true;
-  }
-
-  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index m,
-                       Ipopt::Number* gl, Ipopt::Number* gu) override {
-    constexpr double inf = 1e20;
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      xl[3 * c] = 0.0;
-      xu[3 * c] = inf;
-      for (int k = 1; k < 3; ++k) {
-        xl[3 * c + k] = s_.frictional[c] ? -inf : 0.0;
-        xu[3 * c + k] = s_.frictional[c] ? inf : 0.0;
-      }
-    }
-    for (int k = 3 * static_cast<int>(s_.nc); k < n; ++k) {
-      xl[k] = l1_ ? 0.0 : -inf;
-      xu[k] = inf;
-    }
-    for (std::size_t r = 0; r < s_.n_bal_rows; ++r) gl[r] = gu[r] = s_.rhs[r];
-    for (std::size_t r = s_.n_bal_rows; r < static_cast<std::size_t>(m); ++r) {
-      gl[r] = 0.0;
-      gu[r] = inf;
-    }
-    return true;
-  }
-
-  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool, Ipopt::Number*,
-                          Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
-    for (std::size_t c = 0; c < s_.nc; ++c)
-      for (int k = 0; k < 3; ++k) x[3 * c + k] = s_.start[c][k];
-    for (int k = 3 * static_cast<int>(s_.nc); k < n; ++k) x[k] = 0.0;
-    return init_x;
-  }
-
-  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
-    double e = 0;
-    for (std::size_t c = 0; c < s_.nc; ++c) e += complementary_energy(s_.a[c], s_.b[c], s_.eps, force_at(x, c)).value;
-    if (elastic_) {
-      double r = 0;
-      for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) r += l1_ ? x[k] : 0.5 * x[k] * x[k];
-      e = r + energy_weight() * e;
-    }
-    f = e;
-    return true;
-  }
-
-  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
-    const double w = elastic_ ? energy_weight() : 1.0;
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      const Vec3 gc = w * complementary_energy(s_.a[c], s_.b[c], s_.eps, force_at(x, c)).gradient;
-      for (int k = 0; k < 3; ++k) g[3 * c + k] = gc[k];
-    }
-    for (std::size_t k = 3 * s_.nc; k < static_cast<std::size_t>(n); ++k) g[k] = l1_ ? 1.0 : x[k];
-    return true;
-  }
-
-  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m, Ipopt::Number* g) override {
-    std::fill(g, g + m, 0.0);
-    for (const auto& e : s_.bal_entries) g[e.row] += e.v * x[e.col];
-    if (elastic_)
-      for (std::size_t r = 0; r < s_.n_bal_rows; ++r)
-        g[r] += l1_ ? x[3 * s_.nc + 2 * r] - x[3 * s_.nc + 2 * r + 1] : x[3 * s_.nc + r];
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      if (s_.cone_row_of[c] < 0) continue;
-      g[s_.cone_row_of[c]] = coulomb_cone(s_.mu[c], s_.cone_delta, force_at(x, c)).value;
-    }
-    return true;
-  }
-
-  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index, Ipopt::Index* r,
-                  Ipopt::Index* col, Ipopt::Number* v) override {
-    std::size_t k = 0;
-    if (v == nullptr) {
-      for (const auto& e : s_.bal_entries) {
-        r[k] = e.row;
-        col[k] = e.col;
-        ++k;
-      }
-      if (elastic_)
-        for (std::size_t q = 0; q < s_.n_bal_rows; ++q)
-          for (int pn = 0; pn < per_row_; ++pn) {
-            r[k] = static_cast<int>(q);
-            col[k] = static_cast<int>(3 * s_.nc + per_row_ * q + pn);
-            ++k;
-          }
-      for (std::size_t c = 0; c < s_.nc; ++c) {
-        if (s_.cone_row_of[c] < 0) continue;
-        for (int q = 0; q < 3; ++q) {
-          r[k] = s_.cone_row_of[c];
-          col[k] = static_cast<int>(3 * c + q);
-          ++k;
-        }
-      }
-      return true;
-    }
-    for (const auto& e : s_.bal_entries) v[k++] = e.v;
-    if (elastic_)
-      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) {
-        v[k++] = 1.0;
-        if (l1_) v[k++] = -1.0;
-      }
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      if (s_.cone_row_of[c] < 0) continue;
-      const Vec3 gc = coulomb_cone(s_.mu[c], s_.cone_delta, force_at(x, c)).gradient;
-      for (int q = 0; q < 3; ++q) v[k++] = gc[q];
-    }
-    return true;
-  }
-
-  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number sigma, Ipopt::Index,
-              const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* r, Ipopt::Index* col,
-              Ipopt::Number* v) override {
-    // Per contact the lower triangle (n,n) (t1,n) (t1,t1) (t2,n) (t2,t1) (t2,t2).
-    if (v == nullptr) {
-      int k = 0;
-      for (int c = 0; c < static_cast<int>(s_.nc); ++c)
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b <= a; ++b) {
-            r[k] = 3 * c + a;
-            col[k] = 3 * c + b;
-            ++k;
-          }
-      if (elastic_ && !l1_)
-        for (int q = 0; q < static_cast<int>(s_.n_bal_rows); ++q, ++k) r[k] = col[k] = 3 * static_cast<int>(s_.nc) + q;
-      return true;
-    }
-    const double w = elastic_ ? energy_weight() : 1.0;
-    if (elastic_ && !l1_)
-      for (std::size_t q = 0; q < s_.n_bal_rows; ++q) v[6 * s_.nc + q] = sigma;
-    bool positive_multiplier = false;
-    for (std::size_t c = 0; c < s_.nc; ++c) {
-      const Vec3 f = force_at(x, c);
-      Mat3 hc = sigma * w * complementary_energy(s_.a[c], s_.b[c], s_.eps, f).hessian;
-      if (s_.cone_row_of[c] >= 0) {
-        const double lam = lambda[s_.cone_row_of[c]];
-        positive_multiplier = positive_multiplier || lam > 0;
-        hc += cone_hessian_weight(lam, s_.curvature) * coulomb_cone(s_.mu[c], s_.cone_delta, f).hessian;
-      }
-      // The lower triangle (n,n) (t1,n) (t1,t1) (t2,n) (t2,t1) (t2,t2), in the structure's order.
-      double* h = v + 6 * c;
-      h[0] = hc(0, 0);
-      h[1] = hc(1, 0);
-      h[2] = hc(1, 1);
-      h[3] = hc(2, 0);
-      h[4] = hc(2, 1);
-      h[5] = hc(2, 2);
-    }
-    hessian_evaluations += 1;
-    positive_multiplier_hessians += positive_multiplier;
-    return true;
-  }
-
-  // ElasticL1: a feasible network needs no optimality to be a certificate of feasibility, so the
-  // solve stops as soon as the slacks (bounded by the objective, whose energy term is ≥ 0) and the
-  // constraint violation are below stop_below. (Polishing the tiny energy term to `tol` took the
-  // whole CPU budget on a 334-mobile bed.)
-  double stop_below = -1;
-  bool stopped_feasible = false;
-  // FrictionOptions::stop_requested (set by run_ipopt); `interrupted` records that it ended the solve.
-  std::function<bool()> stop_requested;
-  bool interrupted = false;
-
-  // Progress lines (FrictionOptions::progress); set by run_ipopt for each solve.
-  struct Progress {
-    std::ostream* os = nullptr;
-    double every = 10, cpu_cap = 0;
-    int max_iter = 0;
-    std::string label;
-    std::chrono::steady_clock::time_point t0, last;
-    std::clock_t c0 = 0;
-  } progress;
-
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value, Ipopt::Number inf_pr,
-                             Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                             Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    if (progress.os) report(mode, iter, inf_pr, inf_du, mu);
-    if (stop_requested && stop_requested()) {
-      interrupted = true;
-      return false;
-    }
-    if (l1_ && stop_below > 0 && mode == Ipopt::RegularMode && obj_value <= stop_below && inf_pr <= stop_below) {
-      stopped_feasible = true;
-      return false;
-    }
-    return true;
-  }
-
-  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
-                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number*,
-                         const Ipopt::Number* lambda, Ipopt::Number obj, const Ipopt::IpoptData*,
-                         Ipopt::IpoptCalculatedQuantities*) override {
-    solver_return = status;
-    x_out.assign(x, x + n);
-    lambda_out.assign(lambda, lambda + m);
-    objective = obj;
-  }
-
-  // The energy term only makes the elastic problems strictly convex. In ℓ1 it must also stay below the
-  // feasibility stop (the objective bounds the slacks only up to it): the ℓ1 feasible networks of a
-  // failed solve can carry 10⁴ scaled energy units.
-  double energy_weight() const { return l1_ ? 1e-16 : 1e-10; }
-
- private:
-  // An interior-point solve has no reliable iteration count ahead, so the remaining time is given as
-  // the bound that does hold: the CPU cap left, or the iterations left at the current rate.
-  void report(Ipopt::AlgorithmMode mode, int iter, double inf_pr, double inf_du, double mu) {
-    const auto now = std::chrono::steady_clock::now();
-    if (iter == 0) return;
-    if (std::chrono::duration<double>(now - progress.last).count() < progress.every) return;
-    progress.last = now;
-    const double wall = std::chrono::duration<double>(now - progress.t0).count();
-    const double cpu = static_cast<double>(std::clock() - progress.c0) / CLOCKS_PER_SEC;
-    const double rate = wall / iter;
-    double left = rate * std::max(0, progress.max_iter - iter);
-    if (progress.cpu_cap > 0) left = std::min(left, std::max(0.0, progress.cpu_cap - cpu));
-    std::ostringstream line;
-    line.precision(3);
-    line << "stage 2 (Ipopt, " << progress.label << (mode == Ipopt::RestorationPhaseMode ? ", restoration" : "")
-         << "): iteration " << iter << ", primal infeasibility " << inf_pr << ", dual infeasibility " << inf_du
-         << ", barrier mu " << mu << "; " << wall << " s, " << rate << " s/iteration; at most " << left << " s left";
-    if (progress.cpu_cap > 0) line << " (CPU cap " << progress.cpu_cap << " s)";
-    line << "\n";
-    *progress.os << line.str() << std::flush;
-  }
-
-  const Scaled& s_;
-  bool elastic_, l1_;
-  int per_row_;
-};
-
-struct IpoptRun {
-  Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
-  int iterations = 0;
-  double seconds = 0;
-  bool interrupted = false;  // FrictionOptions::stop_requested ended it (User_Requested_Stop)
-  int hessian_evaluations = 0, positive_multiplier_hessians = 0;  // FrictionNlp's counters
-  bool succeeded() const { return status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level; }
-};
-
-enum class Purpose : std::uint8_t { Forces, LeastImbalance };
-
-
-// warm: the start is kept where it is (bounds pushed no further than 1e-8). There is no warm
-// barrier parameter: Ipopt reads mu_init only with mu_strategy monotone (an earlier mu_init of 1e-5
-// here gave the same iterations as 1e-1 on every bed measured).
-// SCOTCH (MUMPS's nested dissection) orders on several threads and draws on one pseudo-random
-// generator per process, so its orderings, and with them Ipopt's iterates, differ from one solve to
-// the next. Both causes are needed to be removed (measured on the shipped bed's stage 2: 77 and 90
-// iterations with one thread alone, 77 and 77 with the reset too): run_ipopt sets
-// SCOTCH_PTHREAD_NUMBER=1 unless the environment sets it, and resets the generator before every
-// solve. The symbol is looked up in the process (it comes with MUMPS) rather than linked, so a MUMPS
-// built without SCOTCH still links (MUMPS then orders with something else anyway).
-using ScotchReset = void (*)();
-ScotchReset scotch_random_reset() {
-  static const ScotchReset f = reinterpret_cast<ScotchReset>(dlsym(RTLD_DEFAULT, "SCOTCH_randomReset"));
-  return f;
-}
-
-IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, Purpose purpose,
-                   const std::string& label) {
-  std::lock_guard<std::mutex> lock(ipopt_mutex());
-  nlp->progress.os = o.progress;
-  nlp->progress.every = o.progress_every_seconds;
-  nlp->progress.cpu_cap = o.max_seconds;
-  nlp->progress.max_iter = o.max_iterations;
-  nlp->progress.label = label;
-  nlp->progress.t0 = nlp->progress.last = std::chrono::steady_clock::now();
-  nlp->progress.c0 = std::clock();
-  nlp->stop_requested = o.stop_requested;
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  auto opts = app->Options();
-  opts->SetIntegerValue("print_level", o.print_level);
-  opts->SetStringValue("sb", "yes");
-  opts->SetNumericValue("constr_viol_tol", o.constraint_tolerance);
-  if (purpose == Purpose::Forces) {
-    opts->SetNumericValue("tol", o.tolerance);
-    opts->SetNumericValue("acceptable_tol", std::max(1e3 * o.tolerance, 1e-8));
-    opts->SetNumericValue("acceptable_constr_viol_tol", o.feasibility_threshold);
-  } else {
-    // The least imbalance is a certificate only if it is accurate well below the threshold it is
-    // compared with: the slacks' error is ~ the dual tolerance (the slack term has unit curvature),
-    // and an "acceptable" stop at 1e3 tol once certified a feasible bed as infeasible (4e-6).
-    opts->SetNumericValue("tol", std::min(o.tolerance, 1e-2 * o.feasibility_threshold));
-    opts->SetIntegerValue("acceptable_iter", 0);  // no acceptable-level stop
-  }
-  opts->SetIntegerValue("max_iter", o.max_iterations);
-  if (o.max_seconds > 0) opts->SetNumericValue("max_cpu_time", o.max_seconds);
-  opts->SetStringValue("hessian_approximation", "exact");
-  opts->SetStringValue("jac_c_constant", "no");  // the cone rows are nonlinear
-  opts->SetStringValue("nlp_scaling_method", "none");  // the program is scaled by construction
-  opts->SetStringValue("mu_strategy", "adaptive");
-  opts->SetIntegerValue("mumps_pivot_order", static_cast<int>(o.ordering));
-  // Ipopt relaxes every bound by 1e-8 by default: that alone lets |f_t| exceed μ f_n by ~1e-6.
-  opts->SetNumericValue("bound_relax_factor", 0.0);
-  if (warm) {
-    opts->SetNumericValue("bound_push", 1e-8);
-    opts->SetNumericValue("bound_frac", 1e-8);
-  }
-  IpoptRun run;
-  if (app->Initialize("") != Ipopt::Solve_Succeeded) {  // "" : never read a stray ./ipopt.opt
-    run.status = Ipopt::Invalid_Option;
-    return run;
-  }
-  if (o.ordering == KktOrdering::Scotch || o.ordering == KktOrdering::Automatic) {
-    setenv("SCOTCH_PTHREAD_NUMBER", "1", 0);
-    if (const ScotchReset reset = scotch_random_reset()) reset();
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  const HeapRetention keep_workspaces;  // MUMPS reallocates its factors every iteration (model/heap_retention.hpp)
-  run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
-  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (Ipopt::IsValid(app->Statistics())) run.iterations = app->Statistics()->IterationCount();
-  run.interrupted = nlp->interrupted;
-  run.hessian_evaluations = nlp->hessian_evaluations;
-  run.positive_multiplier_hessians = nlp->positive_multiplier_hessians;
-  return run;
-}
+using detail::FrictionNlp;
+using detail::IpoptRun;
+using detail::ipopt_status_name;
+using detail::run_ipopt;
+using Scaled = detail::ScaledProgram;
+using Purpose = detail::SolvePurpose;
+using detail::force_norm;
 
 // Dependent balance rows. A sphere's six rows involve only its own contacts' variables, so a
 // combination y of them with yᵀ B_i = 0 on those columns is a dependency of the whole Jacobian.
@@ -515,15 +119,15 @@ std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vect
   const std::size_t n = row_of.size();
   std::size_t dropped = 0;
   std::vector<std::vector<Scaled::Entry>> block(n);
-  std::vector<int> owner(s.n_bal_rows, -1);
+  std::vector<int> owner(s.n_balance_rows, -1);
   for (std::size_t i = 0; i < n; ++i)
     if (row_of[i] >= 0)
       for (int r = 0; r < rows_of[i]; ++r) owner[row_of[i] + r] = static_cast<int>(i);
-  for (const auto& e : s.bal_entries) block[owner[e.row]].push_back(e);
+  for (const auto& e : s.balance_entries) block[owner[e.row]].push_back(e);
   std::vector<Scaled::Entry> entries;
   std::vector<double> rhs;
-  entries.reserve(s.bal_entries.size());
-  rhs.reserve(s.n_bal_rows);
+  entries.reserve(s.balance_entries.size());
+  rhs.reserve(s.n_balance_rows);
   int next_row = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (row_of[i] < 0) continue;
@@ -535,7 +139,7 @@ std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vect
     int rank = rows;
     Eigen::MatrixXd B, U;
     Eigen::VectorXd b(rows);
-    for (int r = 0; r < rows; ++r) b[r] = s.rhs[base + r];
+    for (int r = 0; r < rows; ++r) b[r] = s.balance_rhs[base + r];
     if (!cols.empty()) {
       B = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(cols.size()));
       for (const auto& e : block[i])
@@ -564,18 +168,18 @@ std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vect
         e.row = next_row + (e.row - base);
         entries.push_back(e);
       }
-      for (int r = 0; r < rows; ++r) rhs.push_back(s.rhs[base + r]);
+      for (int r = 0; r < rows; ++r) rhs.push_back(s.balance_rhs[base + r]);
     }
     row_of[i] = next_row;
     next_row += rows_of[i];
   }
   if (!reduced_spheres.empty()) {  // else keep the entries in their order: MUMPS's path depends on it
-    const int shift = next_row - static_cast<int>(s.n_bal_rows);
+    const int shift = next_row - static_cast<int>(s.n_balance_rows);
     for (auto& r : s.cone_row_of)
       if (r >= 0) r += shift;
-    s.bal_entries = std::move(entries);
-    s.rhs = std::move(rhs);
-    s.n_bal_rows = static_cast<std::size_t>(next_row);
+    s.balance_entries = std::move(entries);
+    s.balance_rhs = std::move(rhs);
+    s.n_balance_rows = static_cast<std::size_t>(next_row);
   }
   return dropped;
 }
@@ -723,10 +327,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
 
   // --- scaled program ---
   Scaled s;
-  s.nc = nc;
-  s.eps = opt.normal_smoothing;
-  s.curvature = opt.cone_curvature;
-  s.cone_delta = opt.cone_smoothing;
+  s.n_contacts = nc;
+  s.normal_smoothing = opt.normal_smoothing;
+  s.cone_curvature = opt.cone_curvature;
+  s.cone_smoothing = opt.cone_smoothing;
   std::vector<int> row_of(n, -1);
   std::vector<int> rows_of(n, 0);
   int nrow = 0;
@@ -736,18 +340,18 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     rows_of[i] = prob.balance[i] == BalanceMode::ForceAndTorque ? 6 : 3;
     nrow += rows_of[i];
   }
-  s.n_bal_rows = static_cast<std::size_t>(nrow);
-  s.rhs.assign(s.n_bal_rows, 0.0);
+  s.n_balance_rows = static_cast<std::size_t>(nrow);
+  s.balance_rhs.assign(s.n_balance_rows, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     if (row_of[i] < 0) continue;
-    for (int a = 0; a < 3; ++a) s.rhs[row_of[i] + a] = -prob.external_force[i][a] / f0;
+    for (int a = 0; a < 3; ++a) s.balance_rhs[row_of[i] + a] = -prob.external_force[i][a] / f0;
     if (rows_of[i] == 6 && !prob.external_torque.empty())
-      for (int a = 0; a < 3; ++a) s.rhs[row_of[i] + 3 + a] = -prob.external_torque[i][a] / (f0 * l0);
+      for (int a = 0; a < 3; ++a) s.balance_rhs[row_of[i] + 3 + a] = -prob.external_torque[i][a] / (f0 * l0);
   }
   std::vector<std::array<Vec3, 3>> frame(nc);
-  s.mu.resize(nc);
-  s.a.resize(nc);
-  s.b.resize(nc);
+  s.friction.resize(nc);
+  s.normal_coefficient.resize(nc);
+  s.tangential_compliance.resize(nc);
   s.frictional.resize(nc);
   s.cone_row_of.assign(nc, -1);
   s.start.resize(nc);
@@ -756,10 +360,10 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     const auto& k = prob.contacts[c];
     auto [t1, t2] = tangent_frame(k.normal);
     frame[c] = {k.normal, t1, t2};
-    s.mu[c] = k.friction;
+    s.friction[c] = k.friction;
     s.frictional[c] = k.friction > 0 && k.tangential_stiffness > 0;
-    s.a[c] = std::pow(kref / k.normal_stiffness, 2.0 / 3.0);
-    s.b[c] = s.frictional[c] ? f0 / (k.tangential_stiffness * xi0) : 0.0;
+    s.normal_coefficient[c] = std::pow(kref / k.normal_stiffness, 2.0 / 3.0);
+    s.tangential_compliance[c] = s.frictional[c] ? f0 / (k.tangential_stiffness * xi0) : 0.0;
     if (s.frictional[c]) s.cone_row_of[c] = cone_row++;
     const std::array<std::pair<Index, double>, 2> sides{{{k.i, 1.0}, {k.j, -1.0}}};
     for (auto [sph, sign] : sides) {
@@ -770,16 +374,16 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
         const Vec3 e = sign * frame[c][q];
         const Vec3 t = lever.cross(e);
         for (int a = 0; a < 3; ++a) {
-          if (e[a] != 0.0) s.bal_entries.push_back({row_of[sph] + a, static_cast<int>(3 * c + q), e[a]});
+          if (e[a] != 0.0) s.balance_entries.push_back({row_of[sph] + a, static_cast<int>(3 * c + q), e[a]});
           if (rows_of[sph] == 6 && t[a] != 0.0)
-            s.bal_entries.push_back({row_of[sph] + 3 + a, static_cast<int>(3 * c + q), t[a]});
+            s.balance_entries.push_back({row_of[sph] + 3 + a, static_cast<int>(3 * c + q), t[a]});
         }
       }
     }
   }
-  s.n_cone = static_cast<std::size_t>(cone_row - nrow);
+  s.n_cone_rows = static_cast<std::size_t>(cone_row - nrow);
   sum.dependent_rows = reduce_dependent_rows(s, row_of, rows_of, opt.feasibility_threshold, sum.reduced_spheres);
-  sum.n_rows = s.n_bal_rows + s.n_cone;
+  sum.n_rows = s.n_balance_rows + s.n_cone_rows;
   sum.n_variables = 3 * nc;
 
   // The start (WarmStart): the stage-1 forces, when given and at the load's scale, else the cold one.
@@ -808,11 +412,11 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
     std::vector<Vec3> x(nc);
     for (std::size_t c = 0; c < nc; ++c) {
       const Vec3 F = forces[c] / f0;
-      const double fn = std::max(F.dot(frame[c][0]), std::max(1e-6, 10 * s.cone_delta / std::max(s.mu[c], 1e-3)));
+      const double fn = std::max(F.dot(frame[c][0]), std::max(1e-6, 10 * s.cone_smoothing / std::max(s.friction[c], 1e-3)));
       double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
       double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
       // strictly inside the rounded cone μ² f_n² ≥ |f_t|² + δ² (contact_terms.hpp)
-      const double cap = 0.999 * std::sqrt(std::max(s.mu[c] * s.mu[c] * fn * fn - s.cone_delta * s.cone_delta, 0.0));
+      const double cap = 0.999 * std::sqrt(std::max(s.friction[c] * s.friction[c] * fn * fn - s.cone_smoothing * s.cone_smoothing, 0.0));
       const double ft = std::hypot(ft1, ft2);
       if (ft > cap && ft > 0) {
         ft1 *= cap / ft;
@@ -834,14 +438,14 @@ FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions
       r.t1 = s.frictional[c] ? x[3 * c + 1] * f0 : 0.0;
       r.t2 = s.frictional[c] ? x[3 * c + 2] * f0 : 0.0;
       r.tangential = r.t1 * frame[c][1] + r.t2 * frame[c][2];
-      const double cap = s.mu[c] * r.normal;
+      const double cap = s.friction[c] * r.normal;
       r.mobilisation = cap > 0 ? std::hypot(r.t1, r.t2) / cap : 0.0;
       if (s.cone_row_of[c] >= 0 && !lambda.empty()) {
         r.cone_multiplier = std::abs(lambda[s.cone_row_of[c]]);
         // Stationarity in f_t: b f_t + λ ∂g/∂f_t = (b + |λ|/|F|) f_t = 0 → the plastic part of the
         // tangential displacement is |λ|/|F| f_t against the elastic b f_t.
         const double fr = force_norm(&x[3 * c]);
-        r.slip_ratio = fr > 0 ? r.cone_multiplier / (fr * s.b[c]) : 0.0;
+        r.slip_ratio = fr > 0 ? r.cone_multiplier / (fr * s.tangential_compliance[c]) : 0.0;
       }
       r.sliding = s.frictional[c] && r.mobilisation >= 1.0 - opt.mobilisation_tolerance &&
                   r.slip_ratio > opt.slip_ratio_threshold;
