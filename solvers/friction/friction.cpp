@@ -1,27 +1,17 @@
 #include "friction/friction.hpp"
-#include "friction/contact_terms.hpp"
-#include "friction/friction_nlp.hpp"
-
-#include "contact/hertz_mindlin.hpp"
-#include "model/heap_retention.hpp"
-
-#include <Eigen/Geometry>
-#include <Eigen/SVD>
-#include <IpIpoptApplication.hpp>
-#include <IpSolveStatistics.hpp>
-#include <IpTNLP.hpp>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <cstdlib>
-#include <dlfcn.h>
 #include <cmath>
-#include <ctime>
-#include <limits>
 #include <numbers>
-#include <ostream>
+#include <optional>
 #include <sstream>
+
+#include "contact/hertz_mindlin.hpp"
+#include "friction/contact_terms.hpp"
+#include "friction/friction_nlp.hpp"
+#include "friction/scaled_problem.hpp"
 
 namespace packrelax::friction {
 
@@ -81,111 +71,7 @@ std::pair<Vec3, Vec3> tangent_frame(const Vec3& n) {
 }
 
 namespace {
-
-using detail::FrictionNlp;
-using detail::IpoptRun;
-using detail::ipopt_status_name;
-using detail::run_ipopt;
-using Scaled = detail::ScaledProgram;
-using Purpose = detail::SolvePurpose;
-using detail::force_norm;
-
-// Dependent balance rows. A sphere's six rows involve only its own contacts' variables, so a
-// combination y of them with yᵀ B_i = 0 on those columns is a dependency of the whole Jacobian.
-// A sphere on two contacts always has one: its torque about the line of the two normals' cross
-// product can only come from tangential forces in the normals' plane, its force along that line
-// only from tangential forces across it, and those make a torque in the plane that nothing else
-// balances (6 rows of rank 5; without friction, rank 2). Dependent equality rows violate Ipopt's
-// constraint qualification, and on a small problem leave it fewer unknowns than rows
-// (FrictionGroove tests). So each rank-deficient block is replaced by an orthonormal basis of its
-// row space (rows Uᵣᵀ B_i, right-hand sides Uᵣᵀ b_i, from the SVD of B_i), provided the dropped
-// combinations are consistent (|U⊥ᵀ b_i| ≤ 1e-2 × feasibility_threshold): an inconsistent one is
-// a real imbalance (for a sphere on two contacts: the load out of the plane of its normals) and
-// is left for Ipopt and the infeasibility diagnosis to report. The imbalance check after the
-// solve is on the physical forces, all rows. The program's feasible set is unchanged, so is its
-// solution; the barrier path is not (and neither is it when the same entries come in another
-// order: the rows are rebuilt only when a block is reduced; none of the shipped beds' states in
-// FrictionalBed.DISABLED_FrictionStageStarts has a dependent row). The 6 980-mobile state has one
-// (a sphere on two contacts, index 2742). Its stage 2 failed with and without the reduction, and
-// solved once with that sphere held fixed; that sphere was not the cause: its own forces have a wide
-// admissible interval (bench_friction --describe), the held run's first 40 iterations were those
-// of the failing one, and the failures were the cone rows' curvature (contact_terms.hpp: Hessian
-// perturbations up to 1e6 from multiplier estimates of the wrong sign). With the convex curvature
-// and the rounded apex it solves with the reduction in 83 iterations (82 in the route).
-// Returns the number of rows dropped and lists the reduced spheres; row_of / rows_of (each balanced
-// sphere's first row and row count) follow the new numbering.
-std::size_t reduce_dependent_rows(Scaled& s, std::vector<int>& row_of, std::vector<int>& rows_of,
-                                  double feasibility_threshold, std::vector<Index>& reduced_spheres) {
-  const std::size_t n = row_of.size();
-  std::size_t dropped = 0;
-  std::vector<std::vector<Scaled::Entry>> block(n);
-  std::vector<int> owner(s.n_balance_rows, -1);
-  for (std::size_t i = 0; i < n; ++i)
-    if (row_of[i] >= 0)
-      for (int r = 0; r < rows_of[i]; ++r) owner[row_of[i] + r] = static_cast<int>(i);
-  for (const auto& e : s.balance_entries) block[owner[e.row]].push_back(e);
-  std::vector<Scaled::Entry> entries;
-  std::vector<double> rhs;
-  entries.reserve(s.balance_entries.size());
-  rhs.reserve(s.n_balance_rows);
-  int next_row = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (row_of[i] < 0) continue;
-    const int base = row_of[i], rows = rows_of[i];
-    std::vector<int> cols;
-    for (const auto& e : block[i]) cols.push_back(e.col);
-    std::sort(cols.begin(), cols.end());
-    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
-    int rank = rows;
-    Eigen::MatrixXd B, U;
-    Eigen::VectorXd b(rows);
-    for (int r = 0; r < rows; ++r) b[r] = s.balance_rhs[base + r];
-    if (!cols.empty()) {
-      B = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(cols.size()));
-      for (const auto& e : block[i])
-        B(e.row - base, std::lower_bound(cols.begin(), cols.end(), e.col) - cols.begin()) += e.v;
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU);
-      const auto& sv = svd.singularValues();
-      rank = 0;
-      for (Eigen::Index k = 0; k < sv.size(); ++k) rank += sv[k] > 1e-10 * sv[0];
-      U = svd.matrixU();
-    }
-    const bool reduce = !cols.empty() && rank > 0 && rank < rows &&
-                        (U.rightCols(rows - rank).transpose() * b).norm() <= 1e-2 * feasibility_threshold;
-    if (reduce) {
-      const Eigen::MatrixXd R = U.leftCols(rank).transpose() * B;  // rank × cols
-      const Eigen::VectorXd rb = U.leftCols(rank).transpose() * b;
-      for (int r = 0; r < rank; ++r) {
-        for (std::size_t k = 0; k < cols.size(); ++k)
-          if (R(r, static_cast<Eigen::Index>(k)) != 0.0) entries.push_back({next_row + r, cols[k], R(r, static_cast<Eigen::Index>(k))});
-        rhs.push_back(rb[r]);
-      }
-      dropped += static_cast<std::size_t>(rows - rank);
-      reduced_spheres.push_back(static_cast<Index>(i));
-      rows_of[i] = rank;
-    } else {
-      for (auto e : block[i]) {
-        e.row = next_row + (e.row - base);
-        entries.push_back(e);
-      }
-      for (int r = 0; r < rows; ++r) rhs.push_back(s.balance_rhs[base + r]);
-    }
-    row_of[i] = next_row;
-    next_row += rows_of[i];
-  }
-  if (!reduced_spheres.empty()) {  // else keep the entries in their order: MUMPS's path depends on it
-    const int shift = next_row - static_cast<int>(s.n_balance_rows);
-    for (auto& r : s.cone_row_of)
-      if (r >= 0) r += shift;
-    s.balance_entries = std::move(entries);
-    s.balance_rhs = std::move(rhs);
-    s.n_balance_rows = static_cast<std::size_t>(next_row);
-  }
-  return dropped;
-}
-
 bool finite(const Vec3& v) { return v.allFinite(); }
-
 }  // namespace
 
 void FrictionProblem::validate() const {
@@ -285,397 +171,413 @@ FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const s
   }
   return p;
 }
+// ---- solve_friction's steps ----------------------------------------------------------------------
 
-FrictionResult solve_friction(const FrictionProblem& prob, const FrictionOptions& opt) {
-  prob.validate();
-  opt.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::size_t n = prob.centres.size();
-  const std::size_t nc = prob.contacts.size();
+namespace {
 
-  FrictionResult res;
-  FrictionSummary& sum = res.summary;
-  sum.n_contacts = nc;
+using detail::FrictionNlp;
+using detail::IpoptRun;
+using detail::ScaledProblem;
+using detail::SolvePurpose;
+using detail::ipopt_status_name;
+using detail::physical_forces;
+using detail::run_ipopt;
 
-  // --- scales ---
-  double f0 = 0;
-  std::size_t nb = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (prob.balance[i] != BalanceMode::Fixed) {
-      f0 += prob.external_force[i].norm();
-      ++nb;
-    }
-  sum.n_balanced_spheres = nb;
-  f0 = (nb > 0 && f0 > 0) ? f0 / static_cast<double>(nb) : 1.0;
-  // The scale of the solution: the history-free network carries the load and no self-stress, so its
-  // forces are of the order of the weights even where the stage-1 network (and so the warm start)
-  // holds ~10³ times more, trapped by the noise behind the fixed boundary. (Scaling by the warm start's
-  // ⟨|F_c|⟩ instead made the warm start fail on 2 of 4 beds.)
-  double l0 = prob.length_scale;
-  if (l0 == 0) {
-    double s = 0;
-    for (const auto& c : prob.contacts) s += (c.point - prob.centres[c.i]).norm() + (c.point - prob.centres[c.j]).norm();
-    l0 = nc > 0 && s > 0 ? s / static_cast<double>(nc) : 1.0;  // 2 × mean lever arm ≈ d
-  }
-  sum.force_scale = f0;
-  sum.length_scale = l0;
-  double kref = 0;
-  for (const auto& c : prob.contacts) kref += c.normal_stiffness;
-  kref = nc > 0 ? kref / static_cast<double>(nc) : 1.0;
-  const double xi0 = std::pow(f0 / kref, 2.0 / 3.0);  // overlap carrying F0
-  const double e0 = f0 * xi0;                         // energy unit
+// Where a network fails to balance its spheres: the largest imbalance over the balanced spheres,
+// in units of F0 / F0 L0 (ratio) and physical, and the sphere where the ratio is largest.
+struct Imbalance {
+  double ratio = 0;   // max(|ΔF| / F0, |ΔT| / (F0 L0))
+  double force = 0;   // max |ΔF| [N]
+  double torque = 0;  // max |ΔT| [N m]
+  Index worst_sphere = -1;
+  Vec3 worst_force = Vec3::Zero(), worst_torque = Vec3::Zero();
+};
 
-  // --- scaled program ---
-  Scaled s;
-  s.n_contacts = nc;
-  s.normal_smoothing = opt.normal_smoothing;
-  s.cone_curvature = opt.cone_curvature;
-  s.cone_smoothing = opt.cone_smoothing;
-  std::vector<int> row_of(n, -1);
-  std::vector<int> rows_of(n, 0);
-  int nrow = 0;
+Imbalance imbalance_of(const FrictionProblem& problem, const ScaledProblem& scaled,
+                       const std::vector<ContactForceResult>& forces) {
+  const std::size_t n = problem.centres.size();
+  const double f0 = scaled.force_scale, l0 = scaled.length_scale;
+  std::vector<Vec3> F(n, Vec3::Zero()), T(n, Vec3::Zero());
   for (std::size_t i = 0; i < n; ++i) {
-    if (prob.balance[i] == BalanceMode::Fixed) continue;
-    row_of[i] = nrow;
-    rows_of[i] = prob.balance[i] == BalanceMode::ForceAndTorque ? 6 : 3;
-    nrow += rows_of[i];
+    F[i] = problem.external_force[i];
+    if (!problem.external_torque.empty()) T[i] = problem.external_torque[i];
   }
-  s.n_balance_rows = static_cast<std::size_t>(nrow);
-  s.balance_rhs.assign(s.n_balance_rows, 0.0);
+  for (std::size_t c = 0; c < problem.contacts.size(); ++c) {
+    const auto& k = problem.contacts[c];
+    const Vec3 v = forces[c].normal * k.normal + forces[c].tangential;
+    F[k.i] += v;
+    F[k.j] -= v;
+    T[k.i] += (k.point - problem.centres[k.i]).cross(v);
+    T[k.j] += (k.point - problem.centres[k.j]).cross(-v);
+  }
+  Imbalance im;
   for (std::size_t i = 0; i < n; ++i) {
-    if (row_of[i] < 0) continue;
-    for (int a = 0; a < 3; ++a) s.balance_rhs[row_of[i] + a] = -prob.external_force[i][a] / f0;
-    if (rows_of[i] == 6 && !prob.external_torque.empty())
-      for (int a = 0; a < 3; ++a) s.balance_rhs[row_of[i] + 3 + a] = -prob.external_torque[i][a] / (f0 * l0);
-  }
-  std::vector<std::array<Vec3, 3>> frame(nc);
-  s.friction.resize(nc);
-  s.normal_coefficient.resize(nc);
-  s.tangential_compliance.resize(nc);
-  s.frictional.resize(nc);
-  s.cone_row_of.assign(nc, -1);
-  s.start.resize(nc);
-  int cone_row = nrow;
-  for (std::size_t c = 0; c < nc; ++c) {
-    const auto& k = prob.contacts[c];
-    auto [t1, t2] = tangent_frame(k.normal);
-    frame[c] = {k.normal, t1, t2};
-    s.friction[c] = k.friction;
-    s.frictional[c] = k.friction > 0 && k.tangential_stiffness > 0;
-    s.normal_coefficient[c] = std::pow(kref / k.normal_stiffness, 2.0 / 3.0);
-    s.tangential_compliance[c] = s.frictional[c] ? f0 / (k.tangential_stiffness * xi0) : 0.0;
-    if (s.frictional[c]) s.cone_row_of[c] = cone_row++;
-    const std::array<std::pair<Index, double>, 2> sides{{{k.i, 1.0}, {k.j, -1.0}}};
-    for (auto [sph, sign] : sides) {
-      if (row_of[sph] < 0) continue;
-      const Vec3 lever = (k.point - prob.centres[sph]) / l0;
-      for (int q = 0; q < 3; ++q) {
-        if (q > 0 && !s.frictional[c]) continue;
-        const Vec3 e = sign * frame[c][q];
-        const Vec3 t = lever.cross(e);
-        for (int a = 0; a < 3; ++a) {
-          if (e[a] != 0.0) s.balance_entries.push_back({row_of[sph] + a, static_cast<int>(3 * c + q), e[a]});
-          if (rows_of[sph] == 6 && t[a] != 0.0)
-            s.balance_entries.push_back({row_of[sph] + 3 + a, static_cast<int>(3 * c + q), t[a]});
-        }
-      }
+    if (problem.balance[i] == BalanceMode::Fixed) continue;
+    const bool torque_balanced = problem.balance[i] == BalanceMode::ForceAndTorque;
+    const double tf = torque_balanced ? T[i].norm() : 0.0;
+    const double r = std::max(F[i].norm() / f0, tf / (f0 * l0));
+    im.force = std::max(im.force, F[i].norm());
+    im.torque = std::max(im.torque, tf);
+    if (r > im.ratio || im.worst_sphere < 0) {
+      im.ratio = std::max(r, im.ratio);
+      im.worst_sphere = static_cast<Index>(i);
+      im.worst_force = F[i];
+      im.worst_torque = torque_balanced ? T[i] : Vec3::Zero();
     }
   }
-  s.n_cone_rows = static_cast<std::size_t>(cone_row - nrow);
-  sum.dependent_rows = reduce_dependent_rows(s, row_of, rows_of, opt.feasibility_threshold, sum.reduced_spheres);
-  sum.n_rows = s.n_balance_rows + s.n_cone_rows;
-  sum.n_variables = 3 * nc;
+  return im;
+}
 
-  // The start (WarmStart): the stage-1 forces, when given and at the load's scale, else the cold one.
-  double initial_scale = 0;
-  for (std::size_t c = 0; c < prob.initial_forces.size(); ++c)
-    initial_scale += std::max(prob.initial_forces[c].dot(prob.contacts[c].normal), 0.0);
-  if (!prob.initial_forces.empty()) initial_scale /= static_cast<double>(prob.initial_forces.size()) * f0;
-  sum.initial_force_scale = initial_scale;
-  const bool can_warm = !prob.initial_forces.empty() && opt.warm_start != WarmStart::None;
-  const bool have_warm = can_warm && (opt.warm_start == WarmStart::Primal || initial_scale <= opt.warm_start_max_scale);
-  {
-    std::ostringstream why;
-    if (prob.initial_forces.empty()) why << "cold start: no initial forces given";
-    else if (opt.warm_start == WarmStart::None) why << "cold start: warm start off";
-    else if (opt.warm_start == WarmStart::Primal) why << "warm start: requested";
-    else if (have_warm)
-      why << "warm start: the initial forces are at the load's scale (mean f_n " << initial_scale << " F0 <= "
-          << opt.warm_start_max_scale << " F0)";
-    else
-      why << "cold start: the initial forces carry a self-stress (mean f_n " << initial_scale << " F0 > "
-          << opt.warm_start_max_scale << " F0; the solution carries only the load)";
-    sum.start_choice = why.str();
+// J of a network [J]: the exact Hertz and Mindlin terms (no smoothing).
+double complementary_energy_of(const FrictionProblem& problem, const ScaledProblem& scaled,
+                               const std::vector<ContactForceResult>& forces) {
+  double e = 0;
+  for (std::size_t c = 0; c < problem.contacts.size(); ++c) {
+    const auto& k = problem.contacts[c];
+    const auto& f = forces[c];
+    e += 0.6 * std::pow(k.normal_stiffness, -2.0 / 3.0) * std::pow(f.normal, 5.0 / 3.0);
+    if (scaled.program.frictional[c]) e += (f.t1 * f.t1 + f.t2 * f.t2) / (2.0 * k.tangential_stiffness);
   }
-  // A start strictly inside every cone from forces on i [N] (world frame), scaled, contact frames.
-  auto start_from = [&](const std::vector<Vec3>& forces) {
-    std::vector<Vec3> x(nc);
-    for (std::size_t c = 0; c < nc; ++c) {
-      const Vec3 F = forces[c] / f0;
-      const double fn = std::max(F.dot(frame[c][0]), std::max(1e-6, 10 * s.cone_smoothing / std::max(s.friction[c], 1e-3)));
-      double ft1 = s.frictional[c] ? F.dot(frame[c][1]) : 0.0;
-      double ft2 = s.frictional[c] ? F.dot(frame[c][2]) : 0.0;
-      // strictly inside the rounded cone μ² f_n² ≥ |f_t|² + δ² (contact_terms.hpp)
-      const double cap = 0.999 * std::sqrt(std::max(s.friction[c] * s.friction[c] * fn * fn - s.cone_smoothing * s.cone_smoothing, 0.0));
-      const double ft = std::hypot(ft1, ft2);
-      if (ft > cap && ft > 0) {
-        ft1 *= cap / ft;
-        ft2 *= cap / ft;
-      }
-      x[c] = Vec3(fn, ft1, ft2);
-    }
-    return x;
-  };
-  const std::vector<Vec3> cold_start(nc, Vec3(0.5, 0.0, 0.0));
-  s.start = have_warm ? start_from(prob.initial_forces) : cold_start;
+  return e;
+}
 
-  // Physical forces and per-sphere imbalance from a scaled solution vector.
-  auto extract = [&](const std::vector<double>& x, const std::vector<double>& lambda, std::vector<ContactForceResult>& out) {
-    out.assign(nc, {});
-    for (std::size_t c = 0; c < nc; ++c) {
-      auto& r = out[c];
-      r.normal = std::max(0.0, x[3 * c]) * f0;
-      r.t1 = s.frictional[c] ? x[3 * c + 1] * f0 : 0.0;
-      r.t2 = s.frictional[c] ? x[3 * c + 2] * f0 : 0.0;
-      r.tangential = r.t1 * frame[c][1] + r.t2 * frame[c][2];
-      const double cap = s.friction[c] * r.normal;
-      r.mobilisation = cap > 0 ? std::hypot(r.t1, r.t2) / cap : 0.0;
-      if (s.cone_row_of[c] >= 0 && !lambda.empty()) {
-        r.cone_multiplier = std::abs(lambda[s.cone_row_of[c]]);
-        // Stationarity in f_t: b f_t + λ ∂g/∂f_t = (b + |λ|/|F|) f_t = 0 → the plastic part of the
-        // tangential displacement is |λ|/|F| f_t against the elastic b f_t.
-        const double fr = force_norm(&x[3 * c]);
-        r.slip_ratio = fr > 0 ? r.cone_multiplier / (fr * s.tangential_compliance[c]) : 0.0;
-      }
-      r.sliding = s.frictional[c] && r.mobilisation >= 1.0 - opt.mobilisation_tolerance &&
-                  r.slip_ratio > opt.slip_ratio_threshold;
-    }
-  };
-  struct Imbalance { double ratio = 0, force = 0, torque = 0; Index worst = -1; Vec3 wf = Vec3::Zero(), wt = Vec3::Zero(); };
-  auto imbalance = [&](const std::vector<ContactForceResult>& f) {
-    std::vector<Vec3> F(n, Vec3::Zero()), T(n, Vec3::Zero());
-    for (std::size_t i = 0; i < n; ++i) {
-      F[i] = prob.external_force[i];
-      if (!prob.external_torque.empty()) T[i] = prob.external_torque[i];
-    }
-    for (std::size_t c = 0; c < nc; ++c) {
-      const auto& k = prob.contacts[c];
-      const Vec3 v = f[c].normal * k.normal + f[c].tangential;
-      F[k.i] += v;
-      F[k.j] -= v;
-      T[k.i] += (k.point - prob.centres[k.i]).cross(v);
-      T[k.j] += (k.point - prob.centres[k.j]).cross(-v);
-    }
-    Imbalance im;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (prob.balance[i] == BalanceMode::Fixed) continue;
-      const double tf = prob.balance[i] == BalanceMode::ForceAndTorque ? T[i].norm() : 0.0;
-      const double r = std::max(F[i].norm() / f0, tf / (f0 * l0));
-      im.force = std::max(im.force, F[i].norm());
-      im.torque = std::max(im.torque, tf);
-      if (r > im.ratio || im.worst < 0) {
-        im.ratio = std::max(r, im.ratio);
-        im.worst = static_cast<Index>(i);
-        im.wf = F[i];
-        im.wt = prob.balance[i] == BalanceMode::ForceAndTorque ? T[i] : Vec3::Zero();
-      }
-    }
-    return im;
-  };
-  auto energy = [&](const std::vector<ContactForceResult>& f) {
-    double e = 0;
-    for (std::size_t c = 0; c < nc; ++c) {
-      const auto& k = prob.contacts[c];
-      e += 0.6 * std::pow(k.normal_stiffness, -2.0 / 3.0) * std::pow(f[c].normal, 5.0 / 3.0);
-      if (s.frictional[c]) e += (f[c].t1 * f[c].t1 + f[c].t2 * f[c].t2) / (2.0 * k.tangential_stiffness);
-    }
-    return e;
+// A network of contact forces and how far it is from balance.
+struct Network {
+  std::vector<ContactForceResult> forces;
+  Imbalance imbalance;
+};
+
+// Where the main solve starts (WarmStart): the initial forces when given and at the load's scale,
+// else the cold start. The start not taken is the fallback when initial forces may be used at all.
+struct StartChoice {
+  bool initial_forces_usable = false;  // given, and WarmStart is not None
+  bool warm_first = false;             // the first attempt starts from the initial forces
+};
+
+StartChoice decide_start(const FrictionProblem& problem, const FrictionOptions& options, double force_scale,
+                         FrictionSummary& summary) {
+  double initial_scale = 0;  // ⟨f_n⟩ / F0 of the initial forces
+  for (std::size_t c = 0; c < problem.initial_forces.size(); ++c)
+    initial_scale += std::max(problem.initial_forces[c].dot(problem.contacts[c].normal), 0.0);
+  if (!problem.initial_forces.empty()) initial_scale /= static_cast<double>(problem.initial_forces.size()) * force_scale;
+  summary.initial_force_scale = initial_scale;
+  StartChoice choice;
+  choice.initial_forces_usable = !problem.initial_forces.empty() && options.warm_start != WarmStart::None;
+  choice.warm_first = choice.initial_forces_usable &&
+                      (options.warm_start == WarmStart::Primal || initial_scale <= options.warm_start_max_scale);
+  std::ostringstream why;
+  if (problem.initial_forces.empty()) why << "cold start: no initial forces given";
+  else if (options.warm_start == WarmStart::None) why << "cold start: warm start off";
+  else if (options.warm_start == WarmStart::Primal) why << "warm start: requested";
+  else if (choice.warm_first)
+    why << "warm start: the initial forces are at the load's scale (mean f_n " << initial_scale << " F0 <= "
+        << options.warm_start_max_scale << " F0)";
+  else
+    why << "cold start: the initial forces carry a self-stress (mean f_n " << initial_scale << " F0 > "
+        << options.warm_start_max_scale << " F0; the solution carries only the load)";
+  summary.start_choice = why.str();
+  return choice;
+}
+
+// One call of solve_friction. Its steps, in order (solve_friction): choose the start, solve the
+// main problem (the chosen start, then the other one as the fallback), judge the outcome, diagnose a
+// failure (the ℓ1 feasibility problem: certify infeasibility with the ℓ2 least imbalance, or restart
+// the main problem from the feasible ℓ1 network) and summarise. They share the scaled problem, the
+// solve whose iterate is reported and the result being built.
+class FrictionSolve {
+ public:
+  FrictionSolve(const FrictionProblem& problem, const FrictionOptions& options)
+      : problem_(problem),
+        options_(options),
+        started_(std::chrono::steady_clock::now()),
+        scaled_(detail::scale_problem(problem, options, result_.summary)) {
+    result_.summary.n_contacts = problem.contacts.size();
+  }
+
+  void choose_start() { start_ = decide_start(problem_, options_, scaled_.force_scale, summary()); }
+  void solve_main_problem();
+  void judge_main_solve();
+  void diagnose_failure();
+  FrictionResult summarise();
+
+ private:
+  struct MainSolve {
+    Ipopt::SmartPtr<FrictionNlp> nlp;
+    IpoptRun run;
   };
 
-  // --- main solve ---
-  IpoptRun run;
-  Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-  bool stopped = false;  // a solve was ended by FrictionOptions::stop_requested
-  auto log_attempt = [&](const char* start, const IpoptRun& r) {
-    stopped = stopped || r.interrupted;
-    sum.attempt_log.push_back({start, ipopt_status_name(r.status), r.iterations, r.seconds, r.hessian_evaluations,
-                               r.positive_multiplier_hessians});
-    sum.attempts = static_cast<int>(sum.attempt_log.size());
-  };
-  if (nb == 0 && nc == 0) {
-    run.status = Ipopt::Solve_Succeeded;  // nothing to balance, nothing to solve
-  } else if (static_cast<std::size_t>(3 * nc) == 0) {
-    run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
-  } else {
-    run = run_ipopt(nlp, opt, have_warm, Purpose::Forces, have_warm ? "main solve, warm start" : "main solve, cold start");
-    log_attempt(have_warm ? "warm start" : "cold start", run);
-    sum.warm_started = have_warm;
-    if (can_warm && !run.succeeded() && !stopped) {
-      // Either start can fail where the other solves (FrictionalBed.DISABLED_FrictionStageStarts):
-      // the barrier path from a warm start near the cone boundary can stall (iterates pinned near
-      // the apex of cones whose contacts the optimum opens), and one from the cold start can end in
-      // restoration. The other start is tried; both are reported; if both fail, the first
-      // attempt's last iterate is kept.
-      const bool other_warm = !have_warm;
-      s.start = other_warm ? start_from(prob.initial_forces) : cold_start;
-      Ipopt::SmartPtr<FrictionNlp> other = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-      const IpoptRun rc = run_ipopt(other, opt, other_warm, Purpose::Forces,
-                                    other_warm ? "main solve, warm start" : "main solve, cold start");
-      log_attempt(other_warm ? "warm start" : "cold start", rc);
-      if (rc.succeeded() || rc.interrupted || nlp->x_out.empty()) {
-        nlp = other;
-        run = rc;
-        sum.warm_started = other_warm;
-      }
-    }
-    if (sum.attempts > 1) {
-      sum.first_attempt_status = sum.attempt_log.front().ipopt_status;
-      sum.first_attempt_iterations = sum.attempt_log.front().iterations;
+  FrictionSummary& summary() { return result_.summary; }
+  std::size_t n_contacts() const { return problem_.contacts.size(); }
+  bool feasible(const Imbalance& im) const { return im.ratio <= options_.feasibility_threshold; }
+
+  MainSolve attempt_main_problem(bool from_initial_forces);
+  void log_attempt(const char* start, const IpoptRun& run);
+  bool every_start_reached_the_cpu_cap();
+  std::optional<Network> solve_l1_feasibility();
+  Network least_imbalance_network(Network l1_network);
+  void report_infeasible(const Network& least);
+  void restart_from_feasible_network(const Network& l1_network);
+
+  const FrictionProblem& problem_;
+  const FrictionOptions& options_;
+  const std::chrono::steady_clock::time_point started_;
+  FrictionResult result_;  // before scaled_: scale_problem fills its summary
+  ScaledProblem scaled_;
+  StartChoice start_;
+  MainSolve main_;          // the main problem's solve whose iterate is reported
+  Imbalance imbalance_;     // of result_.forces
+  bool stop_seen_ = false;  // a solve was ended by FrictionOptions::stop_requested
+  std::ostringstream message_;
+};
+
+// One Ipopt solve of the main problem, from the initial forces (projected inside the cones) or
+// from the cold start, logged in the summary.
+FrictionSolve::MainSolve FrictionSolve::attempt_main_problem(bool from_initial_forces) {
+  scaled_.program.start = from_initial_forces ? detail::start_inside_cones(scaled_, problem_.initial_forces)
+                                              : detail::cold_start(scaled_);
+  MainSolve solve{new FrictionNlp(scaled_.program, FrictionNlp::Mode::Forces), {}};
+  solve.run = run_ipopt(solve.nlp, options_, from_initial_forces, SolvePurpose::Forces,
+                        from_initial_forces ? "main solve, warm start" : "main solve, cold start");
+  log_attempt(from_initial_forces ? "warm start" : "cold start", solve.run);
+  return solve;
+}
+
+void FrictionSolve::log_attempt(const char* start, const IpoptRun& run) {
+  stop_seen_ = stop_seen_ || run.interrupted;
+  summary().attempt_log.push_back({start, ipopt_status_name(run.status), run.iterations, run.seconds,
+                                   run.hessian_evaluations, run.positive_multiplier_hessians});
+  summary().attempts = static_cast<int>(summary().attempt_log.size());
+}
+
+// Attempt 1 from the chosen start; attempt 2, the fallback, from the other start. Either start can
+// fail where the other solves: the barrier path from a warm start near the cone boundary can stall
+// (iterates pinned near the apex of cones whose contacts the optimum opens), and one from the cold
+// start can end in restoration. Both are reported; if both fail, the first attempt's last iterate
+// is kept (unless it has none).
+void FrictionSolve::solve_main_problem() {
+  main_.nlp = new FrictionNlp(scaled_.program, FrictionNlp::Mode::Forces);  // no iterate yet
+  if (scaled_.n_balanced_spheres == 0 && n_contacts() == 0) {
+    main_.run.status = Ipopt::Solve_Succeeded;  // nothing to balance, nothing to solve
+    return;
+  }
+  if (n_contacts() == 0) {
+    main_.run.status = Ipopt::Not_Enough_Degrees_Of_Freedom;  // balanced spheres but no contact at all
+    return;
+  }
+  main_ = attempt_main_problem(start_.warm_first);
+  summary().warm_started = start_.warm_first;
+  if (start_.initial_forces_usable && !main_.run.succeeded() && !stop_seen_) {
+    const bool other_warm = !start_.warm_first;
+    MainSolve other = attempt_main_problem(other_warm);
+    if (other.run.succeeded() || other.run.interrupted || main_.nlp->x_out.empty()) {
+      main_ = other;
+      summary().warm_started = other_warm;
     }
   }
+  if (summary().attempts > 1) {
+    summary().first_attempt_status = summary().attempt_log.front().ipopt_status;
+    summary().first_attempt_iterations = summary().attempt_log.front().iterations;
+  }
+}
+
+// The reported iterate's forces and imbalance, and the status they earn: Interrupted, Solved /
+// Acceptable (Ipopt succeeded and the balance holds), or Failed (left to diagnose_failure).
+void FrictionSolve::judge_main_solve() {
+  FrictionSummary& sum = summary();
+  const IpoptRun& run = main_.run;
   sum.ipopt_status = static_cast<int>(run.status);
   sum.ipopt_status_name = ipopt_status_name(run.status);
   sum.iterations = run.iterations;
-  const bool have_x = !nlp->x_out.empty();
-  if (have_x) {
-    extract(nlp->x_out, nlp->lambda_out, res.forces);
+  if (!main_.nlp->x_out.empty()) {
+    result_.forces = physical_forces(scaled_, options_, main_.nlp->x_out, main_.nlp->lambda_out);
   } else {
-    res.forces.assign(nc, {});
+    result_.forces.assign(n_contacts(), {});
   }
-  Imbalance im = imbalance(res.forces);
-  const bool ipopt_ok = run.succeeded();
-  std::ostringstream msg;
-  if (stopped) {
+  imbalance_ = imbalance_of(problem_, scaled_, result_.forces);
+  if (stop_seen_) {
     // Asked to stop: the last iterate is returned as it is, with its imbalance, and nothing more is
-    // tried (no cold retry, no diagnosis): the caller wants the process back, not another solve.
+    // tried (no other start, no diagnosis): the caller wants the process back, not another solve.
     sum.status = FrictionStatus::Interrupted;
-    msg << "interrupted (stop requested) after " << run.iterations << " Ipopt iterations; the last iterate, "
-        << "max imbalance " << im.ratio << " F0, is not an admissible network";
-  } else if (ipopt_ok && im.ratio <= opt.feasibility_threshold) {
+    message_ << "interrupted (stop requested) after " << run.iterations << " Ipopt iterations; the last iterate, "
+             << "max imbalance " << imbalance_.ratio << " F0, is not an admissible network";
+  } else if (run.succeeded() && feasible(imbalance_)) {
     sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
-    msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
-        << " iterations from the " << (sum.warm_started ? "warm" : "cold") << " start, max imbalance " << im.ratio
-        << " F0, F0 = " << f0 << " N)";
+    message_ << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
+             << " iterations from the " << (sum.warm_started ? "warm" : "cold") << " start, max imbalance "
+             << imbalance_.ratio << " F0, F0 = " << scaled_.force_scale << " N)";
   } else {
     sum.status = FrictionStatus::Failed;
-    msg << "Ipopt ended with " << sum.ipopt_status_name;
-    if (ipopt_ok) msg << " but the balance residual " << im.ratio << " exceeds " << opt.feasibility_threshold;
-    // Every start stopped by the CPU cap says nothing about feasibility, and the diagnosis solves a
-    // program of the same size under the same cap (the 6 980-mobile bed: ~9 s per iteration against
-    // 120 s): it is not run, and the message says what would help.
-    bool all_capped = !sum.attempt_log.empty();
-    int capped_iterations = 0;
-    for (const auto& at : sum.attempt_log) {
-      all_capped = all_capped && at.ipopt_status == ipopt_status_name(Ipopt::Maximum_CpuTime_Exceeded);
-      capped_iterations += at.iterations;
-    }
-    if (all_capped) {
-      msg << ": every start (" << sum.attempts << ") reached the CPU cap of " << opt.max_seconds
-          << " s per solve, after " << capped_iterations
-          << " iterations in all; this bed needs a larger cap (FrictionOptions::max_seconds, --friction-seconds) or "
-             "no stage 2 (--friction-stage off); no infeasibility diagnosis was run (it would meet the same cap)";
-    } else if (opt.diagnose_infeasibility && nb > 0) {
-      s.start = cold_start;
-      Ipopt::SmartPtr<FrictionNlp> el = new FrictionNlp(s, FrictionNlp::Mode::ElasticL1);
-      el->stop_below = 1e-2 * opt.feasibility_threshold;
-      IpoptRun er = run_ipopt(el, opt, false, Purpose::LeastImbalance, "feasibility diagnosis, l1");
-      sum.diagnosed = true;
-      stopped = er.interrupted;
-      if (stopped) {
-        sum.status = FrictionStatus::Interrupted;
-        msg << "; interrupted (stop requested) during the infeasibility diagnosis";
-      } else if (!el->x_out.empty() && (er.status == Ipopt::Solve_Succeeded || el->stopped_feasible)) {
-        std::vector<ContactForceResult> ef;
-        extract(el->x_out, {}, ef);
-        Imbalance eim = imbalance(ef);
-        if (eim.ratio > opt.feasibility_threshold) {
-          // Infeasible: the least Euclidean imbalance (a distance, the physically meaningful one) is
-          // reported from the ℓ2 problem, far from its degenerate feasible case here.
-          Ipopt::SmartPtr<FrictionNlp> e2 = new FrictionNlp(s, FrictionNlp::Mode::ElasticL2);
-          const IpoptRun r2 = run_ipopt(e2, opt, false, Purpose::LeastImbalance, "least imbalance, l2");
-          if (!e2->x_out.empty() && r2.succeeded()) {
-            extract(e2->x_out, {}, ef);
-            const Imbalance e2im = imbalance(ef);
-            if (e2im.ratio > opt.feasibility_threshold) eim = e2im;
-            else extract(el->x_out, {}, ef);  // keep the ℓ1 network if the ℓ2 solve is not conclusive
-          } else {
-            extract(el->x_out, {}, ef);
-          }
-        }
-        sum.least_imbalance_ratio = eim.ratio;
-        if (eim.ratio > opt.feasibility_threshold) {
-          sum.status = FrictionStatus::Infeasible;
-          res.forces = ef;  // the least-imbalance network
-          im = eim;
-          sum.worst_sphere = eim.worst;
-          sum.worst_unbalanced_force = eim.wf;
-          sum.worst_unbalanced_torque = eim.wt;
-          msg.str("");
-          msg << "infeasible: no admissible static force network exists within the Coulomb cones; the least "
-                 "possible imbalance is "
-              << eim.ratio << " F0 (F0 = " << f0 << " N), worst on sphere " << eim.worst << " (unbalanced force "
-              << eim.wf.norm() << " N, torque " << eim.wt.norm() << " N m)";
-        } else {
-          // A feasible network exists (the ℓ1 one): start the main problem from it, strictly inside
-          // the cones — a phase-1 / phase-2 start, which the barrier path from the default start lacks.
-          std::vector<Vec3> feasible(nc);
-          for (std::size_t c = 0; c < nc; ++c) feasible[c] = ef[c].normal * frame[c][0] + ef[c].tangential;
-          s.start = start_from(feasible);
-          Ipopt::SmartPtr<FrictionNlp> p2 = new FrictionNlp(s, FrictionNlp::Mode::Forces);
-          const IpoptRun r2 = run_ipopt(p2, opt, true, Purpose::Forces, "restart from the l1 feasible network");
-          log_attempt("l1 feasible network", r2);
-          std::vector<ContactForceResult> f2;
-          const bool ok2 = !p2->x_out.empty() && r2.succeeded();
-          if (ok2) extract(p2->x_out, p2->lambda_out, f2);
-          const Imbalance im2 = ok2 ? imbalance(f2) : Imbalance{};
-          if (ok2 && im2.ratio <= opt.feasibility_threshold) {
-            sum.first_attempt_status = sum.ipopt_status_name;
-            sum.first_attempt_iterations = sum.iterations;
-            sum.ipopt_status = static_cast<int>(r2.status);
-            sum.ipopt_status_name = ipopt_status_name(r2.status);
-            sum.iterations = r2.iterations;
-            sum.warm_started = false;
-            sum.status = r2.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
-            res.forces = std::move(f2);
-            im = im2;
-            msg.str("");
-            msg << "admissible static force network found (" << sum.ipopt_status_name << ", " << r2.iterations
-                << " iterations from the l1 feasible network after " << sum.first_attempt_status
-                << ", max imbalance " << im.ratio << " F0, F0 = " << f0 << " N)";
-          } else {
-            msg << "; the least-imbalance problem finds an imbalance of only " << eim.ratio
-                << " (not certified infeasible: numerical failure; restarting from that network ended with "
-                << ipopt_status_name(r2.status) << ")";
-          }
-        }
-      } else {
-        msg << "; the infeasibility diagnosis also failed (" << ipopt_status_name(er.status) << ")";
-      }
-    }
+    message_ << "Ipopt ended with " << sum.ipopt_status_name;
+    if (run.succeeded())
+      message_ << " but the balance residual " << imbalance_.ratio << " exceeds " << options_.feasibility_threshold;
   }
-  if (stopped && sum.status == FrictionStatus::Failed) {  // the restart from the ℓ1 network was stopped
+}
+
+// A failed main solve: is any admissible network there at all? Skipped when every start reached
+// the CPU cap (the diagnosis would meet the same cap) or when nothing is balanced.
+void FrictionSolve::diagnose_failure() {
+  if (summary().status != FrictionStatus::Failed) return;
+  if (every_start_reached_the_cpu_cap()) return;
+  if (!options_.diagnose_infeasibility || scaled_.n_balanced_spheres == 0) return;
+  const std::optional<Network> l1_network = solve_l1_feasibility();
+  if (!l1_network) return;
+  const Network least = least_imbalance_network(*l1_network);
+  summary().least_imbalance_ratio = least.imbalance.ratio;
+  if (!feasible(least.imbalance)) report_infeasible(least);
+  else restart_from_feasible_network(least);
+}
+
+// Every start stopped by the CPU cap says nothing about feasibility, and the diagnosis solves a
+// program of the same size under the same cap: it is not run, and the message says what would help.
+bool FrictionSolve::every_start_reached_the_cpu_cap() {
+  const FrictionSummary& sum = summary();
+  bool all_capped = !sum.attempt_log.empty();
+  int capped_iterations = 0;
+  for (const auto& at : sum.attempt_log) {
+    all_capped = all_capped && at.ipopt_status == ipopt_status_name(Ipopt::Maximum_CpuTime_Exceeded);
+    capped_iterations += at.iterations;
+  }
+  if (!all_capped) return false;
+  message_ << ": every start (" << sum.attempts << ") reached the CPU cap of " << options_.max_seconds
+           << " s per solve, after " << capped_iterations
+           << " iterations in all; this bed needs a larger cap (FrictionOptions::max_seconds, --friction-seconds) or "
+              "no stage 2 (--friction-stage off); no infeasibility diagnosis was run (it would meet the same cap)";
+  return true;
+}
+
+// The ℓ1 elastic problem from the cold start (FrictionNlp::Mode::ElasticL1): its network, or none
+// when it was interrupted or failed (both reported in the message).
+std::optional<Network> FrictionSolve::solve_l1_feasibility() {
+  scaled_.program.start = detail::cold_start(scaled_);
+  Ipopt::SmartPtr<FrictionNlp> l1 = new FrictionNlp(scaled_.program, FrictionNlp::Mode::ElasticL1);
+  l1->stop_below = 1e-2 * options_.feasibility_threshold;
+  const IpoptRun run = run_ipopt(l1, options_, false, SolvePurpose::LeastImbalance, "feasibility diagnosis, l1");
+  summary().diagnosed = true;
+  stop_seen_ = run.interrupted;
+  if (stop_seen_) {
+    summary().status = FrictionStatus::Interrupted;
+    message_ << "; interrupted (stop requested) during the infeasibility diagnosis";
+    return std::nullopt;
+  }
+  if (l1->x_out.empty() || !(run.status == Ipopt::Solve_Succeeded || l1->stopped_feasible)) {
+    message_ << "; the infeasibility diagnosis also failed (" << ipopt_status_name(run.status) << ")";
+    return std::nullopt;
+  }
+  Network network{physical_forces(scaled_, options_, l1->x_out, {}), {}};
+  network.imbalance = imbalance_of(problem_, scaled_, network.forces);
+  return network;
+}
+
+// When the ℓ1 network is infeasible, the least Euclidean imbalance (a distance, the physically
+// meaningful one) comes from the ℓ2 problem, far from its degenerate feasible case here. The ℓ1
+// network is kept when it is feasible or when the ℓ2 solve is not conclusive.
+Network FrictionSolve::least_imbalance_network(Network l1_network) {
+  if (feasible(l1_network.imbalance)) return l1_network;
+  Ipopt::SmartPtr<FrictionNlp> l2 = new FrictionNlp(scaled_.program, FrictionNlp::Mode::ElasticL2);
+  const IpoptRun run = run_ipopt(l2, options_, false, SolvePurpose::LeastImbalance, "least imbalance, l2");
+  if (!l2->x_out.empty() && run.succeeded()) {
+    Network l2_network{physical_forces(scaled_, options_, l2->x_out, {}), {}};
+    l2_network.imbalance = imbalance_of(problem_, scaled_, l2_network.forces);
+    if (!feasible(l2_network.imbalance)) return l2_network;
+  }
+  return l1_network;
+}
+
+// Certified infeasible: the least-imbalance network is the reported one.
+void FrictionSolve::report_infeasible(const Network& least) {
+  const Imbalance& im = least.imbalance;
+  FrictionSummary& sum = summary();
+  sum.status = FrictionStatus::Infeasible;
+  result_.forces = least.forces;
+  imbalance_ = im;
+  sum.worst_sphere = im.worst_sphere;
+  sum.worst_unbalanced_force = im.worst_force;
+  sum.worst_unbalanced_torque = im.worst_torque;
+  message_.str("");
+  message_ << "infeasible: no admissible static force network exists within the Coulomb cones; the least "
+              "possible imbalance is "
+           << im.ratio << " F0 (F0 = " << scaled_.force_scale << " N), worst on sphere " << im.worst_sphere
+           << " (unbalanced force " << im.worst_force.norm() << " N, torque " << im.worst_torque.norm() << " N m)";
+}
+
+// Attempt 3, the last fallback: a feasible network exists (the ℓ1 one), so the main problem starts
+// from it, strictly inside the cones: a phase-1 / phase-2 start, which the barrier path from the
+// default start lacks.
+void FrictionSolve::restart_from_feasible_network(const Network& l1_network) {
+  std::vector<Vec3> feasible_forces(n_contacts());
+  for (std::size_t c = 0; c < n_contacts(); ++c)
+    feasible_forces[c] = l1_network.forces[c].normal * scaled_.frames[c][0] + l1_network.forces[c].tangential;
+  scaled_.program.start = detail::start_inside_cones(scaled_, feasible_forces);
+  Ipopt::SmartPtr<FrictionNlp> nlp = new FrictionNlp(scaled_.program, FrictionNlp::Mode::Forces);
+  const IpoptRun run = run_ipopt(nlp, options_, true, SolvePurpose::Forces, "restart from the l1 feasible network");
+  log_attempt("l1 feasible network", run);
+  Network restarted;
+  const bool solved = !nlp->x_out.empty() && run.succeeded();
+  if (solved) {
+    restarted.forces = physical_forces(scaled_, options_, nlp->x_out, nlp->lambda_out);
+    restarted.imbalance = imbalance_of(problem_, scaled_, restarted.forces);
+  }
+  if (!(solved && feasible(restarted.imbalance))) {
+    message_ << "; the least-imbalance problem finds an imbalance of only " << l1_network.imbalance.ratio
+             << " (not certified infeasible: numerical failure; restarting from that network ended with "
+             << ipopt_status_name(run.status) << ")";
+    return;
+  }
+  FrictionSummary& sum = summary();
+  sum.first_attempt_status = sum.ipopt_status_name;
+  sum.first_attempt_iterations = sum.iterations;
+  sum.ipopt_status = static_cast<int>(run.status);
+  sum.ipopt_status_name = ipopt_status_name(run.status);
+  sum.iterations = run.iterations;
+  sum.warm_started = false;
+  sum.status = run.status == Ipopt::Solve_Succeeded ? FrictionStatus::Solved : FrictionStatus::Acceptable;
+  result_.forces = std::move(restarted.forces);
+  imbalance_ = restarted.imbalance;
+  message_.str("");
+  message_ << "admissible static force network found (" << sum.ipopt_status_name << ", " << run.iterations
+           << " iterations from the l1 feasible network after " << sum.first_attempt_status << ", max imbalance "
+           << imbalance_.ratio << " F0, F0 = " << scaled_.force_scale << " N)";
+}
+
+// The summary's balance, energy and sliding counts of the reported network, the message and the time.
+FrictionResult FrictionSolve::summarise() {
+  FrictionSummary& sum = summary();
+  if (stop_seen_ && sum.status == FrictionStatus::Failed) {  // the restart from the ℓ1 network was stopped
     sum.status = FrictionStatus::Interrupted;
-    msg << "; interrupted (stop requested)";
+    message_ << "; interrupted (stop requested)";
   }
-  sum.max_force_imbalance = im.force;
-  sum.max_torque_imbalance = im.torque;
-  sum.max_imbalance_ratio = im.ratio;
-  sum.complementary_energy = energy(res.forces);
-  (void)e0;
-  for (double t : opt.mobilisation_tolerances) {
+  sum.max_force_imbalance = imbalance_.force;
+  sum.max_torque_imbalance = imbalance_.torque;
+  sum.max_imbalance_ratio = imbalance_.ratio;
+  sum.complementary_energy = complementary_energy_of(problem_, scaled_, result_.forces);
+  const std::size_t nc = n_contacts();
+  for (double t : options_.mobilisation_tolerances) {
     std::size_t k = 0;
-    for (std::size_t c = 0; c < nc; ++c) k += s.frictional[c] && res.forces[c].mobilisation >= 1.0 - t;
+    for (std::size_t c = 0; c < nc; ++c) k += scaled_.program.frictional[c] && result_.forces[c].mobilisation >= 1.0 - t;
     sum.sliding_by_mobilisation.push_back({t, k});
   }
-  for (double t : opt.slip_ratio_thresholds) {
+  for (double t : options_.slip_ratio_thresholds) {
     std::size_t k = 0;
-    for (std::size_t c = 0; c < nc; ++c) k += res.forces[c].slip_ratio > t;
+    for (std::size_t c = 0; c < nc; ++c) k += result_.forces[c].slip_ratio > t;
     sum.sliding_by_slip_ratio.push_back({t, k});
   }
-  for (const auto& f : res.forces) sum.n_sliding += f.sliding;
-  sum.message = msg.str();
-  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return res;
+  for (const auto& f : result_.forces) sum.n_sliding += f.sliding;
+  sum.message = message_.str();
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  return std::move(result_);
+}
+
+}  // namespace
+
+FrictionResult solve_friction(const FrictionProblem& problem, const FrictionOptions& options) {
+  problem.validate();
+  options.validate();
+  FrictionSolve solve(problem, options);  // scale the problem
+  solve.choose_start();                   // warm or cold (WarmStart::Auto: by the initial forces' scale)
+  solve.solve_main_problem();             // attempt 1: the chosen start; attempt 2: the other start
+  solve.judge_main_solve();               // Solved / Acceptable, Interrupted, or Failed
+  solve.diagnose_failure();               // Failed: ℓ1 feasibility → Infeasible (ℓ2 least imbalance) or attempt 3
+  return solve.summarise();
 }
 
 }  // namespace packrelax::friction
