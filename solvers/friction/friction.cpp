@@ -4,7 +4,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -147,8 +146,7 @@ FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const s
   p.balance = balance;
   p.external_force.assign(centres.size(), Vec3::Zero());
   for (std::size_t i = 0; i < centres.size(); ++i) {
-    const double r = radii[i];
-    const double m = material.density * (4.0 / 3.0) * std::numbers::pi * r * r * r;
+    const double m = material.bead_mass(2.0 * radii[i]);
     if (i < balance.size() && balance[i] != BalanceMode::Fixed) p.external_force[i] = m * gravity;
   }
   for (auto [i, j] : pairs) {
@@ -160,10 +158,10 @@ FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const s
     c.i = i;
     c.j = j;
     c.normal = dx / r;
-    c.point = centres[i] - (radii[i] - 0.5 * xi) * c.normal;
+    c.point = contact::contact_point(centres[i], radii[i], xi, c.normal);
     // The one contact law (src/contact): k_n = (4/3) E* √R*, k_t = 8 G* √R*.
-    const double mi = material.density * (4.0 / 3.0) * std::numbers::pi * radii[i] * radii[i] * radii[i];
-    const auto pp = contact::pair_properties(material, radii[i], radii[j], mi, 0.0, contact::DampingOptions::none());
+    const auto pp = contact::pair_properties(material, radii[i], radii[j], material.bead_mass(2.0 * radii[i]), 0.0,
+                                             contact::DampingOptions::none());
     c.normal_stiffness = pp.kn;
     c.tangential_stiffness = pp.kt * std::sqrt(xi);
     c.friction = pp.mu;

@@ -134,6 +134,12 @@ struct ContactForce {
   Vec3 torque_on_j = Vec3::Zero();
 };
 
+// The contact point of sphere i (centre x_i, radius R_i) on a contact of overlap ξ and unit normal n
+// (from j to i): x_i − a_i n with the lever arm a_i = R_i − ξ/2 (see the header comment).
+inline Vec3 contact_point(const Vec3& centre_i, double radius_i, double overlap, const Vec3& n) {
+  return centre_i - (radius_i - 0.5 * overlap) * n;
+}
+
 // The law at a given contact geometry: unit normal n (from j to i), overlap ξ > 0, lever arms a_i, a_j
 // and contact-point velocity v_rel (point of i minus point of j). Shared by the sphere–sphere and the
 // sphere–wall evaluations, so that both are one law.
