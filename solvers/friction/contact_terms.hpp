@@ -8,17 +8,24 @@
 //                          ⇔  μ² f_n² ≥ |f_t|² + δ²  (f_n > 0): a hyperboloid sheet inside the cone
 //                          |f_t| ≤ μ f_n, asymptotic to it, its vertex at f_n = δ/μ, f_t = 0.
 //
+// The form of the cone. "The force lies in the cone of half-angle atan μ about the normal",
+// √(1 + μ²) f_n − |F| ≥ 0 ⇔ |f_t| ≤ μ f_n (f_n ≥ 0), is a linear function minus a norm: concave and
+// exact, so that the whole program is convex. Its curvature, ∇²|F| = (I − F Fᵀ/|F|²)/|F|, is bounded
+// by 1/f_n. The hyperbolic form μ f_n − |f_t|²/(μ f_n) ≥ 0, also concave, has the curvature
+// 2/(μ f_n) in every direction, which blows up as contacts open (f_n → 0, many of them in the
+// history-free network) and costs Ipopt many more iterations; the quadratic form
+// μ² f_n² − |f_t|² ≥ 0 is not concave (Ipopt needs large inertia corrections on it).
+//
 // The rounded apex (δ = FrictionOptions::cone_smoothing, 1e-8 F0). With δ = 0 the feasible cone's
 // apex F = 0 is a non-smooth point of g_c, and it is where every contact the solution opens ends.
 // A barrier path that reaches it along the cone (g_c → 0 with f_n → 0) keeps a cone multiplier of
 // the size of the load there, the block λ ∇²g ~ λ/|f| grows without bound, and the iteration
-// crawls: measured on the 10 000-sphere hybrid state with ConeCurvature::Convex, one contact at
-// |f| = 6.5e-9 F0 with λ = −2 900 held the primal infeasibility at 1e-4, falling ~1 % per full step,
-// for 900 iterations. Rounded, g_c is smooth everywhere (curvature ≤ 1/δ), its gradient never
-// vanishes, and an open contact ends at the vertex with a finite multiplier: a regular point. The
-// price is a normal force of δ/μ (3.6e-8 F0 at μ = 0.28) on contacts that would open, and a
-// mobilisation below 1 by δ²/(2 μ² f_n²) (6e-15 at f_n = F0) on sliding ones. Every network
-// returned is strictly inside the true cone, so it is admissible.
+// crawls (one such contact can hold the primal infeasibility for hundreds of iterations). Rounded,
+// g_c is smooth everywhere (curvature ≤ 1/δ), its gradient never vanishes, and an open contact ends
+// at the vertex with a finite multiplier: a regular point. The price is a normal force of δ/μ
+// (3.6e-8 F0 at μ = 0.28) on contacts that would open, and a mobilisation below 1 by
+// δ²/(2 μ² f_n²) (6e-15 at f_n = F0) on sliding ones. Every network returned is strictly inside the
+// true cone, so it is admissible.
 //
 // Curvature of the cone rows in the Lagrangian. Ipopt's Hessian is σ ∇²J + Σ_c λ_c ∇²g_c. At a
 // solution the multiplier of a "≥" row is λ_c ≤ 0, so every λ_c ∇²g_c is positive semi-definite and
@@ -26,26 +33,25 @@
 // (they are those of the equality d(x) − s = 0 of its slack formulation; only the slacks' bound
 // multipliers are): a λ_c > 0 (seen where a contact's force has left its cone, f_n → 0 with f_t
 // large) makes that block negative semi-definite, MUMPS reports the wrong inertia, and Ipopt adds
-// δ_w I to the WHOLE Hessian until it is right. Measured on the 6 980-mobile stage-2 state
-// (18 607 contacts, SCOTCH, cold start): δ_w up to 1e6 over dozens of iterations, step sizes of
-// 1e-3–1e-2, barrier parameter pinned at 260, iterations of 8 s instead of 1.2 s (each inertia
-// correction is a factorisation), not solved after 58 iterations and 528 s.
+// δ_w I to the WHOLE Hessian until it is right. With ConeCurvature::Exact on the 6 980-mobile
+// stage-2 state (18 607 contacts, SCOTCH, cold start): δ_w up to 1e6 over dozens of iterations, step
+// sizes of 1e-3–1e-2, the barrier parameter pinned at 260, each iteration several factorisations,
+// not solved after 58 iterations.
 // ConeCurvature::Convex weights each cone's curvature by −|λ_c| instead: exact where λ_c ≤ 0 (so
 // at a solution, and the local convergence rate is Ipopt's), and where λ_c > 0 a positive
 // semi-definite block of the same size, a proximal term on exactly the contacts whose multiplier
 // has the wrong sign. The Lagrangian Hessian is then positive definite at every iterate (∇²J is:
 // a > 0, b > 0) and no δ_w is needed. Cold / warm starts, Ipopt iterations, SCOTCH (AMD where it
-// differs), both with the rounded apex (above):
+// differs):
 //   state (FrictionalBed.DISABLED_FrictionStageStarts, bench_friction)   Exact       Convex
 //   shipped tomography bed after the implicit route                       47 / 60     53 / 53
 //     after the hybrid                                                    77 / 88     52 / 122 (148)
 //   shipped cylinder after the implicit route                             49 / 55     37 / 85
 //   relax suite's case                                                    79 / 69     40 / 55
 //   10 000-sphere hybrid state (7 748 contacts)                           96 / -      55 / 58
-//     (the previous default, Exact with the sharp apex: 80 / 147)
 //   its 1.4 d shell state (18 607 contacts)                        failed (58)       83
-// (Dropping the wrong-sign curvature instead, min(λ_c, 0): 71 on the 1.4 d state, but the suite
-// case's warm start ran into 1 000 iterations and the tomography hybrid's took 227–251.)
+// (Dropping the wrong-sign curvature instead, min(λ_c, 0), is not robust: the relax suite case's
+// warm start runs into 1 000 iterations.)
 //
 #include <cmath>
 #include <cstdint>

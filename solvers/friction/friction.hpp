@@ -99,11 +99,10 @@ FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const s
 // self-stress, so its forces are of the order of F0 (the mean external force on the balanced
 // spheres). Stage-1 forces on a tomography bed held by its fixed shell carry a trapped self-stress of
 // ~10³ F0 per contact (10 000-sphere sample: stage 1 ⟨f_n⟩ = 1 378 F0, stage 2 5.9 F0); started
-// there, the barrier path first has to unload every contact by that factor. Measured on that bed's
-// hybrid state (7 748 contacts, AMD, OpenBLAS, one thread): from the stage-1 forces 147 Ipopt
-// iterations, 128 s (within 8 s of the 120 s CPU cap); from the cold start 80 iterations, 61 s; the
-// same network (3 633 sliding, the same mean f_n). Auto therefore starts from the stage-1 forces
-// only when they are at the scale of the load, and the other start is the fallback either way.
+// there, the barrier path first has to unload every contact by that factor, which can take many
+// more iterations than the cold start needs for the same network. Auto therefore starts from the
+// stage-1 forces only when they are at the scale of the load, and the other start is the fallback
+// either way.
 enum class WarmStart : std::uint8_t {
   None = 0,    // the cold start (f_n = 0.5 F0, f_t = 0)
   Primal = 1,  // start from FrictionProblem::initial_forces (projected strictly inside the cone)
@@ -112,25 +111,17 @@ enum class WarmStart : std::uint8_t {
 const char* to_string(WarmStart w);
 
 // Fill-reducing ordering of Ipopt's KKT factorisation (MUMPS ICNTL(7), Ipopt `mumps_pivot_order`).
-// Debian's MUMPS is built with SCOTCH and PORD, not METIS. Measured on the 10 000-sphere bed's
-// stage 2 (7 748 contacts, a 48 000-row KKT system), five cold iterations with OpenBLAS, set-up
-// included: Scotch 3.2 s, Amd 4.3–5.4 s, Pord 4.0–5.1 s, Qamd 4.3 s, Automatic 5.0 s (with the
-// reference BLAS, three warm then three cold iterations: Automatic 40.6 + 10.9 s, Amd 18.4 + 9.1 s,
-// Scotch 8.3 + 3.3 s); whole cold solves of that problem (bench_friction, 80 iterations each):
-// Amd 60.8 s, Scotch 49.5 s. SCOTCH's orderings used to vary from one solve to the next within a
-// process (111 and 116 iterations for the same problem): it orders on several threads and draws on
-// a process-wide pseudo-random generator. The solves now set SCOTCH_PTHREAD_NUMBER=1 (unless the
+// Debian's MUMPS is built with SCOTCH and PORD, not METIS. Scotch is the default: of the orderings
+// it costs the least per iteration on the 10 000-sphere bed's stage 2 (7 748 contacts, a 48 000-row
+// KKT system; set-up included), and about a third of Amd's on that bed's 18 607-contact shell state
+// (bench_friction and FrictionalBed.DISABLED_FrictionStageStarts run both). SCOTCH orders on several
+// threads and draws on a process-wide pseudo-random generator, so left alone its orderings vary from
+// one solve to the next within a process; the solves set SCOTCH_PTHREAD_NUMBER=1 (unless the
 // environment sets it) and reset the generator before every solve (Scotch and Automatic), which
 // makes them repeat (FrictionalBed.FrictionStageIsReproducibleWithinAProcess, both orderings).
-// Scotch is the default: it costs less per iteration wherever measured (cold start, one thread,
-// with HeapRetention; bench_friction, FrictionalBed.DISABLED_FrictionStageStarts, which runs both):
-//   10 000-sphere hybrid state (7 748 contacts)   Amd 80 it 38.6 s        Scotch 80 it 25.8 s
-//   its 1.4 d shell state (18 607 contacts)        Amd 6.8-7.6 s/it        Scotch 2.1-2.4 s/it
-// The iteration count moves with round-off either way (the path of the barrier method, not its end:
-// the same networks): shipped tomography bed after the implicit route Amd 104 / Scotch 86 through
-// friction_problem_at, Amd 86 / Scotch 98 through the route's own construction (the centroid
-// differs); after the hybrid 67 / 68; shipped cylinder 56 / 56; suite case 59 / 59.
-// Amd remains selectable (--friction-ordering amd): deterministic without any reset.
+// The iteration count moves with round-off under either ordering (the path of the barrier method,
+// not its end: the networks are the same). Amd remains selectable (--friction-ordering amd):
+// deterministic without any reset.
 enum class KktOrdering : std::uint8_t {
   Automatic = 7,  // MUMPS's own choice
   Amd = 0,
