@@ -88,8 +88,9 @@ struct FrictionProblem {
 };
 
 // Builds the problem from a geometry with the Hertz–Mindlin stiffnesses of `material`
-// taken from src/contact (k_n = (4/3) E* √R*, K_t = k_t √ξ with k_t = 8 G* √R*, contact point at x_i − (R_i − ξ/2) n). `pairs` lists
-// candidate pairs; pairs with ξ ≤ 0 are skipped. External force = m_i g for balanced spheres.
+// taken from src/contact (k_n = (4/3) E* √R*, K_t = k_t √ξ with k_t = 8 G* √R*, contact point
+// contact::contact_point, x_i − (R_i − ξ/2) n). `pairs` lists candidate pairs; pairs with ξ ≤ 0 are
+// skipped. External force = m_i g for balanced spheres, m_i = Material::bead_mass(2 R_i).
 FrictionProblem build_friction_problem(const std::vector<Vec3>& centres, const std::vector<double>& radii,
                                        const std::vector<BalanceMode>& balance,
                                        const std::vector<std::pair<Index, Index>>& pairs,
