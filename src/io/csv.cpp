@@ -53,10 +53,10 @@ void CsvWriter::end_row() {
 
 CsvReader::CsvReader(std::filesystem::path path) : lines_(std::move(path)) {
   if (!lines_.next_data_line()) lines_.fail_file("empty file (no header line)");
-  split_fields(lines_.line(), fields_);
+  lines_.split(fields_);
   for (auto f : fields_) {
     if (f.empty()) lines_.fail("empty column name in the header");
-    if (find(f)) lines_.fail("column '" + std::string(f) + "' appears twice in the header");
+    if (find(f)) lines_.fail("column " + quote_input(f) + " appears twice in the header");
     columns_.emplace_back(f);
   }
 }
@@ -70,12 +70,12 @@ std::optional<std::size_t> CsvReader::find(std::string_view name) const {
 
 std::size_t CsvReader::require(std::string_view name) const {
   if (auto k = find(name)) return *k;
-  lines_.fail_file("missing column '" + std::string(name) + "'");
+  lines_.fail_file("missing column " + quote_input(name));
 }
 
 bool CsvReader::next() {
   if (!lines_.next_data_line()) return false;
-  split_fields(lines_.line(), fields_);
+  lines_.split(fields_);
   if (fields_.size() != columns_.size()) {
     fail("has " + std::to_string(fields_.size()) + " fields, the header has " +
          std::to_string(columns_.size()));
@@ -85,21 +85,21 @@ bool CsvReader::next() {
 
 double CsvReader::number(std::size_t col) const {
   const auto v = parse_double(fields_[col]);
-  if (!v) fail("column '" + columns_[col] + "': '" + std::string(fields_[col]) + "' is not a number");
-  if (!std::isfinite(*v)) fail("column '" + columns_[col] + "': value is not finite");
+  if (!v) fail("column " + quote_input(columns_[col]) + ": " + quote_input(fields_[col]) + " is not a number");
+  if (!std::isfinite(*v)) fail("column " + quote_input(columns_[col]) + ": value is not finite");
   return *v;
 }
 
 std::int64_t CsvReader::integer(std::size_t col) const {
   const auto v = parse_int64(fields_[col]);
-  if (!v) fail("column '" + columns_[col] + "': '" + std::string(fields_[col]) + "' is not an integer");
+  if (!v) fail("column " + quote_input(columns_[col]) + ": " + quote_input(fields_[col]) + " is not an integer");
   return *v;
 }
 
 bool CsvReader::flag(std::size_t col) const {
   const auto v = parse_int64(fields_[col]);
   if (!v || (*v != 0 && *v != 1)) {
-    fail("column '" + columns_[col] + "': '" + std::string(fields_[col]) + "' is not 0 or 1");
+    fail("column " + quote_input(columns_[col]) + ": " + quote_input(fields_[col]) + " is not 0 or 1");
   }
   return *v == 1;
 }

@@ -52,7 +52,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
   std::vector<std::string_view> f;
 
   next("the timestep value");
-  split_fields(in.line(), f);
+  in.split(f);
   if (f.size() != 1 || !parse_int64(f[0])) in.fail(where + "expected one integer timestep");
 
   std::optional<std::int64_t> natoms;
@@ -62,7 +62,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
     if (is_item(in.line(), "TIMESTEP")) in.fail(where + "next frame begins before 'ITEM: ATOMS'");
     if (is_item(in.line(), "NUMBER OF ATOMS")) {
       next("the number of atoms");
-      split_fields(in.line(), f);
+      in.split(f);
       const auto v = f.size() == 1 ? parse_int64(f[0]) : std::nullopt;
       if (!v || *v < 0) in.fail(where + "expected one non-negative integer (number of atoms)");
       natoms = v;
@@ -71,7 +71,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
       box.triclinic = in.line().find("xy") != std::string_view::npos;
       for (int a = 0; a < 3; ++a) {
         next("the three box-bounds lines");
-        split_fields(in.line(), f);
+        in.split(f);
         const std::size_t want = box.triclinic ? 3 : 2;
         if (f.size() != want) in.fail(where + "expected " + std::to_string(want) + " box-bounds numbers");
         const auto lo = parse_double(f[0]), hi = parse_double(f[1]);
@@ -92,7 +92,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
   // Column names follow "ITEM: ATOMS".
   const std::string header(trim(trim(in.line()).substr(5)).substr(5));
   std::vector<std::string_view> names;
-  split_fields(header, names);
+  if (!split_fields(header, names)) in.fail(where + "more than " + std::to_string(kMaxFields) + " columns");
   std::vector<Column> cols;
   for (auto n : names) cols.push_back(column_from_name(n, ScaledNames::Accept).value_or(Column::Ignored));
   auto has = [&](Column c) { return std::count(cols.begin(), cols.end(), c); };
@@ -121,7 +121,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
     if (trim(in.line()).starts_with("ITEM:")) {
       in.fail(where + "'ITEM:' after " + std::to_string(k) + " of " + std::to_string(n) + " atoms");
     }
-    split_fields(in.line(), f);
+    in.split(f);
     if (f.size() != cols.size()) {
       in.fail("has " + std::to_string(f.size()) + " fields, 'ITEM: ATOMS' names " + std::to_string(cols.size()));
     }
@@ -129,16 +129,16 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
     double r = 0;
     for (std::size_t c = 0; c < cols.size(); ++c) {
       if (cols[c] == Column::Ignored) continue;
-      const std::string field = "field " + std::to_string(c + 1) + " (" + std::string(names[c]) + ")";
+      const std::string field = "field " + std::to_string(c + 1) + " (" + clip_input(names[c]) + ")";
       if (cols[c] == Column::Id) {
         const auto id = parse_int64(f[c]);
-        if (!id) in.fail(field + ": '" + std::string(f[c]) + "' is not an integer");
+        if (!id) in.fail(field + ": " + quote_input(f[c]) + " is not an integer");
         raw.ids.push_back(*id);
         continue;
       }
       const auto v = parse_double(f[c]);
-      if (!v) in.fail(field + ": '" + std::string(f[c]) + "' is not a number");
-      if (!std::isfinite(*v)) in.fail(field + ": '" + std::string(f[c]) + "' is not finite");
+      if (!v) in.fail(field + ": " + quote_input(f[c]) + " is not a number");
+      if (!std::isfinite(*v)) in.fail(field + ": " + quote_input(f[c]) + " is not finite");
       switch (cols[c]) {
         case Column::X: x.x() = *v; break;
         case Column::Y: x.y() = *v; break;
@@ -151,7 +151,7 @@ Packing read_dump(const std::filesystem::path& path, const ReadOptions& options)
         default: break;
       }
       if ((cols[c] == Column::Radius || cols[c] == Column::Diameter) && *v <= 0) {
-        in.fail(field + ": " + std::string(f[c]) + " must be > 0");
+        in.fail(field + ": " + quote_input(f[c]) + " must be > 0");
       }
     }
     raw.centres.push_back(x);

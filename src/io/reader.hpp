@@ -5,7 +5,8 @@
 // io/units.hpp); `nominal_diameter` is left 0 and `source` is the path.
 //
 // Text format (FileFormat::Text):
-//   - comment lines ('#', '%', '//') and blank lines anywhere; fields separated by blanks or commas.
+//   - comment lines ('#', '%', '//') and blank lines anywhere; fields separated by blanks or commas;
+//     lines end in LF, CR LF or CR; a UTF-8 byte-order mark is skipped (see io/text_lines.hpp).
 //   - The column layout is decided, first rule that applies:
 //       1. ReadOptions::columns, e.g. "x,y,z,d" or "id,x,y,z,r" ("-" skips a column). A header
 //          line in the file, if any, is then skipped.
@@ -17,7 +18,8 @@
 //          x y z d are both common, and guessing wrong silently halves or doubles every radius).
 //   - Known names (case-insensitive): id (atom_id, particle_id, index), x, y, z, r (radius, rad),
 //     d (diameter, diam); "name_suffix" matches "name" (so d_file is a diameter). Unknown names in
-//     a header are ignored columns; in ReadOptions::columns they are an error.
+//     a header are ignored columns, each named in a warning; in ReadOptions::columns they are an
+//     error.
 //   - A diameter column gives radii d/2. Without an id column the ids are 1..n in file order.
 //
 // LAMMPS/LIGGGHTS dump (FileFormat::LammpsDump), detected by a first line "ITEM: ...":
@@ -28,15 +30,24 @@
 //   the end (−1, the default, is the last frame).
 //
 // Validation (InputError "<file>:<line>: ..."): missing file, no data, short/long or malformed
-// lines, empty or non-numeric fields, non-integer ids, NaN/inf, radius ≤ 0, duplicate ids (both
-// lines named), coincident centres (closer than 1e-9 × the length scale: the median measured
-// diameter, else the mean spacing (bounding-box extent / n^(1/3)); found by hashing in O(n)),
-// and fewer spheres than ReadOptions::min_spheres.
+// lines (input echoed in a message is cut at a few dozen characters), more than 1024 fields or
+// 2^20 characters on a line, empty or non-numeric fields, non-integer ids, NaN/inf, radius ≤ 0,
+// duplicate ids (both lines named), far outliers, centres spanning more than a double can hold,
+// coincident centres, and fewer spheres than ReadOptions::min_spheres.
+//   - Far outliers (checked with at least 20 spheres): the bulk of the packing is the box
+//     median ± 3 MAD (median absolute deviation) per axis, which a few stray spheres cannot move;
+//     its typical spacing is (box volume / spheres inside)^(1/dims) over the axes it spans. A
+//     centre farther outside that box (along any axis) than both 100 typical spacings and twice
+//     the box's largest width is a far outlier (a tomography artefact at x = 1e9, a corrupt line); the error lists
+//     them (up to 10) with their ids and lines.
+//   - Coincident centres: closer than 1e-9 × the length scale (the median measured diameter, else
+//     the bulk's typical spacing); found by hashing in O(n).
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "model/packing.hpp"
 
@@ -60,6 +71,9 @@ FileFormat parse_file_format(std::string_view name);
 // The format of the file's content (Text or LammpsDump); InputError if it cannot be opened.
 FileFormat detect_format(const std::filesystem::path& path);
 
-Packing read_packing(const std::filesystem::path& path, const ReadOptions& options = {});
+// Non-fatal findings (a header column ignored because its name is unknown) are appended to
+// `warnings` when given, one message each, "<file>:<line>: ...".
+Packing read_packing(const std::filesystem::path& path, const ReadOptions& options = {},
+                     std::vector<std::string>* warnings = nullptr);
 
 }  // namespace packrelax

@@ -36,7 +36,8 @@ struct RawSpheres {
 // (Per-value checks — finite, radius > 0 — are done by the parsers, which know the line.)
 Packing finish_packing(RawSpheres raw, const LineReader& in, const ReadOptions& options);
 
-Packing read_text(const std::filesystem::path& path, const ReadOptions& options);
+// Appends non-fatal findings (header columns it ignores) to `warnings`.
+Packing read_text(const std::filesystem::path& path, const ReadOptions& options, std::vector<std::string>& warnings);
 Packing read_dump(const std::filesystem::path& path, const ReadOptions& options);
 
 }  // namespace packrelax::detail

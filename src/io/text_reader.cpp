@@ -39,9 +39,11 @@ std::string layout_problem(const std::vector<Column>& cols) {
   return {};
 }
 
-// Maps names to columns; nullopt if a name is unknown and unknown names are rejected.
+// Maps names to columns; nullopt if a name is unknown and unknown names are rejected. With
+// UnknownNames::Ignore, the unknown names are appended to `ignored` (if given).
 std::optional<std::vector<Column>> columns_from_names(const std::vector<std::string_view>& names,
-                                                      UnknownNames unknown, std::string* bad = nullptr) {
+                                                      UnknownNames unknown, std::string* bad = nullptr,
+                                                      std::vector<std::string_view>* ignored = nullptr) {
   std::vector<Column> cols;
   for (auto n : names) {
     if (n == "-" || n == "_" || n == "skip") {
@@ -50,6 +52,7 @@ std::optional<std::vector<Column>> columns_from_names(const std::vector<std::str
       cols.push_back(*c);
     } else if (unknown == UnknownNames::Ignore) {
       cols.push_back(Column::Ignored);
+      if (ignored) ignored->push_back(n);
     } else {
       if (bad) *bad = std::string(n);
       return std::nullopt;
@@ -58,14 +61,25 @@ std::optional<std::vector<Column>> columns_from_names(const std::vector<std::str
   return cols;
 }
 
+// "<file>:<line>: header column(s) 'a', 'b' not known names: ignored", so that a misspelt or
+// mangled name (a stray byte, a unit in the name) never drops a column in silence.
+std::string ignored_columns_warning(const LineReader& in, std::size_t line,
+                                    const std::vector<std::string_view>& ignored) {
+  std::string list;
+  for (auto n : ignored) list += (list.empty() ? "" : ", ") + quote_input(n);
+  return in.path().string() + ":" + std::to_string(line) + ": header column" + (ignored.size() > 1 ? "s " : " ") +
+         list + (ignored.size() > 1 ? " are" : " is") +
+         " not a known name (id x y z r|radius d|diameter): ignored";
+}
+
 Layout layout_from_spec(const std::string& spec) {
   std::vector<std::string_view> names;
-  split_fields(spec, names);
+  const std::string where = "--columns " + quote_input(spec) + ": ";
+  if (!split_fields(spec, names)) throw InputError(where + "more than " + std::to_string(kMaxFields) + " columns");
   std::string bad;
   auto cols = columns_from_names(names, UnknownNames::Reject, &bad);
-  const std::string where = "--columns '" + spec + "': ";
   if (!cols) {
-    throw InputError(where + "unknown column name '" + bad + "' (known: id x y z r|radius d|diameter, - to skip)");
+    throw InputError(where + "unknown column name " + quote_input(bad) + " (known: id x y z r|radius d|diameter, - to skip)");
   }
   if (auto p = layout_problem(*cols); !p.empty()) throw InputError(where + p);
   return {*cols, "--columns", false};
@@ -78,7 +92,7 @@ bool starts_with_icase(std::string_view s, std::string_view prefix) {
 }
 
 // Rule 3 of reader.hpp. The last qualifying comment before the data wins (closest to the data).
-std::optional<Layout> layout_from_comments(const LineReader& in) {
+std::optional<Layout> layout_from_comments(const LineReader& in, std::vector<std::string>& warnings) {
   const auto& comments = in.leading_comments();
   for (auto it = comments.rbegin(); it != comments.rend(); ++it) {
     std::string_view text = it->text;
@@ -86,12 +100,16 @@ std::optional<Layout> layout_from_comments(const LineReader& in) {
     if (starts_with_icase(text, "columns:")) {
       text.remove_prefix(8);
       text = text.substr(0, text.find_first_of(";("));
-      split_fields(trim(text), names);
-      auto cols = columns_from_names(names, UnknownNames::Ignore);
+      if (!split_fields(trim(text), names)) {
+        in.fail_at(it->line, "commented header: more than " + std::to_string(kMaxFields) + " columns");
+      }
+      std::vector<std::string_view> ignored;
+      auto cols = columns_from_names(names, UnknownNames::Ignore, nullptr, &ignored);
       if (auto p = layout_problem(*cols); !p.empty()) in.fail_at(it->line, "commented header: " + p);
+      if (!ignored.empty()) warnings.push_back(ignored_columns_warning(in, it->line, ignored));
       return Layout{*cols, "commented header at line " + std::to_string(it->line), false};
     }
-    split_fields(text, names);
+    if (!split_fields(text, names)) continue;  // prose, not a header
     auto cols = columns_from_names(names, UnknownNames::Reject);
     if (cols && layout_problem(*cols).empty()) {
       return Layout{*cols, "commented header at line " + std::to_string(it->line), false};
@@ -112,11 +130,11 @@ Layout layout_from_count(const LineReader& in, std::size_t n) {
 
 }  // namespace
 
-Packing read_text(const std::filesystem::path& path, const ReadOptions& options) {
+Packing read_text(const std::filesystem::path& path, const ReadOptions& options, std::vector<std::string>& warnings) {
   LineReader in(path);
   if (!in.next_data_line()) in.fail_file("empty file: no data lines");
   std::vector<std::string_view> f;
-  split_fields(in.line(), f);
+  in.split(f);
   const bool first_is_header =
       std::any_of(f.begin(), f.end(), [](std::string_view t) { return !t.empty() && !parse_double(t); });
 
@@ -126,13 +144,15 @@ Packing read_text(const std::filesystem::path& path, const ReadOptions& options)
     layout = layout_from_spec(options.columns);
     if (first_is_header) have_row = in.next_data_line();  // the explicit layout overrides it
   } else if (first_is_header) {
-    auto cols = columns_from_names(f, UnknownNames::Ignore);
+    std::vector<std::string_view> ignored;
+    auto cols = columns_from_names(f, UnknownNames::Ignore, nullptr, &ignored);
     if (auto p = layout_problem(*cols); !p.empty()) {
       in.fail("read as a header line (it has non-numeric fields) but: " + p);
     }
+    if (!ignored.empty()) warnings.push_back(ignored_columns_warning(in, in.line_number(), ignored));
     layout = {*cols, "header at line " + std::to_string(in.line_number()), false};
     have_row = in.next_data_line();
-  } else if (auto from_comment = layout_from_comments(in)) {
+  } else if (auto from_comment = layout_from_comments(in, warnings)) {
     layout = *from_comment;
   } else {
     layout = layout_from_count(in, f.size());
@@ -144,7 +164,7 @@ Packing read_text(const std::filesystem::path& path, const ReadOptions& options)
   const bool has_size = std::count(cols.begin(), cols.end(), Column::Radius) +
                             std::count(cols.begin(), cols.end(), Column::Diameter) > 0;
   while (have_row) {
-    split_fields(in.line(), f);
+    in.split(f);
     if (f.size() != cols.size()) {
       in.fail("has " + std::to_string(f.size()) + " fields, expected " + std::to_string(cols.size()) +
               " (" + describe(cols) + ", from the " + layout.origin + ")");
@@ -163,15 +183,15 @@ Packing read_text(const std::filesystem::path& path, const ReadOptions& options)
           continue;
         }
         if (layout.id_must_be_integer_everywhere && parse_double(tok)) {
-          in.fail("4 fields and no header: field 1 ('" + std::string(tok) +
-                  "') is not an integer, so it is not an id, and x y z r / x y z d cannot be told "
+          in.fail("4 fields and no header: field 1 (" + quote_input(tok) +
+                  ") is not an integer, so it is not an id, and x y z r / x y z d cannot be told "
                   "apart; name the columns in a header line or with --columns (e.g. x,y,z,d)");
         }
-        in.fail(field + ": '" + std::string(tok) + "' is not an integer");
+        in.fail(field + ": " + quote_input(tok) + " is not an integer");
       }
       const auto v = parse_double(tok);
-      if (!v) in.fail(field + ": '" + std::string(tok) + "' is not a number");
-      if (!std::isfinite(*v)) in.fail(field + ": '" + std::string(tok) + "' is not finite");
+      if (!v) in.fail(field + ": " + quote_input(tok) + " is not a number");
+      if (!std::isfinite(*v)) in.fail(field + ": " + quote_input(tok) + " is not finite");
       switch (cols[k]) {
         case Column::X: x.x() = *v; break;
         case Column::Y: x.y() = *v; break;
@@ -181,7 +201,7 @@ Packing read_text(const std::filesystem::path& path, const ReadOptions& options)
         default: break;
       }
       if ((cols[k] == Column::Radius || cols[k] == Column::Diameter) && *v <= 0) {
-        in.fail(field + ": " + std::string(tok) + " must be > 0");
+        in.fail(field + ": " + quote_input(tok) + " must be > 0");
       }
     }
     if (has_id) raw.ids.push_back(id);
