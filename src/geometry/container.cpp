@@ -13,6 +13,31 @@ namespace {
 using Vec2 = Eigen::Vector2d;
 constexpr double kPi = std::numbers::pi;
 
+// Most bins (columns, slabs, sectors) of one grid. A normal bed needs a few thousand; a stray
+// centre far away would otherwise ask for billions. Past the cap the bins are widened.
+constexpr double kMaxBins = 1 << 20;
+
+// Bin of coordinate v (in bin widths from the grid's origin) among n bins, clamped to [0, n-1];
+// NaN gives 0. (Casting a huge or NaN double straight to int is undefined.)
+int bin_index(double v, int n) {
+  if (!(v >= 0)) return 0;
+  if (v >= static_cast<double>(n - 1)) return n - 1;
+  return static_cast<int>(v);
+}
+
+// Number of bins of width w covering extent: floor(extent / w) + 1, capped at kMaxBins.
+int bin_count(double extent, double w) {
+  const double n = std::floor(extent / w) + 1.0;
+  return n < kMaxBins ? std::max(1, static_cast<int>(n)) : static_cast<int>(kMaxBins);
+}
+
+// The smallest multiple of w (by powers of 2) for which an nx × ny grid over the extents has at
+// most kMaxBins bins.
+double widened_bin(double w, double ex, double ey) {
+  while ((std::floor(ex / w) + 1.0) * (std::floor(ey / w) + 1.0) > kMaxBins) w *= 2.0;
+  return w;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -30,8 +55,7 @@ std::vector<Vec2> outer_shell(const std::vector<Vec3>& p, const Vec2& axis, int 
   for (const auto& x : p) {
     const Vec2 q(x.x() - axis.x(), x.y() - axis.y());
     const double r = q.norm();
-    int s = static_cast<int>(std::floor((std::atan2(q.y(), q.x()) + kPi) / (2 * kPi) * sectors));
-    s = std::clamp(s, 0, sectors - 1);
+    const int s = bin_index(std::floor((std::atan2(q.y(), q.x()) + kPi) / (2 * kPi) * sectors), sectors);
     if (r > best[s]) {
       best[s] = r;
       pt[s] = x.head<2>();
@@ -135,13 +159,15 @@ double rectangle_rms(const std::vector<Vec2>& shell, const Vec2& lo, const Vec2&
 double vertical_share(const std::vector<Vec3>& p, ContainerKind kind, const Circle& circ,
                       const Vec2& lo, const Vec2& hi, double zmin, double zmax,
                       const ContainerOptions& o) {
-  const int nslab = std::max(1, static_cast<int>(std::ceil((zmax - zmin) / o.slab_thickness)));
+  double slab = o.slab_thickness;
+  while (std::ceil((zmax - zmin) / slab) > kMaxBins) slab *= 2.0;
+  const int nslab = std::max(1, static_cast<int>(std::ceil((zmax - zmin) / slab)));
   std::vector<int> count(nslab, 0);
   std::vector<double> rmax(nslab, 0.0);
   std::vector<Vec2> slo(nslab, Vec2::Constant(std::numeric_limits<double>::infinity()));
   std::vector<Vec2> shi(nslab, Vec2::Constant(-std::numeric_limits<double>::infinity()));
   for (const auto& x : p) {
-    const int s = std::clamp(static_cast<int>((x.z() - zmin) / o.slab_thickness), 0, nslab - 1);
+    const int s = bin_index((x.z() - zmin) / slab, nslab);
     ++count[s];
     rmax[s] = std::max(rmax[s], (x.head<2>() - circ.c).norm());
     slo[s] = slo[s].cwiseMin(x.head<2>());
@@ -170,17 +196,17 @@ void fit_end(const std::vector<Vec3>& p, const Vec2& lo, const Vec2& hi, End end
              double& share) {
   const double sign = end == End::Bottom ? -1.0 : 1.0;  // outward direction along z
   HeightMap m;
-  m.cell = o.column_width;
+  m.cell = widened_bin(o.column_width, hi.x() - lo.x(), hi.y() - lo.y());
   m.x0 = lo.x();
   m.y0 = lo.y();
-  m.nx = std::max(1, static_cast<int>(std::floor((hi.x() - lo.x()) / m.cell)) + 1);
-  m.ny = std::max(1, static_cast<int>(std::floor((hi.y() - lo.y()) / m.cell)) + 1);
+  m.nx = bin_count(hi.x() - lo.x(), m.cell);
+  m.ny = bin_count(hi.y() - lo.y(), m.cell);
   const double none = -std::numeric_limits<double>::infinity();
   std::vector<double> ext(static_cast<std::size_t>(m.nx) * m.ny, none);  // outermost sign*z
   double global = none;
   for (const auto& x : p) {
-    const int ix = std::clamp(static_cast<int>((x.x() - m.x0) / m.cell), 0, m.nx - 1);
-    const int iy = std::clamp(static_cast<int>((x.y() - m.y0) / m.cell), 0, m.ny - 1);
+    const int ix = bin_index((x.x() - m.x0) / m.cell, m.nx);
+    const int iy = bin_index((x.y() - m.y0) / m.cell, m.ny);
     auto& e = ext[static_cast<std::size_t>(iy) * m.nx + ix];
     e = std::max(e, sign * x.z());
     global = std::max(global, sign * x.z());
@@ -217,7 +243,8 @@ RadialSurface fit_radial_surface(const std::vector<Vec3>& p, const Vec3& c, doub
   RadialSurface s;
   s.centre = c;
   const double area = 4 * kPi * rbound * rbound;
-  const double nsect = std::max(1.0, area / o.cluster_sector_area);
+  // At most half the bin cap, so that rounding n_cos and n_phi below cannot exceed it.
+  const double nsect = std::clamp(area / o.cluster_sector_area, 1.0, 0.5 * kMaxBins);
   // Square-ish sectors: a cos θ bin of width 2/n_cos spans ≈ 2/n_cos rad at the equator, a φ bin
   // 2π/n_phi rad, so n_phi ≈ π n_cos and n_cos ≈ √(nsect/π).
   s.n_cos = std::max(1, static_cast<int>(std::lround(std::sqrt(nsect / kPi))));
@@ -227,9 +254,8 @@ RadialSurface fit_radial_surface(const std::vector<Vec3>& p, const Vec3& c, doub
     const Vec3 v = x - c;
     const double r = v.norm();
     if (r == 0) continue;
-    const int ic = std::clamp(static_cast<int>((v.z() / r + 1.0) * 0.5 * s.n_cos), 0, s.n_cos - 1);
-    const int ip = std::clamp(static_cast<int>((std::atan2(v.y(), v.x()) + kPi) / (2 * kPi) * s.n_phi),
-                              0, s.n_phi - 1);
+    const int ic = bin_index((v.z() / r + 1.0) * 0.5 * s.n_cos, s.n_cos);
+    const int ip = bin_index((std::atan2(v.y(), v.x()) + kPi) / (2 * kPi) * s.n_phi, s.n_phi);
     auto& R = s.radius[static_cast<std::size_t>(ic) * s.n_phi + ip];
     R = std::max(R, r + 0.5);
   }
@@ -311,8 +337,8 @@ void ContainerOptions::validate() const {
 
 double HeightMap::at(double x, double y) const {
   if (z.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const int ix = std::clamp(static_cast<int>(std::floor((x - x0) / cell)), 0, nx - 1);
-  const int iy = std::clamp(static_cast<int>(std::floor((y - y0) / cell)), 0, ny - 1);
+  const int ix = bin_index(std::floor((x - x0) / cell), nx);
+  const int iy = bin_index(std::floor((y - y0) / cell), ny);
   return z[static_cast<std::size_t>(iy) * nx + ix];
 }
 double HeightMap::min() const { return z.empty() ? 0 : *std::min_element(z.begin(), z.end()); }
@@ -332,9 +358,8 @@ double RadialSurface::at(const Vec3& direction) const {
     for (double v : radius) s += v;
     return s / static_cast<double>(radius.size());
   }
-  const int ic = std::clamp(static_cast<int>((direction.z() / r + 1.0) * 0.5 * n_cos), 0, n_cos - 1);
-  const int ip = std::clamp(
-      static_cast<int>((std::atan2(direction.y(), direction.x()) + kPi) / (2 * kPi) * n_phi), 0, n_phi - 1);
+  const int ic = bin_index((direction.z() / r + 1.0) * 0.5 * n_cos, n_cos);
+  const int ip = bin_index((std::atan2(direction.y(), direction.x()) + kPi) / (2 * kPi) * n_phi, n_phi);
   return radius[static_cast<std::size_t>(ic) * n_phi + ip];
 }
 
@@ -419,6 +444,9 @@ ContainerFit fit_container(const Packing& packing, const ContainerOptions& o) {
     mean += x;
   }
   mean /= static_cast<double>(p.size());
+  if (!(hi3 - lo3).allFinite() || !mean.allFinite())
+    throw InputError("container fit: the centres span more diameters than a double can hold (d = " + fmt(d) +
+                     "); check the length unit and the file for corrupt values");
   const Vec2 lo = lo3.head<2>(), hi = hi3.head<2>();
 
   // Shape statistics, also when the kind is forced, so describe() can show how well it fits.
@@ -456,8 +484,9 @@ ContainerFit fit_container(const Packing& packing, const ContainerOptions& o) {
                                                : ContainerKind::Cluster;
     f.reason = "forced by the options";
     if (kind == ContainerKind::Cylinder && !circ.circle.ok)
-      throw InputError("container fit: a cylinder needs at least 3 centres not on one line in xy (the packing has " +
-                       std::to_string(p.size()) + " spheres); use a box or cluster container");
+      throw InputError("container fit: no circle fits the xy outline of the " + std::to_string(p.size()) +
+                       " centres (a cylinder needs at least 3 centres not on one line in xy, and no stray centre "
+                       "far outside the bed); use a box or cluster container");
     if (circ.circle.ok) {
       const ContainerKind xy = kind == ContainerKind::Box ? ContainerKind::Box : ContainerKind::Cylinder;
       f.vertical_share = vertical_share(p, xy, circ.circle, lo, hi, lo3.z(), hi3.z(), o);

@@ -146,7 +146,10 @@ struct ContainerFit {
 
 // Fits the container of `packing` (centres and nominal_diameter are used; radii are not).
 // Throws InputError when the packing is empty, d is not positive, the options are invalid, or a
-// forced kind cannot be fitted (a cylinder needs ≥ 3 centres not on one line).
+// forced kind cannot be fitted (a cylinder needs ≥ 3 centres not on one line, and no stray centre
+// so far away that it dominates the circle fit). Grids (columns, slabs, sectors) have at most 2^20
+// bins; past that (a stray centre far away) their bins are widened, so the fit ends in time
+// proportional to the packing, whatever its bounding box.
 ContainerFit fit_container(const Packing& packing, const ContainerOptions& options = {});
 
 // Clearance of every sphere of `packing` [d] (see ContainerFit::clearance).
