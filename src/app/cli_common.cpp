@@ -1,6 +1,10 @@
 #include "cli_common.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
 
 #include "geometry/neighbors.hpp"
 
@@ -77,6 +81,57 @@ UnitOptions unit_options(const PackingInputOptions& o) {
   return u;
 }
 
+constexpr const char* kFromNearestNeighbours = "median nearest-neighbour distance";
+
+void warn(LoadedPacking& lp, std::string message) {
+  std::cerr << "packrelax: warning: " << message << "\n";
+  lp.warnings.push_back(std::move(message));
+}
+
+std::string metres(double v) {
+  char buf[64];
+  if (v >= 0.1) std::snprintf(buf, sizeof buf, "%.3g m", v);
+  else if (v >= 1e-4) std::snprintf(buf, sizeof buf, "%.3g mm", v * 1e3);
+  else std::snprintf(buf, sizeof buf, "%.3g um", v * 1e6);
+  return buf;
+}
+
+// The unit sanity check of load_packing: a packing's nearest-neighbour spacing is about one bead
+// diameter, so a spacing far from the bead diameter means the file's length unit is probably not
+// the one given. Suggests the absolute unit that brings the spacing nearest the bead diameter.
+void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o, const Material& material) {
+  const Packing& p = lp.packing;
+  if (p.size() < 2) return;
+  const double bead = o.bead_diameter.value_or(material.bead_diameter);
+  const double spacing = lp.diameter_source == kFromNearestNeighbours
+                             ? p.nominal_diameter
+                             : median(nearest_neighbor_distances(p.centres));
+  const double ratio = spacing / bead;
+  if (!(ratio > 0) || (ratio <= kImplausibleSpacingRatio && ratio >= 1.0 / kImplausibleSpacingRatio)) return;
+  const double in_file_units = spacing / lp.metres_per_unit;
+  std::string best = "m";
+  double best_scale = 1.0, best_off = std::numeric_limits<double>::infinity();
+  for (const auto& [name, scale] : {std::pair{"m", 1.0}, std::pair{"mm", 1e-3}, std::pair{"um", 1e-6}}) {
+    const double off = std::abs(std::log(in_file_units * scale / bead));
+    if (off < best_off) {
+      best = name;
+      best_scale = scale;
+      best_off = off;
+    }
+  }
+  char r[32];
+  if (ratio >= 1) std::snprintf(r, sizeof r, "%.0fx", ratio);
+  else std::snprintf(r, sizeof r, "1/%.0f of", 1 / ratio);
+  std::string msg = o.path + ": the median nearest-neighbour spacing is " + metres(spacing) + " with --length-unit " +
+                    o.length_unit + ", " + r + " the " + material.name + " bead diameter " + metres(bead) +
+                    (o.bead_diameter ? " (--bead-diameter)" : "") + ": is the file in another unit? ";
+  if (best != o.length_unit && std::exp(best_off) <= kImplausibleSpacingRatio) {
+    msg += "--length-unit " + best + " gives " + metres(in_file_units * best_scale) + "; ";
+  }
+  msg += "--length-unit d reads it as dimensionless (bead size from --bead-diameter)";
+  warn(lp, msg);
+}
+
 }  // namespace
 
 LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres) {
@@ -89,7 +144,9 @@ LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t 
   const UnitOptions u = unit_options(o);
 
   LoadedPacking out;
-  out.packing = read_packing(o.path, ro);
+  std::vector<std::string> reader_warnings;
+  out.packing = read_packing(o.path, ro, &reader_warnings);
+  for (auto& w : reader_warnings) warn(out, std::move(w));
   out.unit = u.unit;
   if (auto d = nominal_diameter_in_file_units(out.packing, u)) {
     out.file_diameter = *d;
@@ -99,7 +156,7 @@ LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t 
       throw InputError(o.path + ": a single sphere without a radius column: give --diameter");
     }
     out.file_diameter = median(nearest_neighbor_distances(out.packing.centres));
-    out.diameter_source = "median nearest-neighbour distance";
+    out.diameter_source = kFromNearestNeighbours;
   }
   out.packing.nominal_diameter = out.file_diameter;
   return out;
@@ -110,6 +167,7 @@ LoadedPacking load_packing(const PackingInputOptions& o, const Material& materia
   const UnitOptions u = unit_options(o);
   out.metres_per_unit = metres_per_file_unit(u, out.file_diameter, material);
   apply_units(out.packing, u, out.file_diameter, material);
+  check_spacing_against_bead(out, o, material);
   return out;
 }
 

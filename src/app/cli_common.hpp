@@ -51,6 +51,7 @@ Material make_material(const MaterialCliOptions& o);
 // The packing in file units with its nominal diameter (file units) set: the --diameter option,
 // else the median measured diameter, else the median nearest-neighbour distance.
 struct LoadedPacking {
+  std::vector<std::string> warnings;  // printed to stderr as found; info --json repeats them
   Packing packing;          // SI once `apply_units` ran; see load_packing
   double file_diameter = 0; // nominal d in the file's units
   std::string diameter_source;  // "option", "median measured diameter", "median nearest-neighbour distance"
@@ -59,10 +60,14 @@ struct LoadedPacking {
 };
 
 // Reads, validates and converts to SI (nominal_diameter set). `min_spheres` is the smallest
-// count the calling command can work with.
+// count the calling command can work with. Warns when the median nearest-neighbour spacing in
+// metres is implausible for the bead diameter (the material's, or --bead-diameter): more than
+// kImplausibleSpacingRatio times larger or smaller, as when a file in mm is read as metres.
+inline constexpr double kImplausibleSpacingRatio = 20.0;
 LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres = 1);
 
-// Reads and validates, keeping the file's units (nominal_diameter in file units).
+// Reads and validates, keeping the file's units (nominal_diameter in file units). Both loaders
+// print each warning of the reader (an ignored header column) to stderr.
 LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres = 1);
 
 ContainerOptions make_container_options(const RegionCliOptions& o);

@@ -105,6 +105,7 @@ int run_info(const InfoArgs& a) {
     j["file"] = a.input.path;
     j["n"] = n;
     j["length_unit"] = a.input.length_unit;
+    j["warnings"] = lp.warnings;
     j["nominal_diameter"] = {{"file_units", lp.file_diameter}, {"metres", d}, {"source", lp.diameter_source}};
     j["bounds_d"] = {{"lo", {lo.x() / d, lo.y() / d, lo.z() / d}}, {"hi", {hi.x() / d, hi.y() / d, hi.z() / d}}};
     if (p.has_radii()) j["measured_diameter_over_d"] = to_json(diam);
