@@ -1,6 +1,7 @@
 include(PackrelaxModule)
 set(PACKRELAX_INCLUDE_ROOTS ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/solvers CACHE INTERNAL "")
 
+add_subdirectory(util)
 add_subdirectory(model)
 add_subdirectory(io)
 add_subdirectory(geometry)

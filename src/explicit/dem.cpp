@@ -1,88 +1,21 @@
 #include "explicit/dem.hpp"
-#include "io/binary_io.hpp"
 
-#include <linux/futex.h>
 #include <omp.h>
-#include <sched.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <climits>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <istream>
 #include <limits>
 #include <numbers>
 #include <numeric>
-#include <ostream>
 
 #include "geometry/neighbors.hpp"
+#include "util/step_barrier.hpp"
 
 namespace packrelax::dem {
 
 using contact::ContactForce;
 using contact::ContactHistory;
 using contact::PairProperties;
-
-namespace {
-
-// Barrier for the threads of one step() call: a short spin, then a futex sleep. OpenMP's own
-// barrier spins much longer before it sleeps; on an oversubscribed machine (other processes on the
-// cores) a thread spinning while its partner is descheduled on the same core turns each barrier
-// into a scheduler time slice (measured: 30x slower runs). Generation counter + arrival count.
-class StepBarrier {
- public:
-  void init(std::uint32_t n) {
-    n_ = n;
-    count_.store(0, std::memory_order_relaxed);
-  }
-  void wait() {
-    if (n_ <= 1) return;
-    const std::uint32_t g = gen_.load(std::memory_order_acquire);
-    if (count_.fetch_add(1, std::memory_order_acq_rel) + 1 == n_) {
-      count_.store(0, std::memory_order_relaxed);
-      gen_.fetch_add(1, std::memory_order_seq_cst);
-      if (waiters_.load(std::memory_order_seq_cst) > 0) futex(FUTEX_WAKE_PRIVATE, INT_MAX, 0);
-      return;
-    }
-    for (int k = 0; k < kSpins; ++k) {
-      if (gen_.load(std::memory_order_acquire) != g) return;
-      pause();
-    }
-    // Then yield: if the partner was descheduled on this core it runs now; if it runs on the other
-    // core this costs a syscall per round.
-    for (int k = 0; k < kYields; ++k) {
-      if (gen_.load(std::memory_order_acquire) != g) return;
-      sched_yield();
-    }
-    waiters_.fetch_add(1, std::memory_order_seq_cst);
-    while (gen_.load(std::memory_order_seq_cst) == g) futex(FUTEX_WAIT_PRIVATE, 0, g);
-    waiters_.fetch_sub(1, std::memory_order_seq_cst);
-  }
-
- private:
-  static constexpr int kSpins = 200;    // ~ a µs of pause
-  static constexpr int kYields = 200;   // then up to ~ a few hundred µs of sched_yield
-  static void pause() {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-  }
-  void futex(int op, int wake, std::uint32_t expected) {
-    static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t));
-    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&gen_), op, op == FUTEX_WAKE_PRIVATE ? wake : static_cast<int>(expected),
-            nullptr, nullptr, 0);
-  }
-  std::uint32_t n_ = 1;
-  alignas(64) std::atomic<std::uint32_t> count_{0};
-  alignas(64) std::atomic<std::uint32_t> gen_{0};
-  alignas(64) std::atomic<std::uint32_t> waiters_{0};
-};
-
-}  // namespace
 
 void IntegratorOptions::validate() const {
   auto bad = [](const std::string& what) { throw InputError("explicit integrator: " + what); };
@@ -326,7 +259,7 @@ void DemSystem::build_derived() {
   wrow_.assign(nm_ + 1, 0);
   for (std::size_t i = 0; i < nm_; ++i) {
     std::uint64_t w = 0;
-    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) w += pairs_[p].state() != 0 ? 4 : 1;
+    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) w += pairs_[p].state() != PairState::Open ? 4 : 1;
     wrow_[i + 1] = wrow_[i] + w;
   }
   // Gather lists: for every mobile sphere k, the pairs whose partner j is k, in pair order.
@@ -367,28 +300,28 @@ void DemSystem::build_derived() {
     for (std::uint32_t p = row[i]; p < row[i + 1]; ++p) {
       PairRec& pr = pairs[p];
       const std::uint32_t j = pr.j;
-      const std::uint8_t before = pr.state();
-      ContactHistory h{pr.spring, before == 2};
+      const PairState before = pr.state();
+      ContactHistory h{pr.spring, before == PairState::Slip};
       const PairProperties& pp = params[pr.param()];
       // Fixed partners never move: their velocity and spin are zero (not even loaded).
       const ContactForce c = j < nm ? contact::hertz_mindlin_step(pp, xi, x[j], vi, v[j], wi, w[j], dt_history, h)
                                     : contact::hertz_mindlin_step(pp, xi, x[j], vi, zero, wi, zero, dt_history, h);
       if (c.in_contact) {
         pr.spring = h.spring;
-        const std::uint8_t now = h.sliding ? 2 : 1;
+        const PairState now = h.sliding ? PairState::Slip : PairState::Stick;
         pr.set_state(now);
-        made += before == 0;
-        to_slip += before == 1 && now == 2;
-        to_stick += before == 2 && now == 1;
+        made += before == PairState::Open;
+        to_slip += before == PairState::Stick && now == PairState::Slip;
+        to_stick += before == PairState::Slip && now == PairState::Stick;
         fi += c.force_on_i;
         ti += c.torque_on_i;
         PairOut& o = out[p];
         o.f = c.force_on_i;
         o.tj = c.torque_on_j;
         max_ov = std::max(max_ov, c.overlap);
-      } else if (before != 0) {
+      } else if (before != PairState::Open) {
         pr.spring.setZero();
-        pr.set_state(0);
+        pr.set_state(PairState::Open);
         ++lost;
         out[p].f.setZero();
         out[p].tj.setZero();
@@ -453,7 +386,7 @@ void DemSystem::step(std::int64_t nsteps) {
     ThreadAcc acc;
   };
   std::vector<Slot> slots(static_cast<std::size_t>(std::max(nthreads, 1)));
-  StepBarrier bar;
+  util::StepBarrier bar;
 
 #pragma omp parallel num_threads(nthreads) if (parallel)
   {
@@ -587,9 +520,9 @@ DemSystem::StaticForces DemSystem::static_forces() const {
   for (std::size_t k = 0; k < nm_; ++k) sf.force[k] = mass_phys_[k] * opt_.gravity;
   const Vec3 zero = Vec3::Zero();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
-    ContactHistory h{pairs_[p].spring, st == 2};
+    const PairState st = pairs_[p].state();
+    if (st == PairState::Open) continue;
+    ContactHistory h{pairs_[p].spring, st == PairState::Slip};
     const std::uint32_t a = pi_[p], b = pairs_[p].j;
     const ContactForce c =
         contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
@@ -621,11 +554,11 @@ Residuals DemSystem::residuals(ResidualForces which) const {
   StaticForces sf;
   if (stat) sf = static_forces();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
+    const PairState st = pairs_[p].state();
+    if (st == PairState::Open) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
-    r.n_sliding += st == 2;
+    r.n_sliding += st == PairState::Slip;
     sum_fc += stat ? sf.pair_force[p] : out_[p].f.norm();
   }
   const std::size_t nw = opt_.walls.size();
@@ -661,14 +594,14 @@ std::vector<SphereResidual> DemSystem::worst_spheres(std::size_t count) const {
   double sum_fc = 0;
   std::int64_t n_fc = 0;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
+    const PairState st = pairs_[p].state();
+    if (st == PairState::Open) continue;
     sum_fc += sf.pair_force[p];
     ++n_fc;
     for (const std::uint32_t k : {pi_[p], pairs_[p].j})
       if (k < nm_) {
         ++contacts[k];
-        sliding[k] += st == 2;
+        sliding[k] += st == PairState::Slip;
       }
   }
   std::vector<SphereResidual> all;
@@ -702,11 +635,11 @@ std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
   const Vec3 zero = Vec3::Zero();
   std::vector<ContactRecord> out;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
+    const PairState st = pairs_[p].state();
+    if (st == PairState::Open) continue;
     const PairProperties& pr = params_[pairs_[p].param()];
     // Re-evaluate the law at the current state without advancing the history (dt = 0).
-    ContactHistory h{pairs_[p].spring, st == 2};
+    ContactHistory h{pairs_[p].spring, st == PairState::Slip};
     const std::uint32_t a = pi_[p], b = pairs_[p].j;
     const ContactForce c = stat ? contact::hertz_mindlin_step(pr, x_[a], x_[b], zero, zero, zero, zero, 0.0, h)
                                 : contact::hertz_mindlin_step(pr, x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], 0.0, h);
@@ -727,7 +660,7 @@ std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
     rec.tangential_force = sign * c.tangential_force;
     const double cap = pr.mu * c.normal_force_elastic;
     rec.mobilisation = cap > 0 ? std::min(1.0, c.spring_force.norm() / cap) : (c.spring_force.norm() > 0 ? 1.0 : 0.0);
-    rec.sliding = st == 2;
+    rec.sliding = st == PairState::Slip;
     rec.with_fixed = a >= nm_ || b >= nm_;
     out.push_back(rec);
   }
@@ -740,8 +673,8 @@ std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
 std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
   std::vector<HistoryRecord> out;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const std::uint8_t st = pairs_[p].state();
-    if (st == 0) continue;
+    const PairState st = pairs_[p].state();
+    if (st == PairState::Open) continue;
     HistoryRecord h;
     std::uint32_t a = packing_of_[pi_[p]], b = packing_of_[pairs_[p].j];
     h.spring = pairs_[p].spring;
@@ -751,7 +684,7 @@ std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
     }
     h.i = static_cast<Index>(a);
     h.j = static_cast<Index>(b);
-    h.sliding = st == 2;
+    h.sliding = st == PairState::Slip;
     out.push_back(h);
   }
   std::sort(out.begin(), out.end(), [](const HistoryRecord& l, const HistoryRecord& r) {
@@ -792,122 +725,6 @@ StaticState DemSystem::static_state() const {
   s.route = "explicit";
   s.has_forces = true;
   return s;
-}
-
-// ---- checkpoint -------------------------------------------------------------------------------------------
-namespace {
-constexpr char kMagic[8] = {'P', 'R', 'X', 'D', 'E', 'M', '0', '3'};  // 02: CSR pair list; 03: + walls
-
-using binary::get;
-using binary::get_vec;
-using binary::put;
-using binary::put_vec;
-}  // namespace
-
-void DemSystem::save(std::ostream& o) const {
-  o.write(kMagic, sizeof kMagic);
-  put(o, static_cast<std::uint64_t>(n_));
-  put(o, static_cast<std::uint64_t>(nm_));
-  put(o, dt_);
-  put(o, steps_);
-  put(o, rebuilds_);
-  put_vec(o, rad_);
-  put_vec(o, x_);
-  put_vec(o, x0_);
-  put_vec(o, xbuild_);
-  put_vec(o, v_);
-  put_vec(o, w_);
-  put_vec(o, f_);
-  put_vec(o, t_);
-  put_vec(o, row_);
-  std::vector<std::uint32_t> pj(pairs_.size());
-  std::vector<Vec3> spring(pairs_.size());
-  std::vector<std::uint8_t> state(pairs_.size());
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    pj[p] = pairs_[p].j;
-    spring[p] = pairs_[p].spring;
-    state[p] = pairs_[p].state();
-  }
-  put_vec(o, pj);
-  put_vec(o, spring);
-  put_vec(o, state);
-  put_vec(o, out_);  // in pair order
-  std::vector<Vec3> wspring(wall_hist_.size());
-  std::vector<std::uint8_t> wslide(wall_hist_.size());
-  for (std::size_t q = 0; q < wall_hist_.size(); ++q) {
-    wspring[q] = wall_hist_[q].spring;
-    wslide[q] = wall_hist_[q].sliding ? 1 : 0;
-  }
-  put_vec(o, wspring);
-  put_vec(o, wslide);
-  if (!o) throw InputError("checkpoint: write failed");
-}
-
-void DemSystem::load(std::istream& in) {
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw InputError("checkpoint: not a packrelax DEM checkpoint");
-  std::uint64_t n = 0, nm = 0;
-  get(in, n);
-  get(in, nm);
-  if (n != n_ || nm != nm_)
-    throw InputError("checkpoint: it holds " + std::to_string(n) + " spheres (" + std::to_string(nm) + " mobile), this run has " +
-                     std::to_string(n_) + " (" + std::to_string(nm_) + ")");
-  double dt = 0;
-  get(in, dt);
-  if (dt != dt_) throw InputError("checkpoint: time step " + std::to_string(dt) + " s differs from this run's " + std::to_string(dt_));
-  get(in, steps_);
-  get(in, rebuilds_);
-  std::vector<double> rad;
-  get_vec(in, rad, n_);
-  if (rad != rad_) throw InputError("checkpoint: sphere radii differ from this run's");
-  const std::uint64_t big = std::uint64_t(1) << 40;
-  get_vec(in, x_, n_);
-  get_vec(in, x0_, n_);
-  get_vec(in, xbuild_, n_);
-  get_vec(in, v_, n_);
-  get_vec(in, w_, n_);
-  get_vec(in, f_, n_);
-  get_vec(in, t_, n_);
-  std::vector<std::uint32_t> row, pj;
-  std::vector<Vec3> spring;
-  std::vector<std::uint8_t> state;
-  get_vec(in, row, n_ + 1);
-  get_vec(in, pj, big);
-  get_vec(in, spring, big);
-  get_vec(in, state, big);
-  std::vector<PairOut> out;  // in pair order
-  get_vec(in, out, big);
-  std::vector<Vec3> wspring;
-  std::vector<std::uint8_t> wslide;
-  get_vec(in, wspring, big);
-  get_vec(in, wslide, big);
-  if (wspring.size() != wall_hist_.size() || wslide.size() != wall_hist_.size())
-    throw InputError("checkpoint: it has " + std::to_string(wspring.size()) + " wall histories, this run " +
-                     std::to_string(wall_hist_.size()) + " (different walls?)");
-  for (std::size_t q = 0; q < wall_hist_.size(); ++q) wall_hist_[q] = ContactHistory{wspring[q], wslide[q] != 0};
-  const std::size_t np = pj.size();
-  if (x_.size() != n_ || row.size() != nm_ + 1 || spring.size() != np || state.size() != np || out.size() != np ||
-      row.front() != 0 || row.back() != np)
-    throw InputError("checkpoint: inconsistent arrays");
-  for (std::size_t i = 0; i < nm_; ++i) {
-    if (row[i] > row[i + 1]) throw InputError("checkpoint: corrupt pair list");
-    for (std::uint32_t p = row[i]; p < row[i + 1]; ++p)
-      if (pj[p] >= n_ || pj[p] <= i || (p > row[i] && pj[p] <= pj[p - 1]) || state[p] > 2)
-        throw InputError("checkpoint: corrupt pair list");
-  }
-  // Rebuild the derived data (parameter indices, j-gathers) for the loaded list.
-  row_ = std::move(row);
-  pairs_.resize(np);
-  for (std::size_t i = 0; i < nm_; ++i)
-    for (std::uint32_t p = row_[i]; p < row_[i + 1]; ++p) {
-      pairs_[p] = PairRec{spring[p], pj[p], param_index(static_cast<std::uint32_t>(i), pj[p]) << 2};
-      pairs_[p].set_state(state[p]);
-    }
-  build_derived();
-  out_ = std::move(out);
-  time_ = static_cast<double>(steps_) * dt_;
-  events_ = StepEvents{};
 }
 
 }  // namespace packrelax::dem

@@ -214,14 +214,21 @@ class DemSystem {
   void load(std::istream& in);
 
  private:
+  // Contact state of a listed pair, as of the last force evaluation (the values are those stored in
+  // the low two bits of PairRec::tag and in checkpoints).
+  enum class PairState : std::uint8_t {
+    Open = 0,   // not in contact (no history)
+    Stick = 1,  // in contact, tangential spring inside the Coulomb cone
+    Slip = 2,   // in contact, sliding (spring on the cone)
+  };
   // Pair record of the Verlet list (32 bytes): history inline, compact indices.
   struct PairRec {
     Vec3 spring;             // ξ_t
     std::uint32_t j;         // partner (internal index, > the row's sphere)
-    std::uint32_t tag;       // parameter index << 2 | state (0 open, 1 stick, 2 slip)
+    std::uint32_t tag;       // parameter index << 2 | PairState
     std::uint32_t param() const { return tag >> 2; }
-    std::uint8_t state() const { return static_cast<std::uint8_t>(tag & 3u); }
-    void set_state(std::uint8_t s) { tag = (tag & ~3u) | s; }
+    PairState state() const { return static_cast<PairState>(tag & 3u); }
+    void set_state(PairState s) { tag = (tag & ~3u) | static_cast<std::uint32_t>(s); }
   };
   // The static law's net force and torque of every sphere (internal order; weight on the mobile ones,
   // received contact forces on the fixed ones), and |F_c| of every pair (0 when open).

@@ -1,0 +1,1 @@
+packrelax_module(util)
