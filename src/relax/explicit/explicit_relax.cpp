@@ -1,10 +1,11 @@
 #include "relax/explicit/explicit_relax.hpp"
+#include "relax/explicit/checkpoint.hpp"
 #include "relax/run_dir.hpp"
+#include "relax/stop_signal.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -23,70 +24,6 @@ namespace packrelax::relax {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::atomic<int> g_interrupt{0};
-
-extern "C" void on_signal(int sig) { g_interrupt.store(sig); }
-
-// Format 02: the stall window (best criteria ratio and its step) follows the energy budget. Format 01
-// (before it) also had a shorter TraceRow; it is refused with a clear message, not misread.
-constexpr char kDriverMagic[8] = {'P', 'R', 'X', 'R', 'E', 'L', '0', '2'};
-constexpr char kDriverMagicPrefix[6] = {'P', 'R', 'X', 'R', 'E', 'L'};
-
-using binary::get;
-using binary::put;
-
-struct DriverState {
-  EventCounts events;
-  std::vector<TraceRow> traces;
-  double z0 = 0;       // barycentre height at the start [m]
-  double e_avail = 0;  // energy budget for the runaway test [J]
-  // Stall window (StopCriteria::stall_steps): the best worst-criterion ratio so far, and its step.
-  double best_criteria_ratio = std::numeric_limits<double>::infinity();
-  std::int64_t best_step = 0;
-};
-
-void save_checkpoint(const std::filesystem::path& path, const dem::DemSystem& sys, const DriverState& d) {
-  write_file_atomically(path, [&](std::ostream& o) {
-    o.write(kDriverMagic, sizeof kDriverMagic);
-    put(o, d.events);
-    put(o, d.z0);
-    put(o, d.e_avail);
-    put(o, d.best_criteria_ratio);
-    put(o, d.best_step);
-    put(o, static_cast<std::uint64_t>(d.traces.size()));
-    o.write(reinterpret_cast<const char*>(d.traces.data()), static_cast<std::streamsize>(d.traces.size() * sizeof(TraceRow)));
-    sys.save(o);
-  });
-}
-
-void load_checkpoint(const std::filesystem::path& path, dem::DemSystem& sys, DriverState& d) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open checkpoint '" + path.string() + "'");
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (in && std::string(magic, 6) == std::string(kDriverMagicPrefix, 6) && std::string(magic, 8) != std::string(kDriverMagic, 8))
-    throw InputError("'" + path.string() + "' is a checkpoint of an older packrelax (format " + std::string(magic + 6, 2) +
-                     ", this one reads " + std::string(kDriverMagic + 6, 2) + "): start the run afresh");
-  if (!in || std::string(magic, 8) != std::string(kDriverMagic, 8))
-    throw InputError("'" + path.string() + "' is not a packrelax explicit-route checkpoint");
-  get(in, d.events);
-  get(in, d.z0);
-  get(in, d.e_avail);
-  get(in, d.best_criteria_ratio);
-  get(in, d.best_step);
-  std::uint64_t nt = 0;
-  get(in, nt);
-  if (nt > (std::uint64_t(1) << 32)) throw InputError("checkpoint: corrupt trace count");
-  d.traces.resize(nt);
-  in.read(reinterpret_cast<char*>(d.traces.data()), static_cast<std::streamsize>(nt * sizeof(TraceRow)));
-  if (!in) throw InputError("checkpoint: truncated traces");
-  try {
-    sys.load(in);
-  } catch (const InputError& e) {
-    throw InputError("'" + path.string() + "': " + e.what());
-  }
-}
 
 // `r` in the stop criterion's forces `forces`; the static columns reuse it when those are static.
 TraceRow sample(const dem::DemSystem& s, const dem::Residuals& r, dem::ResidualForces forces, double z0) {
@@ -132,21 +69,6 @@ std::string fmt(const char* f, double v) {
 }
 
 }  // namespace
-
-std::atomic<int>& interrupt_flag() { return g_interrupt; }
-
-StopSignals::StopSignals(bool active) : active_(active) {
-  if (!active_) return;
-  g_interrupt.store(0);
-  old_int_ = std::signal(SIGINT, on_signal);
-  old_term_ = std::signal(SIGTERM, on_signal);
-}
-
-StopSignals::~StopSignals() {
-  if (!active_) return;
-  std::signal(SIGINT, old_int_);
-  std::signal(SIGTERM, old_term_);
-}
 
 const char* to_string(StopReason r) {
   switch (r) {
@@ -258,254 +180,338 @@ nlohmann::json ExplicitSummary::to_json() const {
   return j;
 }
 
-RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& opt,
-                           ProgressSink* sink) {
-  opt.validate();
-  dem::DemSystem sys(packing, material, opt.integrator);
-  DriverState ds;
-  std::int64_t resumed = -1;
-  const double d = sys.nominal_diameter();
-  if (!opt.resume_from.empty()) {
-    load_checkpoint(opt.resume_from, sys, ds);
-    resumed = sys.steps();
-    if (sink) sink->message("resumed from '" + opt.resume_from.string() + "' at step " + std::to_string(resumed));
-  } else {
-    double zsum = 0;
-    for (std::size_t i = 0; i < sys.size(); ++i)
-      if (!sys.is_fixed(i)) zsum += sys.position(i).z();
-    ds.z0 = zsum / static_cast<double>(sys.n_mobile());
-    double mg = 0;
-    for (std::size_t i = 0; i < sys.size(); ++i)
-      if (!sys.is_fixed(i)) mg += sys.mass(i) * opt.integrator.gravity.norm();
-    ds.e_avail = sys.elastic_energy() + sys.kinetic_energy() + mg * d;
-    ds.traces.push_back(sample(sys, sys.residuals(opt.stop.forces), opt.stop.forces, ds.z0));
-  }
-  if (sink) {
-    sink->message("dt = " + fmt("%.4e", sys.dt()) + " s = " + fmt("%.4f", sys.dt() / sys.rayleigh_time()) +
-                  " T_R (Rayleigh time " + fmt("%.4e", sys.rayleigh_time()) + " s); " + std::to_string(sys.n_mobile()) +
-                  " mobile, " + std::to_string(sys.n_fixed()) + " fixed spheres" +
-                  (opt.integrator.mass_scaling != 1.0 ? "; MASS SCALING x" + fmt("%g", opt.integrator.mass_scaling) : ""));
-  }
+namespace {
 
-  StopSignals guard(opt.handle_signals);
-  const auto t_start = Clock::now();
-  auto last_progress = t_start, last_checkpoint = t_start;
+// One run of the explicit route: the DEM system, the driver state that a checkpoint carries, and
+// the loop's own bookkeeping (times, check counters, the progress-rate fit). run() advances the DEM
+// a check at a time and asks, in this order, whether the run diverged, reached equilibrium, stalled,
+// hit a limit or was interrupted; then it writes a due checkpoint and progress line.
+class ExplicitRun {
+ public:
+  ExplicitRun(const Packing& packing, const Material& material, const ExplicitOptions& opt, ProgressSink* sink)
+      : opt_(opt), sink_(sink), sys_(packing, material, opt.integrator), d_(sys_.nominal_diameter()) {}
+
+  RelaxResult run();
+
+ private:
+  void start();
+  void advance(std::int64_t chunk);
+  bool diverged(double ke, double ee);
+  bool reached_equilibrium();
+  bool stalled(double criteria_ratio);
+  bool limit_reached();
+  bool interrupted();
+  void checkpoint();
+  void maybe_checkpoint(Clock::time_point now);
+  void maybe_progress(Clock::time_point now);
+  void stop(StopReason reason, std::string message) {
+    reason_ = reason;
+    message_ = std::move(message);
+  }
+  RelaxResult finish(double wall);
+  void explain_worst_sphere(ExplicitSummary& s) const;
+
+  const ExplicitOptions& opt_;
+  ProgressSink* sink_;
+  dem::DemSystem sys_;
+  const double d_;  // nominal diameter [m]
+  DriverState ds_;
+  std::int64_t resumed_ = -1;  // -1: fresh run
+  std::int64_t start_step_ = 0, rebuilds0_ = 0, next_trace_ = 0, next_ckpt_ = -1;
+  Clock::time_point t_start_, last_progress_, last_checkpoint_;
   // Rate and ETA of the progress lines: a fit of ln(worst criterion / its tolerance) over the checks
   // of the last 30 s (model/progress_rate.hpp).
-  ProgressRate progress_rate(30.0);
-  const std::int64_t start_step = sys.steps();
-  StopReason reason = StopReason::StepLimit;
-  std::string message;
-  bool done = false;
-  dem::Residuals res = sys.residuals(opt.stop.forces);
-  double ke_ratio = 0;
-  std::int64_t next_trace = (sys.steps() / opt.trace_every + 1) * opt.trace_every;
-  std::int64_t next_ckpt =
-      opt.checkpoint_every_steps > 0 ? (sys.steps() / opt.checkpoint_every_steps + 1) * opt.checkpoint_every_steps : -1;
-  const std::int64_t rebuilds0 = sys.rebuilds();
+  ProgressRate progress_rate_{30.0};
+  dem::Residuals res_;
+  double ke_ratio_ = 0;
+  int checks_held_ = 0;  // successive checks meeting the criteria
+  StopReason reason_ = StopReason::StepLimit;
+  std::string message_;
+};
 
-  auto checkpoint = [&]() {
-    if (opt.checkpoint_path.empty()) return;
-    ds.events.rebuilds += sys.rebuilds() - rebuilds0;  // counted into the file, then undone below
-    save_checkpoint(opt.checkpoint_path, sys, ds);
-    ds.events.rebuilds -= sys.rebuilds() - rebuilds0;
-    ++ds.events.checkpoints;
-    last_checkpoint = Clock::now();
-    if (sink) sink->event("checkpoint", sys.steps());
-  };
+// --- start: a fresh run takes its references (barycentre, energy budget) and its first trace row;
+// a resumed one reads them from the checkpoint.
+void ExplicitRun::start() {
+  if (!opt_.resume_from.empty()) {
+    load_checkpoint(opt_.resume_from, sys_, ds_);
+    resumed_ = sys_.steps();
+    if (sink_) sink_->message("resumed from '" + opt_.resume_from.string() + "' at step " + std::to_string(resumed_));
+  } else {
+    double zsum = 0;
+    for (std::size_t i = 0; i < sys_.size(); ++i)
+      if (!sys_.is_fixed(i)) zsum += sys_.position(i).z();
+    ds_.z0 = zsum / static_cast<double>(sys_.n_mobile());
+    double mg = 0;
+    for (std::size_t i = 0; i < sys_.size(); ++i)
+      if (!sys_.is_fixed(i)) mg += sys_.mass(i) * opt_.integrator.gravity.norm();
+    ds_.e_avail = sys_.elastic_energy() + sys_.kinetic_energy() + mg * d_;
+    ds_.traces.push_back(sample(sys_, sys_.residuals(opt_.stop.forces), opt_.stop.forces, ds_.z0));
+  }
+  if (sink_) {
+    sink_->message("dt = " + fmt("%.4e", sys_.dt()) + " s = " + fmt("%.4f", sys_.dt() / sys_.rayleigh_time()) +
+                   " T_R (Rayleigh time " + fmt("%.4e", sys_.rayleigh_time()) + " s); " + std::to_string(sys_.n_mobile()) +
+                   " mobile, " + std::to_string(sys_.n_fixed()) + " fixed spheres" +
+                   (opt_.integrator.mass_scaling != 1.0 ? "; MASS SCALING x" + fmt("%g", opt_.integrator.mass_scaling) : ""));
+  }
+}
 
-  int checks_held = 0;  // successive checks meeting the criteria
-  while (!done) {
+RelaxResult ExplicitRun::run() {
+  start();
+  StopSignals guard(opt_.handle_signals);
+  t_start_ = Clock::now();
+  last_progress_ = last_checkpoint_ = t_start_;
+  start_step_ = sys_.steps();
+  res_ = sys_.residuals(opt_.stop.forces);
+  next_trace_ = (sys_.steps() / opt_.trace_every + 1) * opt_.trace_every;
+  next_ckpt_ =
+      opt_.checkpoint_every_steps > 0 ? (sys_.steps() / opt_.checkpoint_every_steps + 1) * opt_.checkpoint_every_steps : -1;
+  rebuilds0_ = sys_.rebuilds();
+  while (true) {
     // Chunk: up to the next check, never past the step limit.
-    const std::int64_t chunk = std::min(opt.stop.check_every, opt.stop.max_steps - sys.steps());
+    const std::int64_t chunk = std::min(opt_.stop.check_every, opt_.stop.max_steps - sys_.steps());
     if (chunk <= 0) {
-      reason = StopReason::StepLimit;
-      message = "step limit " + std::to_string(opt.stop.max_steps) + " reached before equilibrium";
+      stop(StopReason::StepLimit, "step limit " + std::to_string(opt_.stop.max_steps) + " reached before equilibrium");
       break;
     }
-    sys.step(chunk);
-    const dem::StepEvents& ev = sys.last_events();
-    ds.events.contacts_made += ev.contacts_made;
-    ds.events.contacts_lost += ev.contacts_lost;
-    ds.events.stick_to_slip += ev.stick_to_slip;
-    ds.events.slip_to_stick += ev.slip_to_stick;
-
-    res = sys.residuals(opt.stop.forces);
-    const double ke = sys.kinetic_energy(), ee = sys.elastic_energy();
-    ke_ratio = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
-    // Divergence.
-    std::string why;
-    if (!std::isfinite(ke) || !std::isfinite(ee) || !state_finite(sys)) why = "non-finite state (NaN/inf)";
-    else if (ke > opt.divergence.runaway_factor * ds.e_avail)
-      why = "runaway kinetic energy " + fmt("%.3e", ke) + " J > " + fmt("%g", opt.divergence.runaway_factor) +
-            " x available " + fmt("%.3e", ds.e_avail) + " J";
-    else if (sys.last_max_overlap() > opt.divergence.max_overlap * d)
-      why = "overlap " + fmt("%.3e", sys.last_max_overlap() / d) + " d beyond the bound " +
-            fmt("%g", opt.divergence.max_overlap) + " d";
-    if (!why.empty()) {
-      ++ds.events.diverged;
-      if (sink) sink->event("diverged: " + why, sys.steps());
-      reason = StopReason::Diverged;
-      message = "diverged at step " + std::to_string(sys.steps()) + ": " + why;
-      break;
-    }
-    // Equilibrium.
-    const bool criteria_met = res.n_contacts > 0 && res.max_force_ratio <= opt.stop.max_force_ratio &&
-                    res.mean_force_ratio <= opt.stop.mean_force_ratio && res.max_torque_ratio <= opt.stop.max_force_ratio &&
-                    ke_ratio <= opt.stop.kinetic_energy_ratio;
-    checks_held = criteria_met ? checks_held + 1 : 0;
-    const bool eq = checks_held >= opt.stop.consecutive_checks;
-    if (sys.steps() >= next_trace || eq) {
-      ds.traces.push_back(sample(sys, res, opt.stop.forces, ds.z0));
-      next_trace = (sys.steps() / opt.trace_every + 1) * opt.trace_every;
-    }
-    if (eq) {
-      ++ds.events.equilibrium_reached;
-      if (sink) sink->event("equilibrium reached", sys.steps());
-      reason = StopReason::Equilibrium;
-      message = "equilibrium: max force ratio " + fmt("%.3e", res.max_force_ratio) + " <= " +
-                fmt("%.1e", opt.stop.max_force_ratio) + ", mean " + fmt("%.3e", res.mean_force_ratio) +
-                ", torque " + fmt("%.3e", res.max_torque_ratio) + ", E_kin/E_el " + fmt("%.3e", ke_ratio);
-      break;
-    }
+    advance(chunk);
+    const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
+    ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+    if (diverged(ke, ee) || reached_equilibrium()) break;
     const auto now = Clock::now();
     // The distance to equilibrium: the worst of the criteria, each relative to its tolerance (≤ 1: met).
     const double criteria_ratio =
-        std::max({res.max_force_ratio / opt.stop.max_force_ratio, res.max_torque_ratio / opt.stop.max_force_ratio,
-                  res.mean_force_ratio / opt.stop.mean_force_ratio, ke_ratio / opt.stop.kinetic_energy_ratio});
-    progress_rate.add(std::chrono::duration<double>(now - t_start).count(), sys.steps(), criteria_ratio);
-    // Stall: the worst criterion has not fallen by stall_improvement within stall_steps steps.
-    if (criteria_ratio < (1.0 - opt.stop.stall_improvement) * ds.best_criteria_ratio) {
-      ds.best_criteria_ratio = criteria_ratio;
-      ds.best_step = sys.steps();
-    } else if (opt.stop.stall_steps > 0 && sys.steps() - ds.best_step >= opt.stop.stall_steps) {
-      reason = StopReason::Stalled;
-      message = "stalled: the worst criterion (relative to its tolerance) has not fallen by " +
-                fmt("%g", 100 * opt.stop.stall_improvement) + " % in " + std::to_string(opt.stop.stall_steps) +
-                " steps (best " + fmt("%.3e", ds.best_criteria_ratio) + " at step " + std::to_string(ds.best_step) +
-                ", now " + fmt("%.3e", criteria_ratio) + "; max force ratio " + fmt("%.3e", res.max_force_ratio) + ")";
-      break;
-    }
-    // Limits (never converged).
-    if (opt.stop.max_simulated_time > 0 && sys.time() >= opt.stop.max_simulated_time) {
-      reason = StopReason::TimeLimit;
-      message = "simulated-time limit " + fmt("%g", opt.stop.max_simulated_time) + " s reached before equilibrium";
-      break;
-    }
-    if (sys.steps() >= opt.stop.max_steps) {
-      reason = StopReason::StepLimit;
-      message = "step limit " + std::to_string(opt.stop.max_steps) + " reached before equilibrium";
-      break;
-    }
-    // Interrupt.
-    if (opt.handle_signals && g_interrupt.load() != 0) {
-      ++ds.events.interrupts;
-      if (sink) sink->event("interrupted by signal " + std::to_string(g_interrupt.load()), sys.steps());
-      reason = StopReason::Interrupted;
-      message = "interrupted by signal " + std::to_string(g_interrupt.load()) + " at step " + std::to_string(sys.steps());
-      break;
-    }
-    // Checkpoints.
-    if ((next_ckpt > 0 && sys.steps() >= next_ckpt) ||
-        (opt.checkpoint_every_seconds > 0 && !opt.checkpoint_path.empty() &&
-         std::chrono::duration<double>(now - last_checkpoint).count() >= opt.checkpoint_every_seconds)) {
-      checkpoint();
-      if (next_ckpt > 0) next_ckpt = (sys.steps() / opt.checkpoint_every_steps + 1) * opt.checkpoint_every_steps;
-    }
-    // Progress.
-    if (sink && opt.progress_every_seconds > 0 &&
-        std::chrono::duration<double>(now - last_progress).count() >= opt.progress_every_seconds) {
-      ProgressLine pl;
-      pl.step = sys.steps();
-      pl.simulated_time = sys.time();
-      pl.max_force_ratio = res.max_force_ratio;
-      pl.target_force_ratio = opt.stop.max_force_ratio;
-      pl.max_torque_ratio = res.max_torque_ratio;
-      pl.kinetic_energy_ratio = ke_ratio;
-      if (res.max_force_ratio > opt.stop.max_force_ratio) pl.unmet += " force";
-      if (res.max_torque_ratio > opt.stop.max_force_ratio) pl.unmet += " torque";
-      if (res.mean_force_ratio > opt.stop.mean_force_ratio) pl.unmet += " mean";
-      if (ke_ratio > opt.stop.kinetic_energy_ratio) pl.unmet += " E_kin";
-      if (res.n_contacts == 0) pl.unmet += " contacts";  // no contact yet: nothing is balanced
-      if (pl.unmet.empty()) pl.unmet = " hold";  // met at this check, not yet at consecutive_checks of them
-      pl.unmet.erase(0, 1);
-      // The sphere holding a force or torque criterion, so that a creeper (sliding contacts, moving at
-      // its dashpot terminal speed) is seen while the run goes on, not only in its summary.
-      if (sink->wants_worst_sphere() &&
-          (res.max_force_ratio > opt.stop.max_force_ratio || res.max_torque_ratio > opt.stop.max_force_ratio)) {
-        const auto w = sys.worst_spheres(1);
-        if (!w.empty()) {
-          pl.has_worst = true;
-          pl.worst = w.front();
-          pl.worst_speed_d_per_s = w.front().speed / sys.nominal_diameter();
-        }
-      }
-      const ProgressEstimate est = progress_rate.estimate(1.0);
-      pl.steps_per_second = est.rate_per_second;
-      pl.eta_seconds = est.eta_seconds;
-      pl.at_target = est.at_target;
-      sink->progress(pl);
-      last_progress = now;
+        std::max({res_.max_force_ratio / opt_.stop.max_force_ratio, res_.max_torque_ratio / opt_.stop.max_force_ratio,
+                  res_.mean_force_ratio / opt_.stop.mean_force_ratio, ke_ratio_ / opt_.stop.kinetic_energy_ratio});
+    progress_rate_.add(std::chrono::duration<double>(now - t_start_).count(), sys_.steps(), criteria_ratio);
+    if (stalled(criteria_ratio) || limit_reached() || interrupted()) break;
+    maybe_checkpoint(now);
+    maybe_progress(now);
+  }
+  return finish(std::chrono::duration<double>(Clock::now() - t_start_).count());
+}
+
+// --- one chunk of steps: the integrator's events into the run's counts, the residuals.
+void ExplicitRun::advance(std::int64_t chunk) {
+  sys_.step(chunk);
+  const dem::StepEvents& ev = sys_.last_events();
+  ds_.events.contacts_made += ev.contacts_made;
+  ds_.events.contacts_lost += ev.contacts_lost;
+  ds_.events.stick_to_slip += ev.stick_to_slip;
+  ds_.events.slip_to_stick += ev.slip_to_stick;
+  res_ = sys_.residuals(opt_.stop.forces);
+}
+
+// --- divergence: a non-finite state, runaway kinetic energy, an overlap beyond the bound.
+bool ExplicitRun::diverged(double ke, double ee) {
+  std::string why;
+  if (!std::isfinite(ke) || !std::isfinite(ee) || !state_finite(sys_)) why = "non-finite state (NaN/inf)";
+  else if (ke > opt_.divergence.runaway_factor * ds_.e_avail)
+    why = "runaway kinetic energy " + fmt("%.3e", ke) + " J > " + fmt("%g", opt_.divergence.runaway_factor) +
+          " x available " + fmt("%.3e", ds_.e_avail) + " J";
+  else if (sys_.last_max_overlap() > opt_.divergence.max_overlap * d_)
+    why = "overlap " + fmt("%.3e", sys_.last_max_overlap() / d_) + " d beyond the bound " +
+          fmt("%g", opt_.divergence.max_overlap) + " d";
+  if (why.empty()) return false;
+  ++ds_.events.diverged;
+  if (sink_) sink_->event("diverged: " + why, sys_.steps());
+  stop(StopReason::Diverged, "diverged at step " + std::to_string(sys_.steps()) + ": " + why);
+  return true;
+}
+
+// --- equilibrium: every criterion met at stop.consecutive_checks successive checks. Takes the trace
+// row of the check too (a due one, and always the one that ends the run).
+bool ExplicitRun::reached_equilibrium() {
+  const bool criteria_met = res_.n_contacts > 0 && res_.max_force_ratio <= opt_.stop.max_force_ratio &&
+                            res_.mean_force_ratio <= opt_.stop.mean_force_ratio &&
+                            res_.max_torque_ratio <= opt_.stop.max_force_ratio &&
+                            ke_ratio_ <= opt_.stop.kinetic_energy_ratio;
+  checks_held_ = criteria_met ? checks_held_ + 1 : 0;
+  const bool eq = checks_held_ >= opt_.stop.consecutive_checks;
+  if (sys_.steps() >= next_trace_ || eq) {
+    ds_.traces.push_back(sample(sys_, res_, opt_.stop.forces, ds_.z0));
+    next_trace_ = (sys_.steps() / opt_.trace_every + 1) * opt_.trace_every;
+  }
+  if (!eq) return false;
+  ++ds_.events.equilibrium_reached;
+  if (sink_) sink_->event("equilibrium reached", sys_.steps());
+  stop(StopReason::Equilibrium, "equilibrium: max force ratio " + fmt("%.3e", res_.max_force_ratio) + " <= " +
+                                    fmt("%.1e", opt_.stop.max_force_ratio) + ", mean " + fmt("%.3e", res_.mean_force_ratio) +
+                                    ", torque " + fmt("%.3e", res_.max_torque_ratio) + ", E_kin/E_el " +
+                                    fmt("%.3e", ke_ratio_));
+  return true;
+}
+
+// --- stall: the worst criterion has not fallen by stall_improvement within stall_steps steps.
+bool ExplicitRun::stalled(double criteria_ratio) {
+  if (criteria_ratio < (1.0 - opt_.stop.stall_improvement) * ds_.best_criteria_ratio) {
+    ds_.best_criteria_ratio = criteria_ratio;
+    ds_.best_step = sys_.steps();
+    return false;
+  }
+  if (!(opt_.stop.stall_steps > 0 && sys_.steps() - ds_.best_step >= opt_.stop.stall_steps)) return false;
+  stop(StopReason::Stalled,
+       "stalled: the worst criterion (relative to its tolerance) has not fallen by " +
+           fmt("%g", 100 * opt_.stop.stall_improvement) + " % in " + std::to_string(opt_.stop.stall_steps) + " steps (best " +
+           fmt("%.3e", ds_.best_criteria_ratio) + " at step " + std::to_string(ds_.best_step) + ", now " +
+           fmt("%.3e", criteria_ratio) + "; max force ratio " + fmt("%.3e", res_.max_force_ratio) + ")");
+  return true;
+}
+
+// --- limits (never converged).
+bool ExplicitRun::limit_reached() {
+  if (opt_.stop.max_simulated_time > 0 && sys_.time() >= opt_.stop.max_simulated_time) {
+    stop(StopReason::TimeLimit,
+         "simulated-time limit " + fmt("%g", opt_.stop.max_simulated_time) + " s reached before equilibrium");
+    return true;
+  }
+  if (sys_.steps() >= opt_.stop.max_steps) {
+    stop(StopReason::StepLimit, "step limit " + std::to_string(opt_.stop.max_steps) + " reached before equilibrium");
+    return true;
+  }
+  return false;
+}
+
+// --- interrupt: SIGINT/SIGTERM while the guard of run() is installed.
+bool ExplicitRun::interrupted() {
+  if (!(opt_.handle_signals && stop_requested())) return false;
+  ++ds_.events.interrupts;
+  if (sink_) sink_->event("interrupted by signal " + std::to_string(stop_signal()), sys_.steps());
+  stop(StopReason::Interrupted,
+       "interrupted by signal " + std::to_string(stop_signal()) + " at step " + std::to_string(sys_.steps()));
+  return true;
+}
+
+// --- checkpoints: by step count, by wall time, and at the end (finish).
+void ExplicitRun::checkpoint() {
+  if (opt_.checkpoint_path.empty()) return;
+  ds_.events.rebuilds += sys_.rebuilds() - rebuilds0_;  // counted into the file, then undone below
+  save_checkpoint(opt_.checkpoint_path, sys_, ds_);
+  ds_.events.rebuilds -= sys_.rebuilds() - rebuilds0_;
+  ++ds_.events.checkpoints;
+  last_checkpoint_ = Clock::now();
+  if (sink_) sink_->event("checkpoint", sys_.steps());
+}
+
+void ExplicitRun::maybe_checkpoint(Clock::time_point now) {
+  if ((next_ckpt_ > 0 && sys_.steps() >= next_ckpt_) ||
+      (opt_.checkpoint_every_seconds > 0 && !opt_.checkpoint_path.empty() &&
+       std::chrono::duration<double>(now - last_checkpoint_).count() >= opt_.checkpoint_every_seconds)) {
+    checkpoint();
+    if (next_ckpt_ > 0) next_ckpt_ = (sys_.steps() / opt_.checkpoint_every_steps + 1) * opt_.checkpoint_every_steps;
+  }
+}
+
+// --- progress: a line every progress_every_seconds of wall time.
+void ExplicitRun::maybe_progress(Clock::time_point now) {
+  if (!(sink_ && opt_.progress_every_seconds > 0 &&
+        std::chrono::duration<double>(now - last_progress_).count() >= opt_.progress_every_seconds))
+    return;
+  ProgressLine pl;
+  pl.step = sys_.steps();
+  pl.simulated_time = sys_.time();
+  pl.max_force_ratio = res_.max_force_ratio;
+  pl.target_force_ratio = opt_.stop.max_force_ratio;
+  pl.max_torque_ratio = res_.max_torque_ratio;
+  pl.kinetic_energy_ratio = ke_ratio_;
+  if (res_.max_force_ratio > opt_.stop.max_force_ratio) pl.unmet += " force";
+  if (res_.max_torque_ratio > opt_.stop.max_force_ratio) pl.unmet += " torque";
+  if (res_.mean_force_ratio > opt_.stop.mean_force_ratio) pl.unmet += " mean";
+  if (ke_ratio_ > opt_.stop.kinetic_energy_ratio) pl.unmet += " E_kin";
+  if (res_.n_contacts == 0) pl.unmet += " contacts";  // no contact yet: nothing is balanced
+  if (pl.unmet.empty()) pl.unmet = " hold";  // met at this check, not yet at consecutive_checks of them
+  pl.unmet.erase(0, 1);
+  // The sphere holding a force or torque criterion, so that a creeper (sliding contacts, moving at
+  // its dashpot terminal speed) is seen while the run goes on, not only in its summary.
+  if (sink_->wants_worst_sphere() &&
+      (res_.max_force_ratio > opt_.stop.max_force_ratio || res_.max_torque_ratio > opt_.stop.max_force_ratio)) {
+    const auto w = sys_.worst_spheres(1);
+    if (!w.empty()) {
+      pl.has_worst = true;
+      pl.worst = w.front();
+      pl.worst_speed_d_per_s = w.front().speed / sys_.nominal_diameter();
     }
   }
-  const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  const ProgressEstimate est = progress_rate_.estimate(1.0);
+  pl.steps_per_second = est.rate_per_second;
+  pl.eta_seconds = est.eta_seconds;
+  pl.at_target = est.at_target;
+  sink_->progress(pl);
+  last_progress_ = now;
+}
+
+// --- the end: final checkpoint, end-of-run trace row, summary, state.
+RelaxResult ExplicitRun::finish(double wall) {
   // Final checkpoint first (its traces must not contain the end-of-run row, which a resumed run
   // takes itself), then the end-of-run trace row.
-  if (!opt.checkpoint_path.empty()) checkpoint();
-  ds.events.rebuilds += sys.rebuilds() - rebuilds0;
-  if (ds.traces.empty() || ds.traces.back().step != sys.steps()) ds.traces.push_back(sample(sys, res, opt.stop.forces, ds.z0));
+  if (!opt_.checkpoint_path.empty()) checkpoint();
+  ds_.events.rebuilds += sys_.rebuilds() - rebuilds0_;
+  if (ds_.traces.empty() || ds_.traces.back().step != sys_.steps())
+    ds_.traces.push_back(sample(sys_, res_, opt_.stop.forces, ds_.z0));
 
   RelaxResult out;
   ExplicitSummary& s = out.summary;
-  s.converged = reason == StopReason::Equilibrium;
-  s.stop_reason = reason;
-  s.message = message;
-  s.steps = sys.steps();
-  s.resumed_from_step = resumed;
-  s.simulated_time = sys.time();
-  s.dt = sys.dt();
-  s.rayleigh_time = sys.rayleigh_time();
-  s.dt_over_rayleigh = sys.dt() / sys.rayleigh_time();
-  s.mass_scaling = opt.integrator.mass_scaling;
-  s.residual = res;
-  s.residual_forces = opt.stop.forces;
-  s.static_residual = sys.residuals(dem::ResidualForces::Static);
-  s.worst_spheres = sys.worst_spheres(5);
-  if (!s.converged && !s.worst_spheres.empty()) {
-    // Where the residual sits, in words: a sphere creeping on its dashpots (fast, static ≫ dynamic)
-    // is the usual reason a run stops at its limit on a large bed.
-    const dem::SphereResidual& w = s.worst_spheres.front();
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "; worst sphere id %lld: force ratio %.3e (%.3e with its dashpots), torque %.3e, %d contacts (%d sliding), "
-                  "speed %.3e d/s",
-                  static_cast<long long>(w.id), w.force_ratio, w.dynamic_force_ratio, w.torque_ratio, w.contacts, w.sliding,
-                  w.speed / sys.nominal_diameter());
-    s.message += buf;
-    // A creeper: its dashpots carry most of its imbalance. Say what balances it.
-    if (w.sliding > 0 && w.dynamic_force_ratio < 0.1 * w.force_ratio)
-      s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid solves for a static state directly)";
-  }
-  s.kinetic_energy_ratio = ke_ratio;
-  s.n_mobile = sys.n_mobile();
-  s.n_fixed = sys.n_fixed();
-  s.n_contacts = res.n_contacts;
-  s.z_mean = res.z_mean;
-  s.sliding_fraction = res.n_contacts > 0 ? static_cast<double>(res.n_sliding) / static_cast<double>(res.n_contacts) : 0.0;
-  s.material = sys.material();
-  s.damping = opt.integrator.damping;
-  s.dashpot_stability = opt.integrator.dashpot_stability;
-  s.pair = sys.mobile_pair_properties();
-  s.events = ds.events;
+  s.converged = reason_ == StopReason::Equilibrium;
+  s.stop_reason = reason_;
+  s.message = message_;
+  s.steps = sys_.steps();
+  s.resumed_from_step = resumed_;
+  s.simulated_time = sys_.time();
+  s.dt = sys_.dt();
+  s.rayleigh_time = sys_.rayleigh_time();
+  s.dt_over_rayleigh = sys_.dt() / sys_.rayleigh_time();
+  s.mass_scaling = opt_.integrator.mass_scaling;
+  s.residual = res_;
+  s.residual_forces = opt_.stop.forces;
+  s.static_residual = sys_.residuals(dem::ResidualForces::Static);
+  s.worst_spheres = sys_.worst_spheres(5);
+  if (!s.converged) explain_worst_sphere(s);
+  s.kinetic_energy_ratio = ke_ratio_;
+  s.n_mobile = sys_.n_mobile();
+  s.n_fixed = sys_.n_fixed();
+  s.n_contacts = res_.n_contacts;
+  s.z_mean = res_.z_mean;
+  s.sliding_fraction =
+      res_.n_contacts > 0 ? static_cast<double>(res_.n_sliding) / static_cast<double>(res_.n_contacts) : 0.0;
+  s.material = sys_.material();
+  s.damping = opt_.integrator.damping;
+  s.dashpot_stability = opt_.integrator.dashpot_stability;
+  s.pair = sys_.mobile_pair_properties();
+  s.events = ds_.events;
   s.wall_seconds = wall;
   s.mobile_sphere_steps_per_second =
-      wall > 0 ? static_cast<double>(sys.steps() - start_step) * static_cast<double>(sys.n_mobile()) / wall : 0.0;
-  s.threads = opt.integrator.threads;
-  out.state = sys.static_state();
-  out.histories = sys.contact_histories();
-  out.traces = std::move(ds.traces);
-  if (sink) sink->message(std::string(s.converged ? "converged: " : "NOT converged: ") + out.summary.message);
+      wall > 0 ? static_cast<double>(sys_.steps() - start_step_) * static_cast<double>(sys_.n_mobile()) / wall : 0.0;
+  s.threads = opt_.integrator.threads;
+  out.state = sys_.static_state();
+  out.histories = sys_.contact_histories();
+  out.traces = std::move(ds_.traces);
+  if (sink_) sink_->message(std::string(s.converged ? "converged: " : "NOT converged: ") + out.summary.message);
   return out;
+}
+
+// Where the residual of a run that did not converge sits, in words: a sphere creeping on its
+// dashpots (fast, static ≫ dynamic) is the usual reason a run stops at its limit on a large bed.
+void ExplicitRun::explain_worst_sphere(ExplicitSummary& s) const {
+  if (s.worst_spheres.empty()) return;
+  const dem::SphereResidual& w = s.worst_spheres.front();
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "; worst sphere id %lld: force ratio %.3e (%.3e with its dashpots), torque %.3e, %d contacts (%d sliding), "
+                "speed %.3e d/s",
+                static_cast<long long>(w.id), w.force_ratio, w.dynamic_force_ratio, w.torque_ratio, w.contacts, w.sliding,
+                w.speed / sys_.nominal_diameter());
+  s.message += buf;
+  // A creeper: its dashpots carry most of its imbalance. Say what balances it.
+  if (w.sliding > 0 && w.dynamic_force_ratio < 0.1 * w.force_ratio)
+    s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid solves for a static state directly)";
+}
+
+}  // namespace
+
+RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& opt,
+                           ProgressSink* sink) {
+  opt.validate();
+  ExplicitRun run(packing, material, opt, sink);
+  return run.run();
 }
 
 void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows) {

@@ -28,7 +28,6 @@
 // `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall time, on SIGINT/SIGTERM
 // (the run then stops with stop_reason "interrupted"), and at the end. `resume_from` continues a
 // run bit-for-bit: same packing, material and options are required (checked: sizes, dt, radii).
-#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -40,6 +39,7 @@
 #include "model/material.hpp"
 #include "model/packing.hpp"
 #include "model/static_state.hpp"
+#include "relax/stop_signal.hpp"
 
 namespace packrelax::relax {
 
@@ -206,26 +206,5 @@ void write_explicit_run(const std::filesystem::path& dir, const RelaxResult& res
 // Writes traces.csv (header: step,time_s,barycentre_height_d,barycentre_change_d,mean_displacement_d,
 // max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction).
 void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows);
-
-// Set by the driver's SIGINT/SIGTERM handler while a run is active (exposed for tests).
-std::atomic<int>& interrupt_flag();
-
-// Installs the SIGINT/SIGTERM handler that sets interrupt_flag() (cleared on entry) for its
-// lifetime, and restores the previous handlers. The explicit driver holds one while it runs
-// (ExplicitOptions::handle_signals); the CLI holds one around the implicit and hybrid routes, whose
-// ImplicitOptions::stop_requested polls the flag. Nested guards are fine (the inner one restores
-// the outer one's handler).
-class StopSignals {
- public:
-  explicit StopSignals(bool active);
-  ~StopSignals();
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  bool active_;
-  void (*old_int_)(int) = nullptr;
-  void (*old_term_)(int) = nullptr;
-};
 
 }  // namespace packrelax::relax
