@@ -104,14 +104,24 @@ void check_state(const StaticState& s) {
                        ") does not name two distinct spheres of the state");
 }
 
-}  // namespace
+// The working data of one analysis, shared by its stages: positions and radii in units of d, the
+// selection, and the contacts of the state (recorded or geometric) with their scope.
+struct Scene {
+  const StaticState& state;
+  const AnalysisOptions& options;
+  std::vector<Vec3> x;
+  std::vector<double> rad;
+  std::vector<char> is_an;                      // analysed sphere
+  double sum_vs = 0;                            // total volume of the analysed spheres with a bounded cell
+  ContactSource src = ContactSource::Auto;      // the contact source used
+  std::vector<std::pair<Index, Index>> pairs;   // all contacts of the state (recorded or geometric)
+  std::vector<char> contact_in_scope;           // a contact touching an analysed sphere
+  bool forces = false;                          // recorded contacts with forces: q, z_iso, force tables
+};
 
-AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options) {
-  options.validate();
-  check_state(state);
-  AnalysisResult R;
-  R.options = options;
-  Stopwatch sw(R.timings);
+// Positions and radii in units of d; counts of the state.
+Scene make_scene(const StaticState& state, const AnalysisOptions& options, AnalysisResult& R) {
+  Scene S{state, options, {}, {}, {}, 0.0, ContactSource::Auto, {}, {}, false};
   const std::size_t n = state.size();
   const double d = state.diameter;
   R.route = state.route;
@@ -120,33 +130,38 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
   R.n_total = n;
   for (auto m : state.mobility) (m == Mobility::Fixed ? R.n_fixed : R.n_mobile) += 1;
   if (state.mobility.empty()) R.n_mobile = n;
-
-  // Everything below works in units of d.
-  std::vector<Vec3> x(n);
-  std::vector<double> rad(n);
+  S.x.resize(n);
+  S.rad.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (!state.positions[i].allFinite()) throw InputError("analysis: position " + std::to_string(i) + " is not finite");
-    x[i] = state.positions[i] / d;
-    rad[i] = state.radii.empty() ? 0.5 : state.radii[i] / d;
+    S.x[i] = state.positions[i] / d;
+    S.rad[i] = state.radii.empty() ? 0.5 : state.radii[i] / d;
   }
+  return S;
+}
 
-  // --- hull depth and selection ----------------------------------------------------------------
-  const HullPlanes hull = convex_hull_planes(x);
-  R.depth.resize(n);
-  for (std::size_t i = 0; i < n; ++i) R.depth[i] = hull.depth(x[i]);
-  sw.lap("hull");
+// --- hull depth and selection ----------------------------------------------------------------
+void compute_depth(Scene& S, AnalysisResult& R) {
+  const HullPlanes hull = convex_hull_planes(S.x);
+  R.depth.resize(S.x.size());
+  for (std::size_t i = 0; i < S.x.size(); ++i) R.depth[i] = hull.depth(S.x[i]);
+}
 
+void select_spheres(Scene& S, AnalysisResult& R) {
+  const StaticState& state = S.state;
+  const AnalysisOptions& options = S.options;
+  const std::size_t n = S.x.size();
   SelectionRule rule = options.selection;
   if (rule == SelectionRule::Auto) rule = R.n_fixed > 0 ? SelectionRule::Mobile : SelectionRule::HullMargin;
   if (rule == SelectionRule::Mobile && R.n_fixed == 0 && !state.mobility.empty() && options.mobile_margin > 0)
     R.warnings.push_back("mobile_margin ignored: the state has no fixed sphere");
   R.selection_used = rule;
-  std::vector<char> is_an(n, 0);
+  S.is_an.assign(n, 0);
   if (rule == SelectionRule::Mobile) {
     std::vector<double> dist_fixed(n, std::numeric_limits<double>::infinity());
     if (options.mobile_margin > 0 && R.n_fixed > 0) {
       const double cut = 1.0 + options.mobile_margin;
-      for (const auto& p : find_pairs_within(x, cut)) {
+      for (const auto& p : find_pairs_within(S.x, cut)) {
         const bool fi = state.mobility[p.i] == Mobility::Fixed, fj = state.mobility[p.j] == Mobility::Fixed;
         if (fj) dist_fixed[p.i] = std::min(dist_fixed[p.i], p.distance);
         if (fi) dist_fixed[p.j] = std::min(dist_fixed[p.j], p.distance);
@@ -154,31 +169,33 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
     }
     for (std::size_t i = 0; i < n; ++i) {
       const bool mobile = state.mobility.empty() || state.mobility[i] == Mobility::Mobile;
-      is_an[i] = mobile && (options.mobile_margin <= 0 || dist_fixed[i] >= 1.0 + options.mobile_margin);
+      S.is_an[i] = mobile && (options.mobile_margin <= 0 || dist_fixed[i] >= 1.0 + options.mobile_margin);
     }
   } else {
-    for (std::size_t i = 0; i < n; ++i) is_an[i] = R.depth[i] >= options.margin;
+    for (std::size_t i = 0; i < n; ++i) S.is_an[i] = R.depth[i] >= options.margin;
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (is_an[i]) R.analysed.push_back(static_cast<Index>(i));
+    if (S.is_an[i]) R.analysed.push_back(static_cast<Index>(i));
   R.n = R.analysed.size();
   if (R.n == 0)
-    throw InputError(std::string("analysis: no sphere selected (rule ") + to_string(rule) +
-                     ", margin " + std::to_string(options.margin) + " d): the packing is too small for the margin");
-  sw.lap("selection");
+    throw InputError(std::string("analysis: no sphere selected (rule ") + to_string(rule) + ", margin " +
+                     std::to_string(options.margin) + " d): the packing is too small for the margin");
+}
 
-  // --- Voronoi ---------------------------------------------------------------------------------
-  const VoronoiCells cells = compute_cells(x, state.radii.empty() ? std::vector<double>{} : rad, is_an, options.cell_kind);
+// --- Voronoi ---------------------------------------------------------------------------------
+void voronoi_volumes(Scene& S, AnalysisResult& R) {
+  const VoronoiCells cells =
+      compute_cells(S.x, S.state.radii.empty() ? std::vector<double>{} : S.rad, S.is_an, S.options.cell_kind);
   R.cell_kind_used = cells.kind_used;
-  double sum_vs = 0, sum_v = 0;
+  double sum_v = 0;
   std::size_t unbounded = 0;
   for (Index i : R.analysed) {
-    const double vs = 4.0 / 3.0 * std::numbers::pi * rad[i] * rad[i] * rad[i];
+    const double vs = 4.0 / 3.0 * std::numbers::pi * S.rad[i] * S.rad[i] * S.rad[i];
     if (cells.status[i] == CellStatus::Bounded) {
       R.cell_volume.push_back(cells.volume[i]);
       R.cell_area.push_back(cells.surface_area[i]);
       R.local_phi.push_back(vs / cells.volume[i]);
-      sum_vs += vs;
+      S.sum_vs += vs;
       sum_v += cells.volume[i];
       ++R.n_cells_bounded;
     } else {
@@ -191,51 +208,54 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
   if (unbounded)
     R.warnings.push_back(std::to_string(unbounded) + " analysed spheres have no bounded cell (on the hull or hidden); "
                          "they are left out of phi");
-  R.phi = sum_v > 0 ? sum_vs / sum_v : std::nan("");
+  R.phi = sum_v > 0 ? S.sum_vs / sum_v : std::nan("");
   R.mean_cell_volume = R.n_cells_bounded ? sum_v / double(R.n_cells_bounded) : std::nan("");
-  sw.lap("voronoi");
+}
 
-  // --- contacts --------------------------------------------------------------------------------
-  ContactSource src = options.contact_source;
-  if (src == ContactSource::Auto) src = state.contacts.empty() ? ContactSource::Geometric : ContactSource::Recorded;
-  R.contact_source_used = src;
-  std::vector<std::pair<Index, Index>> pairs;  // all contacts of the state (recorded or geometric)
-  if (src == ContactSource::Recorded) {
-    for (const auto& c : state.contacts) pairs.emplace_back(c.i, c.j);
+// --- contacts --------------------------------------------------------------------------------
+void find_contacts(Scene& S, AnalysisResult& R) {
+  const AnalysisOptions& options = S.options;
+  S.src = options.contact_source;
+  if (S.src == ContactSource::Auto) S.src = S.state.contacts.empty() ? ContactSource::Geometric : ContactSource::Recorded;
+  R.contact_source_used = S.src;
+  if (S.src == ContactSource::Recorded) {
+    for (const auto& c : S.state.contacts) S.pairs.emplace_back(c.i, c.j);
   } else {
     double rmax = 0;
-    for (double r : rad) rmax = std::max(rmax, r);
+    for (double r : S.rad) rmax = std::max(rmax, r);
     const double tol = options.geometric_contact_tolerance;
-    for (const auto& p : find_pairs_within(x, std::max(2 * rmax + tol, 1e-9)))
-      if (p.distance < rad[p.i] + rad[p.j] + tol) pairs.emplace_back(p.i, p.j);
+    for (const auto& p : find_pairs_within(S.x, std::max(2 * rmax + tol, 1e-9)))
+      if (p.distance < S.rad[p.i] + S.rad[p.j] + tol) S.pairs.emplace_back(p.i, p.j);
   }
-  std::vector<int> z_all(n, 0);
-  for (const auto& [i, j] : pairs) {
+  S.contact_in_scope.assign(S.pairs.size(), 0);
+  for (std::size_t c = 0; c < S.pairs.size(); ++c) {
+    S.contact_in_scope[c] = S.is_an[S.pairs[c].first] || S.is_an[S.pairs[c].second];
+    R.contacts_in_scope += S.contact_in_scope[c];
+  }
+}
+
+// Contact numbers of the analysed spheres, their distribution P(z) and its two fitted forms.
+void contact_numbers(const Scene& S, AnalysisResult& R) {
+  std::vector<int> z_all(S.x.size(), 0);
+  for (const auto& [i, j] : S.pairs) {
     ++z_all[i];
     ++z_all[j];
   }
-  std::vector<char> contact_in_scope(pairs.size(), 0);
-  for (std::size_t c = 0; c < pairs.size(); ++c) {
-    contact_in_scope[c] = is_an[pairs[c].first] || is_an[pairs[c].second];
-    R.contacts_in_scope += contact_in_scope[c];
+  double s = 0, s2 = 0;
+  int zmax = 0, rattlers = 0;
+  for (Index i : R.analysed) {
+    R.z.push_back(z_all[i]);
+    s += z_all[i];
+    s2 += double(z_all[i]) * z_all[i];
+    zmax = std::max(zmax, z_all[i]);
+    rattlers += z_all[i] == 0;
   }
-  {
-    double s = 0, s2 = 0;
-    int zmax = 0, rattlers = 0;
-    for (Index i : R.analysed) {
-      R.z.push_back(z_all[i]);
-      s += z_all[i];
-      s2 += double(z_all[i]) * z_all[i];
-      zmax = std::max(zmax, z_all[i]);
-      rattlers += z_all[i] == 0;
-    }
-    const double nn = double(R.n);
-    R.z_c = s / nn;
-    R.z_c_std = R.n > 1 ? std::sqrt(std::max(0.0, (s2 - nn * R.z_c * R.z_c) / (nn - 1))) : 0.0;
-    R.rattler_fraction = rattlers / nn;
-    R.pz_counts.assign(zmax + 1, 0.0);
-    for (int zi : R.z) R.pz_counts[zi] += 1;
-  }
+  const double nn = double(R.n);
+  R.z_c = s / nn;
+  R.z_c_std = R.n > 1 ? std::sqrt(std::max(0.0, (s2 - nn * R.z_c * R.z_c) / (nn - 1))) : 0.0;
+  R.rattler_fraction = rattlers / nn;
+  R.pz_counts.assign(zmax + 1, 0.0);
+  for (int zi : R.z) R.pz_counts[zi] += 1;
   R.pz_grand_canonical = fit_pz_grand_canonical(R.pz_counts);
   R.pz_lambda = fit_pz_lambda(R.pz_counts);
   R.pz_table.name = "pz";
@@ -244,24 +264,28 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
   for (std::size_t zi = 0; zi < R.pz_counts.size(); ++zi) {
     const auto fit = [&](const PzFit& f) { return zi < f.model.size() ? f.model[zi] : std::nan(""); };
     R.pz_table.rows.push_back({double(zi), R.pz_counts[zi], R.pz_counts[zi] / double(R.n), fit(R.pz_grand_canonical),
-                                fit(R.pz_lambda)});
+                               fit(R.pz_lambda)});
   }
-  if (src == ContactSource::Geometric)
+  if (S.src == ContactSource::Geometric)
     R.warnings.push_back("contacts are geometric (centre distance < R_i + R_j + " +
-                         std::to_string(options.geometric_contact_tolerance) +
+                         std::to_string(S.options.geometric_contact_tolerance) +
                          " d): z_c of a raw packing depends on this tolerance");
-  sw.lap("contacts");
+}
 
-  // --- q, z_iso, l* ----------------------------------------------------------------------------
+// --- q, z_iso, l* ----------------------------------------------------------------------------
+void isostaticity(Scene& S, AnalysisResult& R) {
+  const StaticState& state = S.state;
+  const AnalysisOptions& options = S.options;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool forces = state.has_forces && src == ContactSource::Recorded;
-  if (forces) {
+  S.forces = state.has_forces && S.src == ContactSource::Recorded;
+  if (S.forces) {
     const double mu = state.material.friction;
-    R.q = slip_fraction(state.contacts, contact_in_scope, mu, options.q_epsilon).q;
-    for (double e : options.q_epsilon_scan) R.q_scan.emplace_back(e, slip_fraction(state.contacts, contact_in_scope, mu, e).q);
+    R.q = slip_fraction(state.contacts, S.contact_in_scope, mu, options.q_epsilon).q;
+    for (double e : options.q_epsilon_scan)
+      R.q_scan.emplace_back(e, slip_fraction(state.contacts, S.contact_in_scope, mu, e).q);
     std::size_t flagged = 0, total = 0;
     for (std::size_t c = 0; c < state.contacts.size(); ++c)
-      if (contact_in_scope[c] && state.contacts[c].normal_force > 0) {
+      if (S.contact_in_scope[c] && state.contacts[c].normal_force > 0) {
         ++total;
         flagged += state.contacts[c].sliding;
       }
@@ -274,129 +298,165 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
     R.unavailable.push_back({"z_iso", why});
     R.unavailable.push_back({"l_star", "needs z_iso; " + why + " (the Z_int(l) curve is still written)"});
   }
-  {
-    std::vector<std::pair<Index, Index>> internal;
-    for (const auto& [i, j] : pairs)
-      if (is_an[i] && is_an[j]) internal.emplace_back(i, j);
-    R.lstar_curve = internal_contact_curve(x, is_an, internal, options.cluster);
-    R.l_star = critical_cluster_size(R.lstar_curve, R.z_iso);
-    if (forces && R.l_star.status == LStarStatus::NotReached)
-      R.warnings.push_back("Z_int(l) stays below z_iso over the l grid: l* not reached (region too small?)");
-  }
-  sw.lap("isostaticity_lstar");
+  std::vector<std::pair<Index, Index>> internal;
+  for (const auto& [i, j] : S.pairs)
+    if (S.is_an[i] && S.is_an[j]) internal.emplace_back(i, j);
+  R.lstar_curve = internal_contact_curve(S.x, S.is_an, internal, options.cluster);
+  R.l_star = critical_cluster_size(R.lstar_curve, R.z_iso);
+  if (S.forces && R.l_star.status == LStarStatus::NotReached)
+    R.warnings.push_back("Z_int(l) stays below z_iso over the l grid: l* not reached (region too small?)");
+}
 
-  // --- radial structure ------------------------------------------------------------------------
-  const double density = R.n_cells_bounded ? 1.0 / R.mean_cell_volume : nan;
-  if (std::isfinite(density)) {
-    R.gr = pair_correlation(x, is_an, R.depth, options.gr_r_max, options.gr_bin, density, options.gr_normalisation,
-                            options.gr_norm_r_min);
-    R.gr_table.name = "gr";
-    R.gr_table.description = "pair correlation g(r), edge-corrected (minus sampling), r in d";
-    R.gr_table.columns = {"r", "r_lo", "r_hi", "g", "n_ref"};
-    for (std::size_t b = 0; b < R.gr.g.size(); ++b)
-      R.gr_table.rows.push_back({0.5 * (R.gr.r_lo[b] + R.gr.r_hi[b]), R.gr.r_lo[b], R.gr.r_hi[b], R.gr.g[b], R.gr.n_ref[b]});
-  }
-  sw.lap("gr");
+// --- radial structure ------------------------------------------------------------------------
+void radial_distribution(const Scene& S, AnalysisResult& R) {
+  const AnalysisOptions& options = S.options;
+  const double density = R.n_cells_bounded ? 1.0 / R.mean_cell_volume : std::numeric_limits<double>::quiet_NaN();
+  if (!std::isfinite(density)) return;
+  R.gr = pair_correlation(S.x, S.is_an, R.depth, options.gr_r_max, options.gr_bin, density, options.gr_normalisation,
+                          options.gr_norm_r_min);
+  R.gr_table.name = "gr";
+  R.gr_table.description = "pair correlation g(r), edge-corrected (minus sampling), r in d";
+  R.gr_table.columns = {"r", "r_lo", "r_hi", "g", "n_ref"};
+  for (std::size_t b = 0; b < R.gr.g.size(); ++b)
+    R.gr_table.rows.push_back({0.5 * (R.gr.r_lo[b] + R.gr.r_hi[b]), R.gr.r_lo[b], R.gr.r_hi[b], R.gr.g[b], R.gr.n_ref[b]});
+}
 
-  const NeighbourDistances nd = neighbour_distances(x, is_an, R.depth, options.zr_r_max);
+// z(r) below contact with its error-function (deconvolution) fit: z_DE.
+void erf_fit(const NeighbourDistances& nd, const AnalysisOptions& options, AnalysisResult& R) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> er, ez;
+  for (double r = options.erf_r_min; r < 1.0 - 1e-12; r += options.erf_step) {
+    er.push_back(r);
+    ez.push_back(nd.z_at(r));
+  }
+  R.erf = fit_erf_step(er, ez, options.erf_centre);
+  if (R.erf.status != FitStatus::Converged)
+    R.warnings.push_back(std::string("z_DE unavailable: the error-function fit of z(r < d) did not converge (") +
+                         to_string(R.erf.status) +
+                         "); a relaxed state has almost no centre pairs closer than d, so there is nothing to fit");
+  R.erf_curve.name = "zr_erf";
+  R.erf_curve.description = "z(r) below contact with the error-function (deconvolution) fit";
+  R.erf_curve.columns = {"r", "z", "erf_model"};
+  for (std::size_t k = 0; k < er.size(); ++k) {
+    const double model = R.erf.status == FitStatus::Converged || R.erf.status == FitStatus::NotConverged
+                             ? 0.5 * R.erf.amplitude *
+                                   (1 + std::erf((er[k] - R.erf.centre) / (std::numbers::sqrt2 * R.erf.width)))
+                             : nan;
+    R.erf_curve.rows.push_back({er[k], ez[k], model});
+  }
+}
+
+// z(r), g_z, the power law of dz/dr near contact, z_DE.
+void neighbour_distance_fits(const Scene& S, AnalysisResult& R) {
+  const AnalysisOptions& options = S.options;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const NeighbourDistances nd = neighbour_distances(S.x, S.is_an, R.depth, options.zr_r_max);
   R.zr_n_ref = nd.n_ref;
   if (nd.n_ref < R.n)
     R.warnings.push_back(std::to_string(std::size_t(R.n - nd.n_ref)) + " analysed spheres are closer than zr_r_max = " +
                          std::to_string(options.zr_r_max) + " d to the hull and are left out of z(r)");
-  if (nd.n_ref > 0) {
-    R.zr.name = "zr";
-    R.zr.description = "z(r): mean number of centres within distance r (r in d)";
-    R.zr.columns = {"r", "z"};
-    const int m = static_cast<int>(std::floor(options.zr_r_max / options.zr_step + 1e-9));
-    for (int k = 0; k <= m; ++k) R.zr.rows.push_back({k * options.zr_step, nd.z_at(k * options.zr_step)});
-    R.gz = gz_analysis(nd, options.gz_x_probe, options.gz_x_window, options.gz_curve_x_max, options.gz_curve_step);
-    if (R.gz.x_at_max > 0.95 * options.gz_x_window)
-      R.warnings.push_back("max g_z sits at the edge of its search window (r - d/2 = " + std::to_string(R.gz.x_at_max) +
-                           " d): z(r) keeps rising faster than r^2 there (typical of raw, unrelaxed data)");
-    R.alpha = fit_dzdr_power_law(nd.sorted, nd.n_ref, options.power_law);
-    R.dzdr_table.name = "dzdr";
-    R.dzdr_table.description = "dz/dr in log bins of x = r - d, with the power-law fit z1*alpha*x^(alpha-1)";
-    R.dzdr_table.columns = {"x", "dzdr", "fit"};
-    for (std::size_t b = 0; b < R.alpha.x.size(); ++b) {
-      const double fit = R.alpha.status == FitStatus::Converged
-                             ? R.alpha.z1 * R.alpha.alpha * std::pow(R.alpha.x[b], R.alpha.alpha - 1.0)
-                             : nan;
-      R.dzdr_table.rows.push_back({R.alpha.x[b], R.alpha.dzdr[b], fit});
-    }
-    std::vector<double> er, ez;
-    for (double r = options.erf_r_min; r < 1.0 - 1e-12; r += options.erf_step) {
-      er.push_back(r);
-      ez.push_back(nd.z_at(r));
-    }
-    R.erf = fit_erf_step(er, ez, options.erf_centre);
-    if (R.erf.status != FitStatus::Converged)
-      R.warnings.push_back(std::string("z_DE unavailable: the error-function fit of z(r < d) did not converge (") +
-                           to_string(R.erf.status) +
-                           "); a relaxed state has almost no centre pairs closer than d, so there is nothing to fit");
-    R.erf_curve.name = "zr_erf";
-    R.erf_curve.description = "z(r) below contact with the error-function (deconvolution) fit";
-    R.erf_curve.columns = {"r", "z", "erf_model"};
-    for (std::size_t k = 0; k < er.size(); ++k) {
-      const double model = R.erf.status == FitStatus::Converged || R.erf.status == FitStatus::NotConverged
-                               ? 0.5 * R.erf.amplitude *
-                                     (1 + std::erf((er[k] - R.erf.centre) / (std::numbers::sqrt2 * R.erf.width)))
-                               : nan;
-      R.erf_curve.rows.push_back({er[k], ez[k], model});
-    }
-  } else {
+  if (nd.n_ref == 0) {
     R.warnings.push_back("no analysed sphere is zr_r_max inside the hull: z(r), g_z, alpha and z_DE unavailable");
+    return;
   }
-  sw.lap("zr_fits");
-
-  // --- ⟨z⟩ against local φ ---------------------------------------------------------------------
-  {
-    std::vector<double> zd(R.z.begin(), R.z.end());
-    const BinStats b = bin_by(R.cell_volume, zd, options.volume_bins);
-    const BinStats bp = bin_by(R.cell_volume, R.local_phi, options.volume_bins);
-    R.z_vs_phi.name = "z_vs_phi";
-    R.z_vs_phi.description = "mean contact number in Voronoi-volume bins against local phi, with Song's 2sqrt3 phi/(1-phi)";
-    R.z_vs_phi.columns = {"volume", "phi_local", "z_mean", "z_std", "count", "song"};
-    const double vs_mean = R.n_cells_bounded ? sum_vs / double(R.n_cells_bounded) : nan;
-    for (std::size_t k = 0; k < b.count.size(); ++k) {
-      const double phi = vs_mean / b.key_mean[k];
-      R.z_vs_phi.rows.push_back({b.key_mean[k], phi, b.val_mean[k], b.val_std[k], b.count[k],
-                                 2.0 * std::sqrt(3.0) * phi / (1.0 - phi)});
-    }
-    (void)bp;
+  R.zr.name = "zr";
+  R.zr.description = "z(r): mean number of centres within distance r (r in d)";
+  R.zr.columns = {"r", "z"};
+  const int m = static_cast<int>(std::floor(options.zr_r_max / options.zr_step + 1e-9));
+  for (int k = 0; k <= m; ++k) R.zr.rows.push_back({k * options.zr_step, nd.z_at(k * options.zr_step)});
+  R.gz = gz_analysis(nd, options.gz_x_probe, options.gz_x_window, options.gz_curve_x_max, options.gz_curve_step);
+  if (R.gz.x_at_max > 0.95 * options.gz_x_window)
+    R.warnings.push_back("max g_z sits at the edge of its search window (r - d/2 = " + std::to_string(R.gz.x_at_max) +
+                         " d): z(r) keeps rising faster than r^2 there (typical of raw, unrelaxed data)");
+  R.alpha = fit_dzdr_power_law(nd.sorted, nd.n_ref, options.power_law);
+  R.dzdr_table.name = "dzdr";
+  R.dzdr_table.description = "dz/dr in log bins of x = r - d, with the power-law fit z1*alpha*x^(alpha-1)";
+  R.dzdr_table.columns = {"x", "dzdr", "fit"};
+  for (std::size_t b = 0; b < R.alpha.x.size(); ++b) {
+    const double fit = R.alpha.status == FitStatus::Converged
+                           ? R.alpha.z1 * R.alpha.alpha * std::pow(R.alpha.x[b], R.alpha.alpha - 1.0)
+                           : nan;
+    R.dzdr_table.rows.push_back({R.alpha.x[b], R.alpha.dzdr[b], fit});
   }
-  sw.lap("z_vs_phi");
+  erf_fit(nd, options, R);
+}
 
-  // --- forces ----------------------------------------------------------------------------------
-  if (forces) {
-    ForceInput fi;
-    fi.positions = &x;
-    fi.analysed = &is_an;
-    fi.analysed_list = &R.analysed;
-    fi.contacts = &state.contacts;
-    fi.in_scope = &contact_in_scope;
-    fi.gravity = state.gravity;
-    fi.cell_volume = &R.cell_volume;
-    fi.cell_area = &R.cell_area;
-    fi.local_phi = &R.local_phi;
-    fi.z = &R.z;
-    ForceOptions fo;
-    fo.depth_layers = options.depth_layers;
-    fo.force_bins = options.force_bins;
-    fo.force_max = options.force_max;
-    fo.volume_bins = options.volume_bins;
-    ForceTables ft = force_tables(fi, fo);
-    R.mean_normal_force = ft.mean_normal_force;
-    R.force_distribution = std::move(ft.distribution);
-    R.depth_profile = std::move(ft.depth_profile);
-    R.force_vs_z = std::move(ft.force_vs_z);
-    R.force_vs_phi = std::move(ft.force_vs_phi);
-    R.pressure_vs_volume = std::move(ft.pressure_vs_volume);
-  } else {
-    R.mean_normal_force = nan;
+// --- ⟨z⟩ against local φ ---------------------------------------------------------------------
+void z_against_phi(const Scene& S, AnalysisResult& R) {
+  const std::vector<double> zd(R.z.begin(), R.z.end());
+  const BinStats b = bin_by(R.cell_volume, zd, S.options.volume_bins);
+  R.z_vs_phi.name = "z_vs_phi";
+  R.z_vs_phi.description = "mean contact number in Voronoi-volume bins against local phi, with Song's 2sqrt3 phi/(1-phi)";
+  R.z_vs_phi.columns = {"volume", "phi_local", "z_mean", "z_std", "count", "song"};
+  const double vs_mean = R.n_cells_bounded ? S.sum_vs / double(R.n_cells_bounded) : std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t k = 0; k < b.count.size(); ++k) {
+    const double phi = vs_mean / b.key_mean[k];
+    R.z_vs_phi.rows.push_back({b.key_mean[k], phi, b.val_mean[k], b.val_std[k], b.count[k],
+                               2.0 * std::sqrt(3.0) * phi / (1.0 - phi)});
+  }
+}
+
+// --- forces ----------------------------------------------------------------------------------
+void force_statistics(const Scene& S, AnalysisResult& R) {
+  if (!S.forces) {
+    R.mean_normal_force = std::numeric_limits<double>::quiet_NaN();
     const std::string why = "needs contact forces (has_forces = false)";
     for (const char* q : {"force_distribution", "depth_profile", "force_vs_z", "force_vs_phi", "pressure_vs_volume"})
       R.unavailable.push_back({q, why});
+    return;
   }
+  ForceInput fi;
+  fi.positions = &S.x;
+  fi.analysed = &S.is_an;
+  fi.analysed_list = &R.analysed;
+  fi.contacts = &S.state.contacts;
+  fi.in_scope = &S.contact_in_scope;
+  fi.gravity = S.state.gravity;
+  fi.cell_volume = &R.cell_volume;
+  fi.cell_area = &R.cell_area;
+  fi.local_phi = &R.local_phi;
+  fi.z = &R.z;
+  ForceOptions fo;
+  fo.depth_layers = S.options.depth_layers;
+  fo.force_bins = S.options.force_bins;
+  fo.force_max = S.options.force_max;
+  fo.volume_bins = S.options.volume_bins;
+  ForceTables ft = force_tables(fi, fo);
+  R.mean_normal_force = ft.mean_normal_force;
+  R.force_distribution = std::move(ft.distribution);
+  R.depth_profile = std::move(ft.depth_profile);
+  R.force_vs_z = std::move(ft.force_vs_z);
+  R.force_vs_phi = std::move(ft.force_vs_phi);
+  R.pressure_vs_volume = std::move(ft.pressure_vs_volume);
+}
+
+}  // namespace
+
+AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options) {
+  options.validate();
+  check_state(state);
+  AnalysisResult R;
+  R.options = options;
+  Stopwatch sw(R.timings);
+  Scene S = make_scene(state, options, R);  // everything below works in units of d
+  compute_depth(S, R);
+  sw.lap("hull");
+  select_spheres(S, R);
+  sw.lap("selection");
+  voronoi_volumes(S, R);
+  sw.lap("voronoi");
+  find_contacts(S, R);
+  contact_numbers(S, R);
+  sw.lap("contacts");
+  isostaticity(S, R);
+  sw.lap("isostaticity_lstar");
+  radial_distribution(S, R);
+  sw.lap("gr");
+  neighbour_distance_fits(S, R);
+  sw.lap("zr_fits");
+  z_against_phi(S, R);
+  sw.lap("z_vs_phi");
+  force_statistics(S, R);
   sw.lap("forces");
   return R;
 }
