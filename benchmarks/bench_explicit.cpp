@@ -1,4 +1,4 @@
-// Explicit-route throughput, side by side with LIGGGHTS 3.8 (issue 3, "Benchmark").
+// Explicit-route throughput, side by side with LIGGGHTS 3.8.
 //
 // Workload: the shipped PackingGeneration sample (data/pg_10000_periodic.txt, 10 000 spheres,
 // treated as a box) or any `x y z` / `id x y z` text file of centres in units of d, scaled to

@@ -432,7 +432,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
   const auto t0 = Clock::now();
   if (route == "explicit") {
     TimingSink sink(t0, o.budget, !o.quiet, label);
-    const relax::RelaxResult res = relax::relax_explicit(bed.packing, m, explicit_options(o, target), &sink);
+    const relax::ExplicitResult res = relax::relax_explicit(bed.packing, m, explicit_options(o, target), &sink);
     r.wall = since(t0);
     relax::interrupt_flag().store(0);
     const auto& S = res.summary;

@@ -173,7 +173,7 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
   if (route == Route::Explicit) {
     relax::ExplicitOptions o = explicit_options(a, gravity, out);
     o.validate();
-    relax::RelaxResult result = relax::relax_explicit(p, material, o, &sink);
+    relax::ExplicitResult result = relax::relax_explicit(p, material, o, &sink);
     relax::write_explicit_run(out, result);
     outcome.converged = result.summary.converged;
     outcome.message = result.summary.message;

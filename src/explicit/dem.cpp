@@ -264,7 +264,7 @@ void DemSystem::build_derived() {
   }
   // Gather lists: for every mobile sphere k, the pairs whose partner j is k, in pair order.
   // Outputs stay in pair order (out_[p]) so that each thread writes a contiguous block of its own
-  // rows; grouping the outputs by j instead made both threads write into the same cache lines.
+  // rows (grouped by j, the threads' writes would interleave in the same cache lines).
   jgoff_.assign(nm_ + 1, 0);
   for (const PairRec& r : pairs_)
     if (r.j < nm_) ++jgoff_[r.j + 1];

@@ -39,10 +39,9 @@
 // forces on its sphere i in registers, in row order, and stores the force on j and torque on j in a
 // per-pair array; after a barrier every mobile sphere adds the pairs where it is j, in pair order,
 // and is then kicked and drifted (the end-of-step half-kick and the next step's half-kick + drift
-// are fused in that pass: two barriers per step). The per-pair outputs are stored grouped by j, so
-// that the gather reads them sequentially. The barriers spin briefly, then yield, then sleep on a
-// futex (OpenMP's barrier spins far longer, which on an oversubscribed machine costs a scheduler
-// time slice per barrier). No floating-point sum depends on the thread schedule or count (no
+// are fused in that pass: two barriers per step). The per-pair outputs are stored in pair order (each
+// thread writes one contiguous block) and gathered through a per-sphere list of its pairs as j. The
+// barriers are util::StepBarrier's (util/step_barrier.hpp: a short spin, then a futex sleep). No floating-point sum depends on the thread schedule or count (no
 // atomics, no per-thread force arrays), so results are bit-for-bit identical for any number of
 // threads. Systems with fewer than `min_parallel_pairs` listed pairs run serially (a parallel
 // region costs more than the work there, and much more on an oversubscribed machine).

@@ -94,7 +94,7 @@ RouteOutcome relax_with(Route route, const SuiteCase& c) {
       o.stop.max_steps = 2'000'000;
       o.progress_every_seconds = 0;
       o.handle_signals = false;
-      const relax::RelaxResult r = relax::relax_explicit(c.packing, c.material, o, nullptr);
+      const relax::ExplicitResult r = relax::relax_explicit(c.packing, c.material, o, nullptr);
       out.state = r.state;
       out.converged = r.summary.converged;
       out.reported_max_force_ratio = r.summary.residual.max_force_ratio;

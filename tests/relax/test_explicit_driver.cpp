@@ -57,7 +57,7 @@ ExplicitOptions quiet() {
 TEST(ExplicitDriver, ReachesEquilibriumAndReportsIt) {
   const Packing p = small_block(1);
   const Material m = Material::preset("acrylic");
-  const RelaxResult r = relax_explicit(p, m, quiet());
+  const ExplicitResult r = relax_explicit(p, m, quiet());
   EXPECT_TRUE(r.summary.converged) << r.summary.message;
   EXPECT_EQ(r.summary.stop_reason, StopReason::Equilibrium);
   EXPECT_LE(r.summary.residual.max_force_ratio, 1e-4);
@@ -93,12 +93,12 @@ TEST(ExplicitDriver, ConsecutiveChecksHoldTheCriteria) {
   const Packing p = small_block(1);
   const Material m = Material::preset("acrylic");
   ExplicitOptions o = quiet();
-  const RelaxResult once = relax_explicit(p, m, o);
+  const ExplicitResult once = relax_explicit(p, m, o);
   ASSERT_TRUE(once.summary.converged) << once.summary.message;
   o.stop.consecutive_checks = 20;
   o.progress_every_seconds = 1e-300;
   RatioRecorder rec;
-  const RelaxResult held = relax_explicit(p, m, o, &rec);
+  const ExplicitResult held = relax_explicit(p, m, o, &rec);
   ASSERT_TRUE(held.summary.converged) << held.summary.message;
   EXPECT_GE(held.summary.steps, once.summary.steps + 19 * o.stop.check_every);
   EXPECT_LE(held.summary.residual.max_force_ratio, o.stop.max_force_ratio);
@@ -117,7 +117,7 @@ TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTim
   ExplicitOptions o = quiet();
   o.stop.consecutive_checks = 20;
   o.progress_every_seconds = 1e-300;
-  const RelaxResult r = relax_explicit(small_block(1), Material::preset("acrylic"), o, &rec);
+  const ExplicitResult r = relax_explicit(small_block(1), Material::preset("acrylic"), o, &rec);
   ASSERT_TRUE(r.summary.converged) << r.summary.message;
   ASSERT_GE(rec.lines.size(), 20u);
   const double tol = o.stop.max_force_ratio;
@@ -190,7 +190,7 @@ TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
   o.progress_every_seconds = 1e-300;
   o.stop.max_steps = 20000;
   LineRecorder rec;
-  const RelaxResult r = relax_explicit(p, m, o, &rec);
+  const ExplicitResult r = relax_explicit(p, m, o, &rec);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit);
   const std::string& msg = r.summary.message;
@@ -218,7 +218,7 @@ TEST(ExplicitDriver, CreeperStallsAndTheStallWindowSurvivesAResume) {
   const Material m = creeper_material();
   ExplicitOptions o = creeper_options();
   o.stop.stall_steps = 3000;
-  const RelaxResult r = relax_explicit(p, m, o);
+  const ExplicitResult r = relax_explicit(p, m, o);
   EXPECT_FALSE(r.summary.converged);
   ASSERT_EQ(r.summary.stop_reason, StopReason::Stalled) << r.summary.message;
   EXPECT_STREQ(to_string(r.summary.stop_reason), "stalled");
@@ -236,11 +236,11 @@ TEST(ExplicitDriver, CreeperStallsAndTheStallWindowSurvivesAResume) {
   ExplicitOptions cut = o;
   cut.stop.max_steps = best_step + 1000;  // after the best check, before the stall
   cut.checkpoint_path = dir / "checkpoint.bin";
-  const RelaxResult part = relax_explicit(p, m, cut);
+  const ExplicitResult part = relax_explicit(p, m, cut);
   ASSERT_EQ(part.summary.stop_reason, StopReason::StepLimit);
   ExplicitOptions cont = o;
   cont.resume_from = cut.checkpoint_path;
-  const RelaxResult rest = relax_explicit(p, m, cont);
+  const ExplicitResult rest = relax_explicit(p, m, cont);
   EXPECT_EQ(rest.summary.stop_reason, StopReason::Stalled);
   EXPECT_EQ(rest.summary.steps, r.summary.steps);
   EXPECT_EQ(rest.state.positions, r.state.positions);
@@ -280,13 +280,13 @@ TEST(ExplicitDriver, StepLimitIsNeverConverged) {
   const Packing p = small_block(2);
   ExplicitOptions o = quiet();
   o.stop.max_steps = 300;
-  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), o);
+  const ExplicitResult r = relax_explicit(p, Material::preset("acrylic"), o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit);
   EXPECT_EQ(r.summary.steps, 300);
   o.stop.max_steps = 1'000'000;
   o.stop.max_simulated_time = 50 * r.summary.dt;
-  const RelaxResult t = relax_explicit(p, Material::preset("acrylic"), o);
+  const ExplicitResult t = relax_explicit(p, Material::preset("acrylic"), o);
   EXPECT_FALSE(t.summary.converged);
   EXPECT_EQ(t.summary.stop_reason, StopReason::TimeLimit);
 }
@@ -298,7 +298,7 @@ TEST(ExplicitDriver, DivergenceIsDetected) {
   o.integrator.dt = 2e-4;
   o.integrator.damping = contact::DampingOptions::none();
   o.stop.max_steps = 100000;
-  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), o);
+  const ExplicitResult r = relax_explicit(p, Material::preset("acrylic"), o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, StopReason::Diverged) << r.summary.message;
   EXPECT_EQ(r.summary.events.diverged, 1);
@@ -334,7 +334,7 @@ TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
   const Material m = Material::preset("acrylic");
   const auto dir = packrelax::testing::scratch_dir("explicit_resume");
   ExplicitOptions o = quiet();
-  const RelaxResult ref = relax_explicit(p, m, o);
+  const ExplicitResult ref = relax_explicit(p, m, o);
   ASSERT_TRUE(ref.summary.converged);
   ASSERT_GT(ref.summary.steps, 2000);
 
@@ -343,7 +343,7 @@ TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
   first.checkpoint_path = dir / "checkpoint.bin";
   first.progress_every_seconds = 1e-9;  // a progress call after every check
   InterruptAt sink(ref.summary.steps / 2);
-  const RelaxResult part = relax_explicit(p, m, first, &sink);
+  const ExplicitResult part = relax_explicit(p, m, first, &sink);
   EXPECT_EQ(part.summary.stop_reason, StopReason::Interrupted);
   EXPECT_FALSE(part.summary.converged);
   EXPECT_EQ(part.summary.events.interrupts, 1);
@@ -353,7 +353,7 @@ TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
 
   ExplicitOptions second = o;
   second.resume_from = first.checkpoint_path;
-  const RelaxResult rest = relax_explicit(p, m, second);
+  const ExplicitResult rest = relax_explicit(p, m, second);
   EXPECT_EQ(rest.summary.resumed_from_step, part.summary.steps);
   EXPECT_TRUE(rest.summary.converged);
   EXPECT_EQ(rest.summary.steps, ref.summary.steps);
@@ -368,17 +368,17 @@ TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
   periodic.checkpoint_path = dir / "periodic.bin";
   periodic.checkpoint_every_steps = 1000;
   periodic.stop.max_steps = 1500;
-  const RelaxResult cut = relax_explicit(p, m, periodic);
+  const ExplicitResult cut = relax_explicit(p, m, periodic);
   EXPECT_GE(cut.summary.events.checkpoints, 2);
   ExplicitOptions cont = o;
   cont.resume_from = periodic.checkpoint_path;  // the final checkpoint, at step 1500
-  const RelaxResult done = relax_explicit(p, m, cont);
+  const ExplicitResult done = relax_explicit(p, m, cont);
   EXPECT_EQ(done.state.positions, ref.state.positions);
 }
 
 TEST(ExplicitDriver, RunDirectoryHasTheRequiredFiles) {
   const Packing p = small_block(6);
-  const RelaxResult r = relax_explicit(p, Material::preset("acrylic"), quiet());
+  const ExplicitResult r = relax_explicit(p, Material::preset("acrylic"), quiet());
   const auto dir = packrelax::testing::scratch_dir("explicit_run");
   write_explicit_run(dir, r);
   for (const char* f : {"summary.json", "spheres.csv", "contacts.csv", "traces.csv", "state.vtp"})

@@ -191,7 +191,7 @@ class ExplicitRun {
   ExplicitRun(const Packing& packing, const Material& material, const ExplicitOptions& opt, ProgressSink* sink)
       : opt_(opt), sink_(sink), sys_(packing, material, opt.integrator), d_(sys_.nominal_diameter()) {}
 
-  RelaxResult run();
+  ExplicitResult run();
 
  private:
   void start();
@@ -208,7 +208,7 @@ class ExplicitRun {
     reason_ = reason;
     message_ = std::move(message);
   }
-  RelaxResult finish(double wall);
+  ExplicitResult finish(double wall);
   void explain_worst_sphere(ExplicitSummary& s) const;
 
   const ExplicitOptions& opt_;
@@ -255,7 +255,7 @@ void ExplicitRun::start() {
   }
 }
 
-RelaxResult ExplicitRun::run() {
+ExplicitResult ExplicitRun::run() {
   start();
   StopSignals guard(opt_.handle_signals);
   t_start_ = Clock::now();
@@ -440,7 +440,7 @@ void ExplicitRun::maybe_progress(Clock::time_point now) {
 }
 
 // --- the end: final checkpoint, end-of-run trace row, summary, state.
-RelaxResult ExplicitRun::finish(double wall) {
+ExplicitResult ExplicitRun::finish(double wall) {
   // Final checkpoint first (its traces must not contain the end-of-run row, which a resumed run
   // takes itself), then the end-of-run trace row.
   if (!opt_.checkpoint_path.empty()) checkpoint();
@@ -448,7 +448,7 @@ RelaxResult ExplicitRun::finish(double wall) {
   if (ds_.traces.empty() || ds_.traces.back().step != sys_.steps())
     ds_.traces.push_back(sample(sys_, res_, opt_.stop.forces, ds_.z0));
 
-  RelaxResult out;
+  ExplicitResult out;
   ExplicitSummary& s = out.summary;
   s.converged = reason_ == StopReason::Equilibrium;
   s.stop_reason = reason_;
@@ -507,7 +507,7 @@ void ExplicitRun::explain_worst_sphere(ExplicitSummary& s) const {
 
 }  // namespace
 
-RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& opt,
+ExplicitResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& opt,
                            ProgressSink* sink) {
   opt.validate();
   ExplicitRun run(packing, material, opt, sink);
@@ -530,7 +530,7 @@ void write_traces_csv(const std::filesystem::path& path, const std::vector<Trace
   });
 }
 
-void write_explicit_run(const std::filesystem::path& dir, const RelaxResult& r) {
+void write_explicit_run(const std::filesystem::path& dir, const ExplicitResult& r) {
   nlohmann::json summary = r.summary.to_json();
   summary["route"] = r.summary.route;
   write_run_directory(dir, r.state, summary);

@@ -24,9 +24,10 @@
 // with E_avail = E_el(start) + n_mobile m |g| d + E_kin(start) (the energy the system can draw on when
 // every sphere falls one diameter); a contact overlap > divergence.max_overlap · d.
 //
-// Checkpoints: binary file (DemSystem::save + driver counters + traces) written atomically every
-// `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall time, on SIGINT/SIGTERM
-// (the run then stops with stop_reason "interrupted"), and at the end. `resume_from` continues a
+// Checkpoints: binary file (relax/explicit/checkpoint.hpp: driver counters + traces + DemSystem::save)
+// written atomically every `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall
+// time, on SIGINT/SIGTERM (relax/stop_signal.hpp; the run then stops with stop_reason "interrupted"),
+// and at the end. `resume_from` continues a
 // run bit-for-bit: same packing, material and options are required (checked: sizes, dt, radii).
 #include <cstdint>
 #include <filesystem>
@@ -149,13 +150,13 @@ struct ExplicitSummary {
   EventCounts events;
   double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
   int threads = 1;
-  // Every field above, with the names required by issue 3 (route, converged, stop_reason, steps,
+  // Every field above, named as summary.json has them (route, converged, stop_reason, steps,
   // simulated_time_s, dt_s, dt_over_rayleigh, residual{max_force_ratio, mean_force_ratio}, n_mobile,
   // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events).
   nlohmann::json to_json() const;
 };
 
-struct RelaxResult {
+struct ExplicitResult {
   StaticState state;
   ExplicitSummary summary;
   std::vector<TraceRow> traces;
@@ -196,15 +197,16 @@ class ProgressSink {
 
 // Runs the explicit route. The packing must have its mobility selected. `sink` may be null (silent).
 // Throws InputError for bad input/options or an unreadable/mismatched checkpoint.
-RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& options,
+ExplicitResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& options,
                            ProgressSink* sink = nullptr);
 
 // Writes DIR/summary.json, spheres.csv, contacts.csv (io/state_io.hpp), traces.csv and state.vtp
 // (every file atomically). Creates DIR if needed.
-void write_explicit_run(const std::filesystem::path& dir, const RelaxResult& result);
+void write_explicit_run(const std::filesystem::path& dir, const ExplicitResult& result);
 
 // Writes traces.csv (header: step,time_s,barycentre_height_d,barycentre_change_d,mean_displacement_d,
-// max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction).
+// max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction,
+// static_max_force_ratio,static_max_torque_ratio).
 void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows);
 
 }  // namespace packrelax::relax

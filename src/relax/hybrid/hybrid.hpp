@@ -48,7 +48,7 @@ enum class HybridFinalState : std::uint8_t {
 const char* to_string(HybridFinalState s);
 
 struct HybridResult {
-  RelaxResult dem;                     // the transient (its traces feed traces.csv)
+  ExplicitResult dem;                     // the transient (its traces feed traces.csv)
   implicit::ImplicitResult implicit;   // its state is the final one: route "hybrid", displacements from
                                        // the input (the DEM's state when final_state is Dem)
   HybridFinalState final_state = HybridFinalState::Implicit;
