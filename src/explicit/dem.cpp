@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -123,6 +124,7 @@ DemSystem::DemSystem(const Packing& packing, const Material& material, const Int
     }
     wall_hist_.assign(nm_ * opt_.walls.size(), ContactHistory{});
   }
+  lone_pair_ = pair_properties_of(0, nm_ > 1 ? 1 : 0);
   rebuild();
   compute_forces(0.0);  // forces of the initial configuration; histories start at zero
   events_ = StepEvents{};
@@ -154,6 +156,14 @@ std::uint32_t DemSystem::param_index(std::uint32_t i, std::uint32_t j) {
   const auto key = std::make_tuple(rad_[i], rad_[j], jfixed);
   auto it = param_keys_.find(key);
   if (it != param_keys_.end()) return it->second;
+  params_.push_back(pair_properties_of(i, j));
+  const auto idx = static_cast<std::uint32_t>(params_.size() - 1);
+  param_keys_.emplace(key, idx);
+  return idx;
+}
+
+contact::PairProperties DemSystem::pair_properties_of(std::uint32_t i, std::uint32_t j) const {
+  const bool jfixed = j >= nm_;
   const double mref = material_.density * std::numbers::pi * diameter_ * diameter_ * diameter_ / 6.0;
   // Damping uses the (possibly scaled) inertial masses: the damping ratio is what the user asked.
   const double mi = mass_phys_[i] * opt_.mass_scaling;
@@ -163,10 +173,20 @@ std::uint32_t DemSystem::param_index(std::uint32_t i, std::uint32_t j) {
     pp.max_normal_dashpot = opt_.dashpot_stability * pp.effective_mass / dt_;
     pp.gamma_t = std::min(pp.gamma_t, opt_.dashpot_stability * (2.0 / 7.0) * pp.effective_mass / dt_);
   }
-  params_.push_back(pp);
-  const auto idx = static_cast<std::uint32_t>(params_.size() - 1);
-  param_keys_.emplace(key, idx);
-  return idx;
+  return pp;
+}
+
+int DemSystem::contact_count(std::size_t i) const {
+  const std::uint32_t k = internal_of_[i];
+  int n = 0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    n += pairs_[p].state() != PairState::Open && (pi_[p] == k || pairs_[p].j == k);
+  const std::size_t nw = opt_.walls.size();
+  for (std::size_t wi = 0; wi < nw && k < nm_; ++wi) {
+    Vec3 n_out;
+    n += wall_params_[wall_param_[k]].radius_i - opt_.walls[wi].gap(x_[k], n_out) > 0;
+  }
+  return n;
 }
 
 void DemSystem::rebuild() {
@@ -378,7 +398,9 @@ void DemSystem::step(std::int64_t nsteps) {
   const double limit2 = 0.25 * skin_ * skin_;
   const bool rotate = opt_.rotations == RotationMode::Free;
   const int nthreads = opt_.threads > 0 ? opt_.threads : omp_get_max_threads();
-  const bool parallel = nthreads > 1 && pairs_.size() >= opt_.min_parallel_pairs;
+  const bool team = nthreads > 1 && pairs_.size() >= opt_.min_parallel_pairs;
+  const bool parallel = team && (!opt_.adapt_threads || mode_.choose_parallel());
+  const auto t_call = std::chrono::steady_clock::now();
   const std::size_t nm = nm_;
   // Per-thread slots (padded to a cache line each): largest squared displacement, accumulators.
   struct alignas(64) Slot {
@@ -393,7 +415,7 @@ void DemSystem::step(std::int64_t nsteps) {
     const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t tid = static_cast<std::size_t>(omp_get_thread_num());
 #pragma omp single
-    bar.init(static_cast<std::uint32_t>(T));
+    bar.init(static_cast<std::uint32_t>(T), barrier_spins_);
     // (implicit barrier of single: the team size is known to every thread from here on)
     // Spheres [ka, kb) for the integration and the j-gathers; rows [ra, rb) (equal pair counts).
     const std::size_t ka = nm * tid / T, kb = nm * (tid + 1) / T;
@@ -471,6 +493,29 @@ void DemSystem::step(std::int64_t nsteps) {
   max_overlap_ = max_ov;
   steps_ += nsteps;
   time_ = static_cast<double>(steps_) * dt_;
+  if (parallel) barrier_spins_ = bar.spin_budget();
+  if (team && opt_.adapt_threads)
+    mode_.record(parallel, std::chrono::duration<double>(std::chrono::steady_clock::now() - t_call).count(), nsteps);
+}
+
+bool DemSystem::ModeChooser::choose_parallel() {
+  if (per_step[1] == 0) return true;  // measure the team first
+  const bool preferred = per_step[0] == 0 || per_step[1] <= per_step[0];
+  probing = ++calls_since_probe >= probe_interval;
+  if (probing) calls_since_probe = 0;
+  return probing ? !preferred : preferred;
+}
+
+void DemSystem::ModeChooser::record(bool parallel, double seconds, std::int64_t steps) {
+  const double c = seconds / static_cast<double>(steps);
+  double& est = per_step[parallel ? 1 : 0];
+  est = est == 0 ? c : 0.5 * (est + c);
+  if (!probing) return;
+  // A probe that confirms the preferred mode doubles the interval to the next one (up to kMaxProbe
+  // calls); one that overturns it brings the probes back to every kMinProbe calls.
+  const double other = per_step[parallel ? 0 : 1];
+  probe_interval = other > 0 && est < other ? kMinProbe : std::min(kMaxProbe, 2 * probe_interval);
+  probing = false;
 }
 
 double DemSystem::kinetic_energy() const {

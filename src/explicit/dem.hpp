@@ -39,12 +39,17 @@
 // forces on its sphere i in registers, in row order, and stores the force on j and torque on j in a
 // per-pair array; after a barrier every mobile sphere adds the pairs where it is j, in pair order,
 // and is then kicked and drifted (the end-of-step half-kick and the next step's half-kick + drift
-// are fused in that pass: two barriers per step). The per-pair outputs are stored in pair order (each
-// thread writes one contiguous block) and gathered through a per-sphere list of its pairs as j. The
-// barriers are util::StepBarrier's (util/step_barrier.hpp: a short spin, then a futex sleep). No floating-point sum depends on the thread schedule or count (no
-// atomics, no per-thread force arrays), so results are bit-for-bit identical for any number of
-// threads. Systems with fewer than `min_parallel_pairs` listed pairs run serially (a parallel
-// region costs more than the work there, and much more on an oversubscribed machine).
+// are fused in that pass). Two barriers per step is the least this split allows: the force loop
+// reads the partners' new positions (barrier after the drift) and the gather reads the other rows'
+// pair forces (barrier after the force loop); the Verlet-list check rides on the first one. The
+// per-pair outputs are stored in pair order (each thread writes one contiguous block) and gathered
+// through a per-sphere list of its pairs as j. The barriers are util::StepBarrier's (an adaptive
+// bounded spin, then a futex sleep). No floating-point sum depends on the thread schedule or count
+// (no atomics, no per-thread force arrays), so results are bit-for-bit identical for any number of
+// threads — which lets each step() call run on the team or on one thread, whichever its measured
+// time per step favours (IntegratorOptions::adapt_threads; a busy machine can make the team slower
+// than one thread). Systems with fewer than `min_parallel_pairs` listed pairs run serially (a
+// parallel region costs more than the work there, and much more on an oversubscribed machine).
 #include <cstdint>
 #include <iosfwd>
 #include <map>
@@ -88,6 +93,11 @@ struct IntegratorOptions {
   std::vector<contact::Wall> walls;  // container walls acting on the mobile spheres (none by default)
   int threads = 1;                // OpenMP threads for the force loop; 0 = OpenMP default (omp_get_max_threads)
   std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the loops run serially
+  // With threads > 1, each step() call runs on the team or on one thread, whichever its measured wall
+  // time per step favours (DemSystem::ModeChooser): on a machine whose cores other processes keep
+  // busy the team can be several times slower than one thread. Results do not depend on the thread
+  // count, so this changes only the speed. false: always the team.
+  bool adapt_threads = true;
   // Throws InputError naming the bad field.
   void validate() const;
 };
@@ -148,6 +158,8 @@ class DemSystem {
   std::size_t size() const { return n_; }
   std::size_t n_mobile() const { return nm_; }
   std::size_t n_fixed() const { return n_ - nm_; }
+  std::int64_t id(std::size_t i) const { return ids_[internal_of_[i]]; }
+  int contact_count(std::size_t i) const;  // contacts (pairs and walls) of sphere i at the last step
   bool is_fixed(std::size_t i) const { return internal_of_[i] >= nm_; }
   Vec3 position(std::size_t i) const { return x_[internal_of_[i]]; }
   Vec3 initial_position(std::size_t i) const { return x0_[internal_of_[i]]; }
@@ -171,7 +183,11 @@ class DemSystem {
   double nominal_diameter() const { return diameter_; }
   const IntegratorOptions& options() const { return opt_; }
   const Material& material() const { return material_; }
-  const contact::PairProperties& mobile_pair_properties() const { return params_.front(); }
+  // The properties of the first listed pair type (mobile–mobile on a bed whose first mobile sphere
+  // has a mobile neighbour), or of a mobile sphere with its like when no pair was ever listed.
+  const contact::PairProperties& mobile_pair_properties() const {
+    return params_.empty() ? lone_pair_ : params_.front();
+  }
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t n_listed_pairs() const { return pairs_.size(); }
 
@@ -251,6 +267,20 @@ class DemSystem {
   void force_rows(std::size_t ra, std::size_t rb, double dt_history, ThreadAcc& acc);
   void gather_j(std::size_t k, double dt_history);  // + the wall forces on k
   std::uint32_t param_index(std::uint32_t i, std::uint32_t j);
+  contact::PairProperties pair_properties_of(std::uint32_t i, std::uint32_t j) const;
+
+  // Team or one thread for the next step() call (IntegratorOptions::adapt_threads): the mode with the
+  // smaller measured wall time per step (a running mean of the calls that used it), with a probe of
+  // the other mode every probe_interval calls — kMinProbe after a probe that changed the choice,
+  // doubling up to kMaxProbe while probes confirm it. Never measured: the team first, then one probe.
+  struct ModeChooser {
+    static constexpr std::int64_t kMinProbe = 8, kMaxProbe = 256;
+    double per_step[2] = {0, 0};  // [one thread, team] seconds per step; 0 = not measured
+    std::int64_t calls_since_probe = 0, probe_interval = kMinProbe;
+    bool probing = false;
+    bool choose_parallel();
+    void record(bool parallel, double seconds, std::int64_t steps);
+  };
 
   IntegratorOptions opt_;
   Material material_;
@@ -280,6 +310,9 @@ class DemSystem {
   std::map<std::tuple<double, double, bool>, std::uint32_t> param_keys_;
   StepEvents events_;
   double max_overlap_ = 0;
+  contact::PairProperties lone_pair_;  // see mobile_pair_properties()
+  ModeChooser mode_;
+  std::uint32_t barrier_spins_ = 1u << 12;  // the step barrier's spin budget, kept across step() calls
 };
 
 }  // namespace packrelax::dem

@@ -1,10 +1,10 @@
 #include "util/step_barrier.hpp"
 
 #include <linux/futex.h>
-#include <sched.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <climits>
 
 namespace packrelax::util {
@@ -17,9 +17,11 @@ inline void cpu_pause() {
 }
 }  // namespace
 
-void StepBarrier::init(std::uint32_t n) {
+void StepBarrier::init(std::uint32_t n, std::uint32_t spin_budget) {
   n_ = n;
+  spin_budget_.store(std::clamp(spin_budget, kMinSpins, kMaxSpins), std::memory_order_relaxed);
   count_.store(0, std::memory_order_relaxed);
+  sleeps_.store(0, std::memory_order_relaxed);
 }
 
 void StepBarrier::wait() {
@@ -31,16 +33,17 @@ void StepBarrier::wait() {
     if (waiters_.load(std::memory_order_seq_cst) > 0) futex_wake_all();
     return;
   }
-  for (int k = 0; k < kSpins; ++k) {
-    if (gen_.load(std::memory_order_acquire) != g) return;
+  const std::uint32_t budget = spin_budget_.load(std::memory_order_relaxed);
+  for (std::uint32_t k = 0; k < budget; ++k) {
+    if (gen_.load(std::memory_order_acquire) != g) {
+      // Arrived while spinning: the budget was enough; let it grow back towards the maximum.
+      if (budget < kMaxSpins) spin_budget_.store(std::min(kMaxSpins, budget + budget / 8 + 1), std::memory_order_relaxed);
+      return;
+    }
     cpu_pause();
   }
-  // Then yield: if the partner was descheduled on this core it runs now; if it runs on the other
-  // core this costs a syscall per round.
-  for (int k = 0; k < kYields; ++k) {
-    if (gen_.load(std::memory_order_acquire) != g) return;
-    sched_yield();
-  }
+  spin_budget_.store(std::max(kMinSpins, budget / 2), std::memory_order_relaxed);
+  sleeps_.fetch_add(1, std::memory_order_relaxed);
   waiters_.fetch_add(1, std::memory_order_seq_cst);
   while (gen_.load(std::memory_order_seq_cst) == g) futex_wait(g);
   waiters_.fetch_sub(1, std::memory_order_seq_cst);

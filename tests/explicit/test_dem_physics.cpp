@@ -351,6 +351,7 @@ TEST(DemParallel, ResultsAreBitIdenticalForOneAndTwoThreadsAndAcrossRebuilds) {
     IntegratorOptions o;
     o.threads = threads;
     o.min_parallel_pairs = 0;  // really run the loops in parallel on this small system
+    o.adapt_threads = false;   // on the team at every call, whatever the machine's load
     o.skin = skin;
     DemSystem s(p, m, o);
     s.step(3000);
