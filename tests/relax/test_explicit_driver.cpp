@@ -292,10 +292,11 @@ TEST(ExplicitDriver, StepLimitIsNeverConverged) {
 }
 
 TEST(ExplicitDriver, DivergenceIsDetected) {
-  // A time step far beyond the stability limit of the stiffest contact: the state blows up.
+  // A time step far beyond the stability limit of the stiffest contact (masses scaled down 1e4
+  // times; a dt above the Rayleigh time itself is refused up front): the state blows up.
   const Packing p = small_block(3);
   ExplicitOptions o = quiet();
-  o.integrator.dt = 2e-4;
+  o.integrator.mass_scaling = 1e-4;
   o.integrator.damping = contact::DampingOptions::none();
   o.stop.max_steps = 100000;
   const ExplicitResult r = relax_explicit(p, Material::preset("acrylic"), o);

@@ -17,6 +17,7 @@
 #include "io/json_io.hpp"
 #include "io/state_io.hpp"
 #include "io/vtk.hpp"
+#include "geometry/neighbors.hpp"
 #include "model/progress_rate.hpp"
 
 namespace packrelax::relax {
@@ -62,6 +63,46 @@ bool state_finite(const dem::DemSystem& s) {
   return true;
 }
 
+// The mobile sphere farthest from its start position: packing index and distance [m].
+std::pair<std::size_t, double> farthest_sphere(const dem::DemSystem& s) {
+  std::size_t at = 0;
+  double dmax = -1;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.is_fixed(i)) continue;
+    const double disp = (s.position(i) - s.initial_position(i)).norm();
+    if (disp > dmax) dmax = disp, at = i;
+  }
+  return {at, dmax};
+}
+
+// The mobile sphere with the largest speed: packing index and |v| [m/s].
+std::pair<std::size_t, double> fastest_sphere(const dem::DemSystem& s) {
+  std::size_t at = 0;
+  double vmax = -1;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.is_fixed(i)) continue;
+    const double v = s.velocity(i).norm();
+    if (v > vmax) vmax = v, at = i;
+  }
+  return {at, vmax};
+}
+
+// Σ m |g| over the mobile spheres (physical masses) [N].
+double total_weight(const dem::DemSystem& s, const Vec3& gravity) {
+  double mg = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!s.is_fixed(i)) mg += s.mass(i) * gravity.norm();
+  return mg;
+}
+
+// −Σ m g·x0 over the mobile spheres at their start positions [J].
+double initial_gravitational_energy(const dem::DemSystem& s, const Vec3& gravity) {
+  double e = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!s.is_fixed(i)) e -= s.mass(i) * gravity.dot(s.initial_position(i));
+  return e;
+}
+
 std::string fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
@@ -96,6 +137,10 @@ void ExplicitOptions::validate() const {
   if (!(stop.stall_improvement > 0 && stop.stall_improvement < 1)) bad("stop.stall_improvement must lie in (0, 1)");
   if (!(divergence.max_overlap > 0 && divergence.max_overlap < 1)) bad("divergence.max_overlap must lie in (0, 1) diameters");
   if (!(divergence.runaway_factor > 1)) bad("divergence.runaway_factor must be > 1");
+  if (!(std::isfinite(divergence.max_displacement) && divergence.max_displacement > 0))
+    bad("divergence.max_displacement must be > 0 diameters");
+  if (!(std::isfinite(divergence.energy_growth) && divergence.energy_growth > 0))
+    bad("divergence.energy_growth must be > 0 (a fraction of the energy budget)");
   if (trace_every <= 0) bad("trace_every must be > 0 steps");
   if (checkpoint_every_steps < 0) bad("checkpoint_every_steps must be >= 0");
   if ((checkpoint_every_steps > 0) && checkpoint_path.empty()) bad("checkpoint_every_steps needs checkpoint_path");
@@ -189,13 +234,19 @@ namespace {
 class ExplicitRun {
  public:
   ExplicitRun(const Packing& packing, const Material& material, const ExplicitOptions& opt, ProgressSink* sink)
-      : opt_(opt), sink_(sink), sys_(packing, material, opt.integrator), d_(sys_.nominal_diameter()) {}
+      : opt_(opt), sink_(sink), sys_(packing, material, opt.integrator), d_(sys_.nominal_diameter()) {
+    check_time_step();
+    if (opt_.resume_from.empty()) refuse_if_nothing_touches(packing);
+  }
 
   ExplicitResult run();
 
  private:
   void start();
+  void check_time_step() const;
+  void refuse_if_nothing_touches(const Packing& packing) const;
   void advance(std::int64_t chunk);
+  std::string divergence_reason(double ke, double ee) const;
   bool diverged(double ke, double ee);
   bool reached_equilibrium();
   bool stalled(double criteria_ratio);
@@ -216,6 +267,9 @@ class ExplicitRun {
   dem::DemSystem sys_;
   const double d_;  // nominal diameter [m]
   DriverState ds_;
+  // Mechanical energy E_kin + E_el + E_grav at the start [J] (divergence: a dissipative system never
+  // gains it). Derived from the checkpointed budget on a resume: E_el + E_kin = e_avail − Σ m|g| d.
+  double e_mech0_ = 0;
   std::int64_t resumed_ = -1;  // -1: fresh run
   std::int64_t start_step_ = 0, rebuilds0_ = 0, next_trace_ = 0, next_ckpt_ = -1;
   Clock::time_point t_start_, last_progress_, last_checkpoint_;
@@ -241,12 +295,11 @@ void ExplicitRun::start() {
     for (std::size_t i = 0; i < sys_.size(); ++i)
       if (!sys_.is_fixed(i)) zsum += sys_.position(i).z();
     ds_.z0 = zsum / static_cast<double>(sys_.n_mobile());
-    double mg = 0;
-    for (std::size_t i = 0; i < sys_.size(); ++i)
-      if (!sys_.is_fixed(i)) mg += sys_.mass(i) * opt_.integrator.gravity.norm();
-    ds_.e_avail = sys_.elastic_energy() + sys_.kinetic_energy() + mg * d_;
+    ds_.e_avail = sys_.elastic_energy() + sys_.kinetic_energy() + total_weight(sys_, opt_.integrator.gravity) * d_;
     ds_.traces.push_back(sample(sys_, sys_.residuals(opt_.stop.forces), opt_.stop.forces, ds_.z0));
   }
+  e_mech0_ = ds_.e_avail - total_weight(sys_, opt_.integrator.gravity) * d_ +
+             initial_gravitational_energy(sys_, opt_.integrator.gravity);
   if (sink_) {
     sink_->message("dt = " + fmt("%.4e", sys_.dt()) + " s = " + fmt("%.4f", sys_.dt() / sys_.rayleigh_time()) +
                    " T_R (Rayleigh time " + fmt("%.4e", sys_.rayleigh_time()) + " s); " + std::to_string(sys_.n_mobile()) +
@@ -290,6 +343,39 @@ ExplicitResult ExplicitRun::run() {
   return finish(std::chrono::duration<double>(Clock::now() - t_start_).count());
 }
 
+// The time step against the same bound as IntegratorOptions::dt_fraction ∈ (0, 1]: at most the
+// Rayleigh time of the smallest sphere. Above it the integration of the stiffest contacts is
+// unstable; the run would blow up or, damped, shake for millions of steps.
+void ExplicitRun::check_time_step() const {
+  if (sys_.dt() <= sys_.rayleigh_time()) return;
+  throw InputError("explicit route: the time step dt = " + fmt("%.4g", sys_.dt()) + " s is " +
+                   fmt("%.4g", sys_.dt() / sys_.rayleigh_time()) + " times the Rayleigh time T_R = " +
+                   fmt("%.4g", sys_.rayleigh_time()) + " s of the smallest sphere; dt must not exceed T_R (the bound " +
+                   "dt_fraction <= 1 is checked against; default 0.15 T_R)");
+}
+
+// A fresh run in which no mobile sphere is within the Verlet skin of another sphere, and none
+// touches a wall, is free fall, not a relaxation: the spheres are far apart at this diameter, so
+// the diameter (or the length unit) is wrong. Refused with the spacing the centres have.
+void ExplicitRun::refuse_if_nothing_touches(const Packing& packing) const {
+  if (sys_.n_listed_pairs() > 0 || sys_.residuals().n_wall_contacts > 0) return;
+  const std::vector<double> nn = nearest_neighbor_distances(packing.centres);
+  std::vector<double> mobile;
+  for (std::size_t i = 0; i < packing.size(); ++i)
+    if (!packing.is_fixed(i) && std::isfinite(nn[i])) mobile.push_back(nn[i]);
+  std::string spacing = "no other sphere";
+  if (!mobile.empty()) {
+    const auto mid = mobile.begin() + static_cast<std::ptrdiff_t>(mobile.size() / 2);
+    std::nth_element(mobile.begin(), mid, mobile.end());
+    spacing = fmt("%.4g", *mid) + " m = " + fmt("%.3g", *mid / d_) + " d";
+  }
+  throw InputError("explicit route: no mobile sphere touches any other at the diameter d = " + fmt("%.4g", d_) +
+                   " m (none is within " + fmt("%g", opt_.integrator.skin) + " d of a neighbour's surface; " +
+                   std::to_string(sys_.n_mobile()) + " mobile spheres): the median distance from a mobile centre to " +
+                   "its nearest neighbour is " + spacing + ". The diameter is probably wrong (in a packing it is " +
+                   "about that spacing); a run would be free fall");
+}
+
 // --- one chunk of steps: the integrator's events into the run's counts, the residuals.
 void ExplicitRun::advance(std::int64_t chunk) {
   sys_.step(chunk);
@@ -301,16 +387,34 @@ void ExplicitRun::advance(std::int64_t chunk) {
   res_ = sys_.residuals(opt_.stop.forces);
 }
 
-// --- divergence: a non-finite state, runaway kinetic energy, an overlap beyond the bound.
+// --- divergence: a non-finite state, runaway kinetic energy, an overlap beyond the bound, a sphere
+// farther than the bound from its start, mechanical energy gained. The first that holds is the reason.
+std::string ExplicitRun::divergence_reason(double ke, double ee) const {
+  const DivergenceCriteria& dc = opt_.divergence;
+  if (!std::isfinite(ke) || !std::isfinite(ee) || !state_finite(sys_)) return "non-finite state (NaN/inf)";
+  if (ke > dc.runaway_factor * ds_.e_avail)
+    return "runaway kinetic energy " + fmt("%.3e", ke) + " J > " + fmt("%g", dc.runaway_factor) + " x available " +
+           fmt("%.3e", ds_.e_avail) + " J";
+  if (sys_.last_max_overlap() > dc.max_overlap * d_)
+    return "overlap " + fmt("%.3e", sys_.last_max_overlap() / d_) + " d beyond the bound " + fmt("%g", dc.max_overlap) +
+           " d";
+  if (const auto [i, disp] = farthest_sphere(sys_); disp > dc.max_displacement * d_)
+    return "sphere id " + std::to_string(sys_.id(i)) + " is " + fmt("%.3g", disp / d_) + " d from its start (bound " +
+           fmt("%g", dc.max_displacement) + " d), moving at " + fmt("%.3g", sys_.velocity(i).norm() / d_) + " d/s" +
+           (sys_.contact_count(i) == 0 ? " with no contact: it is in free flight (a stray sphere?)" : "");
+  const double gained = ke + ee + sys_.gravitational_energy() - e_mech0_;
+  if (gained > dc.energy_growth * ds_.e_avail) {
+    const auto [i, v] = fastest_sphere(sys_);
+    return "the mechanical energy E_kin + E_el + E_grav grew by " + fmt("%.3e", gained) + " J > " +
+           fmt("%g", dc.energy_growth) + " x the budget " + fmt("%.3e", ds_.e_avail) +
+           " J (a dissipative system only loses it: the integration is unstable, dt too large?); fastest sphere id " +
+           std::to_string(sys_.id(i)) + " at " + fmt("%.3g", v / d_) + " d/s, E_kin/E_el " + fmt("%.3g", ke / ee);
+  }
+  return {};
+}
+
 bool ExplicitRun::diverged(double ke, double ee) {
-  std::string why;
-  if (!std::isfinite(ke) || !std::isfinite(ee) || !state_finite(sys_)) why = "non-finite state (NaN/inf)";
-  else if (ke > opt_.divergence.runaway_factor * ds_.e_avail)
-    why = "runaway kinetic energy " + fmt("%.3e", ke) + " J > " + fmt("%g", opt_.divergence.runaway_factor) +
-          " x available " + fmt("%.3e", ds_.e_avail) + " J";
-  else if (sys_.last_max_overlap() > opt_.divergence.max_overlap * d_)
-    why = "overlap " + fmt("%.3e", sys_.last_max_overlap() / d_) + " d beyond the bound " +
-          fmt("%g", opt_.divergence.max_overlap) + " d";
+  const std::string why = divergence_reason(ke, ee);
   if (why.empty()) return false;
   ++ds_.events.diverged;
   if (sink_) sink_->event("diverged: " + why, sys_.steps());

@@ -22,7 +22,15 @@
 //
 // Divergence: any non-finite position/velocity/energy; E_kin > divergence.runaway_factor · E_avail
 // with E_avail = E_el(start) + n_mobile m |g| d + E_kin(start) (the energy the system can draw on when
-// every sphere falls one diameter); a contact overlap > divergence.max_overlap · d.
+// every sphere falls one diameter); a contact overlap > divergence.max_overlap · d; a mobile sphere
+// farther than divergence.max_displacement · d from its start (named: a stray sphere in free fall);
+// E_kin + E_el + E_grav above its start value by divergence.energy_growth · E_avail (energy created
+// by an unstable integration; the fastest sphere is named).
+//
+// Refused up front (InputError): dt above the Rayleigh time T_R of the smallest sphere (the bound of
+// IntegratorOptions::dt_fraction), and a fresh run in which no mobile sphere is within the Verlet
+// skin of any other sphere or touches a wall (the diameter is wrong; the message gives the median
+// nearest-neighbour spacing of the mobile centres).
 //
 // Checkpoints: binary file (relax/explicit/checkpoint.hpp: driver counters + traces + DemSystem::save)
 // written atomically every `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall
@@ -81,6 +89,14 @@ struct StopCriteria {
 struct DivergenceCriteria {
   double max_overlap = 0.05;      // in units of d
   double runaway_factor = 100.0;  // E_kin > factor · E_avail ⇒ diverged
+  // A mobile sphere farther than this from its start [d] ⇒ diverged, named. A relaxation moves the
+  // spheres of a packing by a fraction of d (0.03 d at most on the shipped cylinder); a sphere without
+  // contact falls freely and passes 5 d within ~1e5 steps at the default dt.
+  double max_displacement = 5.0;
+  // Mechanical energy E_kin + E_el + E_grav gained since the start > energy_growth · E_avail ⇒
+  // diverged, naming the fastest sphere. The dashpots, the Coulomb slip and the drag only dissipate,
+  // so a gain is energy the integrator made: an unstable time step.
+  double energy_growth = 0.1;
 };
 
 struct ExplicitOptions {
