@@ -22,13 +22,21 @@
 //
 // Divergence: any non-finite position/velocity/energy; E_kin > divergence.runaway_factor · E_avail
 // with E_avail = E_el(start) + n_mobile m |g| d + E_kin(start) (the energy the system can draw on when
-// every sphere falls one diameter); a contact overlap > divergence.max_overlap · d.
+// every sphere falls one diameter); a contact overlap > divergence.max_overlap · d; a mobile sphere
+// farther than divergence.max_displacement · d from its start (named: a stray sphere in free fall);
+// E_kin + E_el + E_grav above its start value by divergence.energy_growth · E_avail (energy created
+// by an unstable integration; the fastest sphere is named).
 //
-// Checkpoints: binary file (DemSystem::save + driver counters + traces) written atomically every
-// `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall time, on SIGINT/SIGTERM
-// (the run then stops with stop_reason "interrupted"), and at the end. `resume_from` continues a
+// Refused up front (InputError): dt above the Rayleigh time T_R of the smallest sphere (the bound of
+// IntegratorOptions::dt_fraction), and a fresh run in which no mobile sphere is within the Verlet
+// skin of any other sphere or touches a wall (the diameter is wrong; the message gives the median
+// nearest-neighbour spacing of the mobile centres).
+//
+// Checkpoints: binary file (relax/explicit/checkpoint.hpp: driver counters + traces + DemSystem::save)
+// written atomically every `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall
+// time, on SIGINT/SIGTERM (relax/stop_signal.hpp; the run then stops with stop_reason "interrupted"),
+// and at the end. `resume_from` continues a
 // run bit-for-bit: same packing, material and options are required (checked: sizes, dt, radii).
-#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -40,6 +48,7 @@
 #include "model/material.hpp"
 #include "model/packing.hpp"
 #include "model/static_state.hpp"
+#include "relax/stop_signal.hpp"
 
 namespace packrelax::relax {
 
@@ -80,6 +89,14 @@ struct StopCriteria {
 struct DivergenceCriteria {
   double max_overlap = 0.05;      // in units of d
   double runaway_factor = 100.0;  // E_kin > factor · E_avail ⇒ diverged
+  // A mobile sphere farther than this from its start [d] ⇒ diverged, named. A relaxation moves the
+  // spheres of a packing by a fraction of d (0.03 d at most on the shipped cylinder); a sphere without
+  // contact falls freely and passes 5 d within ~1e5 steps at the default dt.
+  double max_displacement = 5.0;
+  // Mechanical energy E_kin + E_el + E_grav gained since the start > energy_growth · E_avail ⇒
+  // diverged, naming the fastest sphere. The dashpots, the Coulomb slip and the drag only dissipate,
+  // so a gain is energy the integrator made: an unstable time step.
+  double energy_growth = 0.1;
 };
 
 struct ExplicitOptions {
@@ -149,13 +166,13 @@ struct ExplicitSummary {
   EventCounts events;
   double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
   int threads = 1;
-  // Every field above, with the names summary.json uses (route, converged, stop_reason, steps,
+  // Every field above, named as summary.json has them (route, converged, stop_reason, steps,
   // simulated_time_s, dt_s, dt_over_rayleigh, residual{max_force_ratio, mean_force_ratio}, n_mobile,
   // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events).
   nlohmann::json to_json() const;
 };
 
-struct RelaxResult {
+struct ExplicitResult {
   StaticState state;
   ExplicitSummary summary;
   std::vector<TraceRow> traces;
@@ -196,36 +213,16 @@ class ProgressSink {
 
 // Runs the explicit route. The packing must have its mobility selected. `sink` may be null (silent).
 // Throws InputError for bad input/options or an unreadable/mismatched checkpoint.
-RelaxResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& options,
+ExplicitResult relax_explicit(const Packing& packing, const Material& material, const ExplicitOptions& options,
                            ProgressSink* sink = nullptr);
 
 // Writes DIR/summary.json, spheres.csv, contacts.csv (io/state_io.hpp), traces.csv and state.vtp
 // (every file atomically). Creates DIR if needed.
-void write_explicit_run(const std::filesystem::path& dir, const RelaxResult& result);
+void write_explicit_run(const std::filesystem::path& dir, const ExplicitResult& result);
 
 // Writes traces.csv (header: step,time_s,barycentre_height_d,barycentre_change_d,mean_displacement_d,
-// max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction).
+// max_displacement_d,mean_contacts,kinetic_energy_J,max_force_ratio,mean_force_ratio,sliding_fraction,
+// static_max_force_ratio,static_max_torque_ratio).
 void write_traces_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows);
-
-// Set by the driver's SIGINT/SIGTERM handler while a run is active (exposed for tests).
-std::atomic<int>& interrupt_flag();
-
-// Installs the SIGINT/SIGTERM handler that sets interrupt_flag() (cleared on entry) for its
-// lifetime, and restores the previous handlers. The explicit driver holds one while it runs
-// (ExplicitOptions::handle_signals); the CLI holds one around the implicit and hybrid routes, whose
-// ImplicitOptions::stop_requested polls the flag. Nested guards are fine (the inner one restores
-// the outer one's handler).
-class StopSignals {
- public:
-  explicit StopSignals(bool active);
-  ~StopSignals();
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  bool active_;
-  void (*old_int_)(int) = nullptr;
-  void (*old_term_)(int) = nullptr;
-};
 
 }  // namespace packrelax::relax
