@@ -65,7 +65,7 @@ std::vector<Vec3> read_finney(const std::filesystem::path& f) {
 
 TEST(Finney, CorePackingFraction) {
   const auto f = testing::shared_dir() / "data/external/finney1970/finney_4021_centres.txt";
-  if (!std::filesystem::exists(f)) GTEST_SKIP() << "Finney packing not found at " << f;
+  if (!std::filesystem::exists(f)) PACKRELAX_SKIP_OR_FAIL_ON_CI("Finney packing not found at " << f);
   const auto pts = read_finney(f);
   ASSERT_EQ(pts.size(), 4021u);
   StaticState s = test::make_state(pts, 2.0, 0.0, false);  // radius 1 units: d = 2

@@ -16,7 +16,7 @@ using packrelax::testing::source_dir;
 
 TEST(CliAnalyze, FinneyCoreHasTheMeasuredPackingFraction) {
   const auto finney = shared_dir() / "data/external/finney1970/finney_4021_centres.txt";
-  if (!std::filesystem::exists(finney)) GTEST_SKIP() << "Finney data not found at " << finney;
+  if (!std::filesystem::exists(finney)) PACKRELAX_SKIP_OR_FAIL_ON_CI("Finney data not found at " << finney);
   const auto out = scratch_dir("analyze_finney");
   // Finney's centres are in units of the ball radius: d = 2.
   auto r = run_cli("analyze " + finney.string() + " --length-unit d --diameter 2 -o " + out.string());

@@ -203,7 +203,7 @@ TEST(CliRunParaView, MatplotlibFigure1IsDrawnFromTheSpheresFile) {
   const std::string python = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ? "/usr/bin/python3"
                              : std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0      ? "python3"
                                                                                                       : "";
-  if (python.empty()) GTEST_SKIP() << "no python3 with matplotlib";
+  if (python.empty()) PACKRELAX_SKIP_OR_FAIL_ON_CI("no python3 with matplotlib");
   const fs::path out = scratch_dir("run_paraview_fig00");
   const std::string cmd = python + " '" + (source_dir() / "scripts/plot_figures.py").string() + "' --dpi 60 --spheres '" +
                           (run_output() / "analysis_relaxed" / "spheres.vtp").string() + "' -o '" + out.string() +

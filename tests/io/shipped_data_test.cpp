@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
 
 #include "io/reader.hpp"
 #include "io/units.hpp"
@@ -38,7 +42,18 @@ TEST(ShippedData, PackingGenerationPeriodic) {
   u.unit = LengthUnit::Diameter;
   const double d = *nominal_diameter_in_file_units(p, u);
   EXPECT_NEAR(d, 0.99919, 1e-5);
-  EXPECT_DOUBLE_EQ(d, 0.999191402262141);
+  // Every row of the file stores the same diameter d_file (data/README.md), so the median is that
+  // value: read here from the file's fourth column, independently of the reader.
+  std::ifstream in(data_dir / "pg_10000_periodic.txt");
+  std::set<double> stored;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    double x, y, z, dfile;
+    if (ls >> x >> y >> z >> dfile) stored.insert(dfile);
+  }
+  ASSERT_EQ(stored.size(), 1u) << "the file stores more than one diameter";
+  EXPECT_DOUBLE_EQ(d, *stored.begin());
   apply_units(p, u, d, Material::preset("acrylic"));
   EXPECT_DOUBLE_EQ(p.nominal_diameter, 1.59e-3);
   EXPECT_NEAR(p.radii[0], 0.5 * 1.59e-3, 1e-15);
