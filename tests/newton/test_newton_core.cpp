@@ -86,8 +86,18 @@ TEST(NewtonCore, ChainOfNonlinearSpringsReachesTheClosedFormMinimum) {
     EXPECT_LE(s.final_residual, 1e-13);
     EXPECT_EQ(s.symbolic_analyses, 1);  // the pattern never changed
     EXPECT_EQ(s.residual_history.size(), static_cast<std::size_t>(s.iterations + 1));
-    // Quadratic convergence at the end: the last residual is far below the square-ish of the previous.
-    ASSERT_GE(s.residual_history.size(), 3u);
+    // Quadratic convergence at the end: once the residual is below 0.1, every step squares it,
+    // r_{k+1} ≤ C r_k² with C = 1 (measured: C ≈ 0.37 on the three such steps, 8.3e-2 → 2.3e-3 →
+    // 2.0e-6 → 1.5e-12), until C r_k² reaches the round-off floor (~1e-14 relative).
+    const auto& h = s.residual_history;
+    ASSERT_GE(h.size(), 3u);
+    int quadratic_steps = 0;
+    for (std::size_t k = 0; k + 1 < h.size(); ++k) {
+      if (h[k] >= 0.1 || h[k] * h[k] < 1e-13) continue;
+      EXPECT_LE(h[k + 1], 1.0 * h[k] * h[k]) << "step " << k << ": " << h[k] << " -> " << h[k + 1];
+      ++quadratic_steps;
+    }
+    EXPECT_GE(quadratic_steps, 2);
     EXPECT_GT(s.iterations, 2);
     EXPECT_LT(s.iterations, 40);
   }
