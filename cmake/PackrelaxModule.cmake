@@ -26,8 +26,19 @@ function(packrelax_test NAME)
   if(NOT _srcs)
     return()
   endif()
-  set(_t test_${NAME})
-  add_executable(${_t} ${_srcs})
-  target_link_libraries(${_t} PRIVATE ${T_DEPS} packrelax_testing GTest::gtest_main packrelax_warnings)
-  gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  packrelax_test_binary(test_${NAME} SOURCES ${_srcs} DEPS ${T_DEPS})
+endfunction()
+
+# packrelax_test_binary(TARGET SOURCES <files...> DEPS <targets...> [LABELS <labels...>]): one
+# GoogleTest binary from the given sources, registered with ctest test by test; every test gets the
+# ctest LABELS (e.g. `long`: `ctest -LE long` leaves them out).
+function(packrelax_test_binary TARGET)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${TARGET} ${T_SOURCES})
+  target_link_libraries(${TARGET} PRIVATE ${T_DEPS} packrelax_testing GTest::gtest_main packrelax_warnings)
+  if(T_LABELS)
+    gtest_discover_tests(${TARGET} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${T_LABELS}")
+  else()
+    gtest_discover_tests(${TARGET} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()

@@ -2,14 +2,12 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
-#include <fstream>
-#include <sstream>
+#include <cstdio>
 
-#include "geometry/perturb.hpp"
+#include "balance_oracle.hpp"
+#include "frictional_beds.hpp"
 #include "relax/explicit/explicit_relax.hpp"
 #include "relax/hybrid/hybrid.hpp"
-#include "testing.hpp"
 
 namespace packrelax::suite {
 
@@ -22,37 +20,11 @@ std::string route_name(Route r) {
   return "unknown";
 }
 
-Packing perturbed_cylinder_packing(std::uint64_t seed) {
-  const double d = Material::preset("acrylic").bead_diameter;
-  std::ifstream in(packrelax::testing::source_dir() / "data" / "voropp_pack_cylinder.txt");
-  EXPECT_TRUE(in.good()) << "data/voropp_pack_cylinder.txt not found";
-  Packing ideal;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream ls(line);
-    std::int64_t id;
-    double x, y, z;
-    if (!(ls >> id >> x >> y >> z)) continue;
-    if (z >= 8.5) continue;
-    ideal.ids.push_back(id);
-    ideal.centres.emplace_back(x * d, y * d, z * d);
-    const double r = std::hypot(x, y);
-    ideal.mobility.push_back(r <= 4.0 && z >= 1.5 && z <= 7.0 ? Mobility::Mobile : Mobility::Fixed);
-  }
-  ideal.nominal_diameter = d;
-  ideal.source = "data/voropp_pack_cylinder.txt (z < 8.5 d)";
-  PerturbOptions po;
-  po.polydispersity = 0.02;
-  po.position_noise = 0.001;
-  po.seed = seed;
-  return perturb(ideal, po);
-}
-
 SuiteCase perturbed_cylinder_case(Friction friction) {
   SuiteCase c;
   c.material = Material::preset("acrylic");
   if (friction == Friction::None) c.material.friction = 0.0;
-  c.packing = perturbed_cylinder_packing(2024);
+  c.packing = beds::perturbed_cylinder_packing(2024);
   return c;
 }
 
@@ -62,9 +34,7 @@ double tight_tolerance(Route route, const SuiteCase& c) {
 
 RouteOutcome relax_with(Route route, const SuiteCase& c) {
   RouteOutcome out;
-  implicit::ImplicitOptions io;
-  io.target_force_ratio = 1e-10;
-  io.friction_stage = implicit::FrictionStage::Off;
+  const implicit::ImplicitOptions io = beds::bed_options();  // target 1e-10, no friction stage
   switch (route) {
     case Route::Implicit: {
       const implicit::ImplicitResult r = implicit::relax_implicit(c.packing, c.material, io);
@@ -112,38 +82,34 @@ void expect_static_equilibrium(const RouteOutcome& out, const SuiteCase& c) {
   ASSERT_TRUE(s.has_forces);
   EXPECT_TRUE(out.converged) << out.description;
   ASSERT_FALSE(s.contacts.empty());
-  double fc = 0;
-  for (const ContactRecord& k : s.contacts) fc += (k.normal_force * k.normal + k.tangential_force).norm();
-  fc /= static_cast<double>(s.contacts.size());
   for (const ContactRecord& k : s.contacts) {
-    EXPECT_GE(k.normal_force, 0.0);
     EXPECT_GT(k.overlap, 0.0);
-    // Inside the Coulomb cone up to the force tolerance of the state (tolerance · ⟨|F_c|⟩).
-    EXPECT_LE(k.tangential_force.norm(), s.material.friction * k.normal_force + c.tolerance * fc);
     EXPECT_LE(k.mobilisation, 1.0 + 1e-9);
   }
-  double worst_f = 0, worst_t = 0, disp = 0;
-  std::size_t nm = 0;
+  // Balance and admissibility recomputed from the contact records (tests/common/balance_oracle.hpp):
+  // inside the Coulomb cone up to the force tolerance of the state (tolerance · ⟨|F_c|⟩).
+  packrelax::testing::BalanceOptions bo;
+  bo.cone_tolerance = 0.0;
+  bo.cone_slack = c.tolerance;
+  const packrelax::testing::BalanceReport b = packrelax::testing::recompute_balance(s, bo);
+  EXPECT_TRUE(packrelax::testing::contacts_admissible(b)) << out.description;
+  const bool below = b.max_force_ratio < c.tolerance && b.max_torque_ratio < c.tolerance;
+  EXPECT_TRUE(below) << packrelax::testing::forces_balanced(b, c.tolerance).message() << "; " << out.description;
+  double disp = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.mobility[i] == Mobility::Fixed) {
       EXPECT_EQ(s.positions[i], s.initial_positions[i]) << "fixed sphere " << s.ids[i] << " moved";
       EXPECT_EQ(s.positions[i], c.packing.centres[i]);
       continue;
     }
-    ++nm;
-    worst_f = std::max(worst_f, s.net_force[i].norm() / fc);
-    worst_t = std::max(worst_t, s.net_torque[i].norm() / (fc * s.radii[i]));
     disp += (s.positions[i] - s.initial_positions[i]).norm() / s.diameter;
   }
-  EXPECT_GT(nm, 200u);
-  EXPECT_LT(worst_f, c.tolerance) << out.description;
-  EXPECT_LT(worst_t, c.tolerance) << out.description;
-  // The route's own residual is the one recomputed here from the state (same definition).
-  EXPECT_NEAR(out.reported_max_force_ratio, worst_f, 0.05 * worst_f + 1e-12);
-  EXPECT_LT(disp / static_cast<double>(nm), 0.05);
-  std::printf("[%s] %zu mobile, %zu contacts, max force ratio %.3e, max torque ratio %.3e, mean displacement %.4f d; %s\n",
-              s.route.c_str(), nm, s.contacts.size(), worst_f, worst_t, disp / static_cast<double>(nm),
-              out.description.c_str());
+  EXPECT_GT(b.mobile, 200u);
+  // The route's own residual is the one recomputed here from the records (same definition).
+  EXPECT_NEAR(out.reported_max_force_ratio, b.max_force_ratio, 0.05 * b.max_force_ratio + 1e-12);
+  EXPECT_LT(disp / static_cast<double>(b.mobile), 0.05);
+  std::printf("[%s] %s, mean displacement %.4f d; %s\n", s.route.c_str(), b.describe().c_str(),
+              disp / static_cast<double>(b.mobile), out.description.c_str());
 }
 
 }  // namespace packrelax::suite

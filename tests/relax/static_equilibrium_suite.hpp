@@ -6,8 +6,9 @@
 //
 // The case: the shipped Voro++ poured cylinder (data/voropp_pack_cylinder.txt, d = 1) cut to
 // z < 8.5 d, perturbed like tomography data (geometry/perturb: 2 % polydispersity, 0.1 % d position
-// noise per axis), acrylic beads of d = 1.59 mm; mobile = centres with r ≤ 4 d and 1.5 d ≤ z ≤ 7 d
-// (~300 spheres), every other sphere fixed (a shell ≥ 1.5 d thick).
+// noise per axis, seed 2024), acrylic beads of d = 1.59 mm; mobile = centres with r ≤ 4 d and
+// 1.5 d ≤ z ≤ 7 d (334 spheres), every other sphere fixed (a shell ≥ 1.5 d thick). The packing is
+// frictional_beds.hpp's perturbed_cylinder_packing, which the robustness runs use at other seeds.
 #include <cstdint>
 #include <ostream>
 #include <string>
@@ -33,8 +34,6 @@ struct SuiteCase {
 // friction (acrylic, μ = 0.28) or, for `Friction::None`, μ = 0.
 enum class Friction { Material, None };
 SuiteCase perturbed_cylinder_case(Friction friction = Friction::Material);
-// The case's packing alone, with another perturbation seed (the case uses 2024): robustness runs.
-Packing perturbed_cylinder_packing(std::uint64_t seed = 2024);
 
 struct RouteOutcome {
   StaticState state;
@@ -50,8 +49,10 @@ RouteOutcome relax_with(Route route, const SuiteCase& c);
 double tight_tolerance(Route route, const SuiteCase& c);
 
 // The shared assertions (GoogleTest EXPECTs): converged; every mobile sphere's |F_i + m g| and
-// |T_i|/R below tolerance·⟨|F_c|⟩; the reported residual agrees with the recomputed one; fixed spheres
-// did not move; forces repulsive and inside the Coulomb cone; contacts exist, mean displacement < 5 % d.
+// |T_i|/R below tolerance·⟨|F_c|⟩, recomputed from the contact records by the balance oracle
+// (tests/common/balance_oracle.hpp), not read from the route's net forces; the reported residual
+// agrees with the recomputed one; fixed spheres did not move; forces repulsive, in the tangent plane
+// and inside the Coulomb cone; contacts exist, mean displacement < 5 % d.
 void expect_static_equilibrium(const RouteOutcome& out, const SuiteCase& c);
 
 }  // namespace packrelax::suite

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "balance_oracle.hpp"
 #include "relax/explicit/explicit_relax.hpp"
 #include "testing.hpp"
 
@@ -61,6 +62,9 @@ TEST(ExplicitDriver, ReachesEquilibriumAndReportsIt) {
   EXPECT_TRUE(r.summary.converged) << r.summary.message;
   EXPECT_EQ(r.summary.stop_reason, StopReason::Equilibrium);
   EXPECT_LE(r.summary.residual.max_force_ratio, 1e-4);
+  // ... and so it is, recomputed from the state's contact records.
+  const auto balance = packrelax::testing::expect_balanced(r.state, 1e-4);
+  EXPECT_NEAR(balance.max_force_ratio, r.summary.residual.max_force_ratio, 1e-3 * r.summary.residual.max_force_ratio);
   EXPECT_EQ(r.summary.events.equilibrium_reached, 1);
   EXPECT_GT(r.summary.events.contacts_made + r.summary.events.contacts_lost, 0);
   EXPECT_GE(r.traces.size(), 2u);

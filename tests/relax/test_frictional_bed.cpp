@@ -4,61 +4,40 @@
 // polish with the history frozen there. The one-step path (PseudoTransient::Off: the whole relaxation
 // as a single backward-Euler step) stalls on these beds: the tangential displacement since the input
 // is ~10³ times the Coulomb slip distance μN/k_t, so about half the contacts slide at its solution,
-// spheres on sliding contacts are near-mechanisms, and the iteration cycles. Hybrid: DEM transient,
-// then implicit with the DEM springs. Every frictional case is checked on EVERY mobile sphere (no
-// frozen sphere), from the state itself. The DISABLED_ tests are measurement runs
-// (--gtest_also_run_disabled_tests).
+// spheres on sliding contacts are near-mechanisms, and the iteration cycles
+// (benchmarks/bench_frictional_bed.cpp --case one-step measures it). Hybrid: DEM transient, then
+// implicit with the DEM springs. Every frictional case is checked on EVERY mobile sphere (no frozen
+// sphere), recomputed from the state's contact records by the balance oracle.
 #include <gtest/gtest.h>
 
-#include "static_equilibrium_suite.hpp"
-
-#include <chrono>
-#include <cstdlib>
-#include <cstdio>
-#include <filesystem>
 #include <algorithm>
-#include <fstream>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
-#include <utility>
+#include <vector>
 
-#include "geometry/container.hpp"
-#include "geometry/perturb.hpp"
-#include "geometry/region.hpp"
-#include "relax/implicit/implicit.hpp"
+#include "balance_oracle.hpp"
+#include "bed_expectations.hpp"
+#include "frictional_beds.hpp"
 #include "relax/hybrid/hybrid.hpp"
+#include "relax/implicit/implicit.hpp"
+#include "static_equilibrium_suite.hpp"
 
 using namespace packrelax;
 using namespace packrelax::implicit;
+using packrelax::beds::count_mobile;
+using packrelax::beds::expect_converged;
+using packrelax::beds::expect_every_mobile_sphere_balanced;
+using packrelax::beds::run_hybrid;
+using packrelax::beds::run_implicit;
+using packrelax::beds::shipped_cylinder;
+using packrelax::beds::shipped_tomography_bed;
 
 namespace {
-
-std::filesystem::path data_file() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt";
-}
-
-// The shipped cylinder, perturbed like `packrelax perturb --polydispersity 0.02 --position-noise
-// 0.001 --seed 1`, mobile region selected by the default region options (155 mobile spheres).
-Packing shipped_cylinder(const Material& m) {
-  std::ifstream in(data_file());
-  EXPECT_TRUE(in.good()) << data_file();
-  Packing ideal;
-  long long id;
-  double x, y, z;
-  const double d = m.bead_diameter;
-  while (in >> id >> x >> y >> z) {
-    ideal.ids.push_back(id);
-    ideal.centres.emplace_back(x * d, y * d, z * d);
-  }
-  ideal.nominal_diameter = d;
-  PerturbOptions po;
-  po.polydispersity = 0.02;
-  po.position_noise = 0.001;
-  Packing p = perturb(ideal, po);
-  select_region(p, fit_container(p), RegionOptions{});
-  return p;
-}
 
 // The frictional case of the static-equilibrium suite (tests/relax/static_equilibrium_suite.cpp,
 // compiled into this binary too): the same packing, not a copy of its construction.
@@ -68,12 +47,7 @@ Packing suite_case(const Material& m) {
   return c.packing;
 }
 
-ImplicitOptions options() {
-  ImplicitOptions o;
-  o.target_force_ratio = 1e-10;
-  o.friction_stage = FrictionStage::Off;
-  return o;
-}
+ImplicitOptions options() { return packrelax::beds::bed_options(); }
 
 // The hybrid route for the suite: silent DEM, no signal handling, the implicit options above.
 relax::HybridOptions hybrid_options() {
@@ -86,109 +60,6 @@ relax::HybridOptions hybrid_options() {
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-void print(const char* what, const ImplicitSummary& s, double wall) {
-  std::printf("%s: %s (%s) | %.2f s, outer %d, newton %d (polish passes %d, steps %d, failed %d) | force %.3e torque %.3e | "
-              "%zu contacts, %zu sliding, frozen %zu+%zu\n",
-              what, s.stop_reason.c_str(), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
-              s.polish_passes, s.polish_iterations, s.failed_polish_passes, s.max_force_ratio, s.max_torque_ratio,
-              s.n_contacts, s.n_sliding, s.frozen_rattlers.size(), s.frozen_few_contacts.size());
-  if (s.patch_rounds > 0) std::printf("  local patches: %d rounds, %d spheres in all, %.2f s\n", s.patch_rounds, s.patch_spheres, s.seconds_patches);
-  if (std::getenv("PACKRELAX_VERBOSE")) {
-    std::printf("  residual history:");
-    for (double r : s.residual_history) std::printf(" %.2e", r);
-    std::printf("\n  polish terminations:");
-    for (const auto& t : s.polish_terminations) std::printf(" %s", t.c_str());
-    std::printf("\n  polish residuals:");
-    for (double r : s.polish_residual_history) std::printf(" %.2e", r);
-    std::printf("\n");
-  }
-  std::fflush(stdout);
-}
-
-ImplicitResult run_implicit(const char* what, const Packing& p, const Material& m, ImplicitOptions o = options()) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto r = relax_implicit(p, m, o);
-  print(what, r.summary, seconds_since(t0));
-  return r;
-}
-
-relax::HybridResult run_hybrid(const char* what, const Packing& p, const Material& m, double switch_ratio,
-                               ImplicitOptions o = options(), double patch_fraction = relax::HybridOptions{}.patch_fraction) {
-  relax::HybridOptions ho;
-  ho.patch_fraction = patch_fraction;
-  ho.dem.stop.max_steps = 2'000'000;
-  ho.dem.progress_every_seconds = 0;
-  ho.dem.handle_signals = false;
-  ho.implicit = o;
-  ho.switch_ratio = switch_ratio;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto r = relax::relax_hybrid(p, m, ho, nullptr);
-  const double wall = seconds_since(t0);
-  std::printf("  (DEM transient + implicit: %.2f s total, implicit stage %.2f s)\n", wall, r.implicit.summary.seconds_stage1);
-  print(what, r.implicit.summary, r.implicit.summary.seconds_stage1);
-  return r;
-}
-
-void expect_converged(const ImplicitSummary& s) {
-  EXPECT_TRUE(s.converged) << s.stop_reason << ": " << s.message;
-  EXPECT_LE(s.max_force_ratio, 1e-10);
-  EXPECT_LE(s.max_torque_ratio, 1e-10);
-}
-
-// Force and torque balance on every mobile sphere, recomputed from the state (frozen spheres are not
-// excused), forces inside the Coulomb cone, fixed spheres where they were.
-void expect_every_mobile_sphere_balanced(const StaticState& s, double tol = 1e-10) {
-  ASSERT_FALSE(s.contacts.empty());
-  double fc = 0;
-  for (const ContactRecord& k : s.contacts) {
-    fc += (k.normal_force * k.normal + k.tangential_force).norm();
-    EXPECT_LE(k.tangential_force.norm(), s.material.friction * k.normal_force * (1 + 1e-9));
-  }
-  fc /= static_cast<double>(s.contacts.size());
-  double wf = 0, wt = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.mobility[i] == Mobility::Fixed) {
-      EXPECT_EQ(s.positions[i], s.initial_positions[i]);
-      continue;
-    }
-    wf = std::max(wf, s.net_force[i].norm() / fc);
-    wt = std::max(wt, s.net_torque[i].norm() / (fc * s.radii[i]));
-  }
-  EXPECT_LE(wf, tol);
-  EXPECT_LE(wt, tol);
-  std::printf("  every mobile sphere: max force ratio %.3e, max torque ratio %.3e\n", wf, wt);
-}
-
-// data/voropp_cylinder_tomo.csv as `packrelax relax FILE --length-unit d --diameter 1` reads it
-// (x y z in d, the acrylic bead diameter, default region: 155 mobile spheres).
-Packing shipped_tomography_bed(const Material& m) {
-  const std::filesystem::path file =
-      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_cylinder_tomo.csv";
-  std::ifstream in(file);
-  EXPECT_TRUE(in.good()) << file;
-  std::string line;
-  std::getline(in, line);  // id,x,y,z,r
-  Packing p;
-  const double d = m.bead_diameter;
-  while (std::getline(in, line)) {
-    for (char& c : line)
-      if (c == ',') c = ' ';
-    std::istringstream ls(line);
-    long long id;
-    double x, y, z;
-    if (!(ls >> id >> x >> y >> z)) continue;
-    p.ids.push_back(id);
-    p.centres.emplace_back(x * d, y * d, z * d);
-  }
-  p.nominal_diameter = d;
-  select_region(p, fit_container(p), RegionOptions{});
-  return p;
-}
-
-std::size_t count_mobile(const Packing& p) {
-  return static_cast<std::size_t>(std::count(p.mobility.begin(), p.mobility.end(), Mobility::Mobile));
 }
 
 // Stage 2's program at a relaxed state, built through the public API (build_friction_problem), warm
@@ -204,15 +75,16 @@ friction::FrictionProblem stage2_problem(const StaticState& s, const Material& m
 }  // namespace
 
 // Hybrid on the shipped cylinder (155 mobile), frictional, switching from the DEM at 3e-4: the
-// lagged iteration alone stalled at 4e-7; the consistent polish takes it to the round-off floor.
-// Where the outer loop stopped improving it used to freeze 4 spheres that it could not balance; the
-// pseudo-transient restart now balances them too (every mobile sphere, none frozen).
+// lagged iteration alone stalls near 4e-7 (bench_frictional_bed --case implicit-without-polish
+// measures the implicit analogue); the consistent polish takes it to the round-off floor, with every
+// mobile sphere balanced and none frozen (the pseudo-transient restart balances the spheres where the
+// outer loop stops improving).
 TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   const auto r = run_hybrid("cylinder hybrid switch 3e-4", p, m, 3e-4);
   EXPECT_TRUE(r.converged) << r.message;
-  expect_converged(r.implicit.summary);
+  expect_converged(r.implicit);
   EXPECT_GT(r.implicit.summary.polish_iterations, 0);
   EXPECT_GT(r.implicit.summary.n_sliding, 0u);  // really frictional, with sliding contacts
   expect_every_mobile_sphere_balanced(r.implicit.state);
@@ -221,7 +93,8 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheConsistentPolish) {
 
 // The same with the active-set polish (PolishBranches::ActiveSet: each pair's stick/slip branch is
 // fixed through a step's Jacobian and line search, updated after it): it must reach the same target
-// on the kernel's own law, every mobile sphere balanced, with the branch updates counted.
+// on the kernel's own law, every mobile sphere balanced, with the branch updates counted and
+// reported in summary.json.
 TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
@@ -229,10 +102,12 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
   o.polish_branches = PolishBranches::ActiveSet;
   const auto r = run_hybrid("cylinder hybrid switch 3e-4, active-set polish", p, m, 3e-4, o);
   EXPECT_TRUE(r.converged) << r.message;
-  expect_converged(r.implicit.summary);
+  expect_converged(r.implicit);
   EXPECT_GT(r.implicit.summary.polish_iterations, 0);
-  EXPECT_GE(r.implicit.summary.polish_branch_changes, 0);
-  EXPECT_EQ(r.implicit.summary_json()["consistent_polish"]["branches"], "active_set");
+  const auto j = r.implicit.summary_json();
+  EXPECT_EQ(j["consistent_polish"]["branches"], "active_set");
+  EXPECT_EQ(j["consistent_polish"]["branch_changes"], r.implicit.summary.polish_branch_changes);
+  EXPECT_GT(r.implicit.summary.polish_branch_changes, 0);
   EXPECT_GT(r.implicit.summary.n_sliding, 0u);
   expect_every_mobile_sphere_balanced(r.implicit.state);
   std::printf("  active-set polish: %d steps, %d branch changes\n", r.implicit.summary.polish_iterations,
@@ -240,13 +115,13 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
 }
 
 // The same bed from the perturbed input (initial force ratio ~7): the pseudo-transient path, then
-// the polish, to the target on every mobile sphere, none frozen. (The one-step path reported 4e-12
-// here only after freezing 5 unbalanced spheres, whose imbalance was 1.5e-3.)
+// the polish, to the target on every mobile sphere, none frozen (the one-step path reaches its
+// target here only by freezing unbalanced spheres: bench_frictional_bed --case one-step).
 TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   const auto r = run_implicit("cylinder implicit", p, m);
-  expect_converged(r.summary);
+  expect_converged(r);
   expect_every_mobile_sphere_balanced(r.state);
   EXPECT_TRUE(r.summary.transient_used);
   EXPECT_GT(r.summary.residual_history.front(), 1.0);
@@ -256,13 +131,15 @@ TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
 }
 
 // The bed the CLI relaxes in the README (`packrelax relax data/voropp_cylinder_tomo.csv --length-unit d
-// --diameter 1 --mode implicit`: 155 mobile spheres, ~465 contacts), which the one-step path left at 6.6e-4.
+// --diameter 1 --mode implicit`: ~465 contacts), where the one-step path ends near 6.6e-4. The 155
+// mobile spheres are the count data/README.md documents for this file with the default 4 d shell:
+// asserted so that a change of the file or of the default region is seen here.
 TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSphere) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   ASSERT_EQ(count_mobile(p), 155u);
   const auto r = run_implicit("tomography bed implicit", p, m);
-  expect_converged(r.summary);
+  expect_converged(r);
   expect_every_mobile_sphere_balanced(r.state);
   EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
   EXPECT_GT(r.summary.n_sliding, 0u);
@@ -270,9 +147,9 @@ TEST(FrictionalBed, ImplicitOnTheShippedTomographyBedConvergesOnEveryMobileSpher
 
 // A stop request (ImplicitOptions::stop_requested: what the CLI's SIGINT/SIGTERM handler sets) ends
 // a lagged Newton solve in progress, and so does the wall-time limit, which is polled at the same
-// places. Counted polls make this deterministic: a 50 ms wall limit once meant to land inside the
-// first Newton solve of this bed landed after it on a faster machine. The frictionless route has no
-// pseudo-transient path: its polls are one per outer iteration and one per Newton iteration.
+// places. Counted polls make this deterministic whatever the machine's speed (a wall limit would
+// land at a different poll on a faster machine). The frictionless route has no pseudo-transient
+// path: its polls are one per outer iteration and one per Newton iteration.
 TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   Material m = Material::preset("acrylic");
   m.friction = 0;
@@ -281,7 +158,7 @@ TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   int polls = 0;
   o.stop_requested = [&polls] { return ++polls < 0; };  // counts, never stops
   const auto ref = run_implicit("tomography bed frictionless, polls counted", p, m, o);
-  expect_converged(ref.summary);
+  expect_converged(ref);
   ASSERT_FALSE(ref.summary.newton_terminations.empty());
   ASSERT_GE(ref.summary.newton_iterations, 6);
   std::cout << "  " << polls << " polls, " << ref.summary.newton_iterations << " Newton iterations\n";
@@ -326,13 +203,15 @@ TEST(FrictionalBed, HybridSwitchHoldsForSuccessiveChecks) {
 }
 
 // A wall-time limit stops the solve where it is and returns that state (what bench_routes needs to
-// compare routes at a budget): not converged, said so, every sphere still in the state.
+// compare routes at a budget): not converged, said so, every sphere still in the state. The limit is
+// the smallest positive double, below any time the clock can measure between the start and the
+// first poll: it is reached at that poll on any machine.
 TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   ImplicitOptions o = options();
-  o.max_wall_seconds = 1e-3;  // far less than the ~1 s the bed needs
-  const auto r = run_implicit("tomography bed, 1 ms wall limit", p, m, o);
+  o.max_wall_seconds = std::numeric_limits<double>::denorm_min();
+  const auto r = run_implicit("tomography bed, wall limit reached at the first poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
   EXPECT_GT(r.summary.max_force_ratio, o.target_force_ratio);
@@ -341,44 +220,7 @@ TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
   EXPECT_EQ(r.state.net_force.size(), p.centres.size());
   EXPECT_FALSE(r.state.contacts.empty());
   EXPECT_EQ(r.summary_json()["converged"], false);
-  EXPECT_EQ(r.summary_json()["options"]["max_wall_seconds"], 1e-3);
-}
-
-TEST(FrictionalBed, DISABLED_ImplicitWithoutPolishStalls) {
-  const Material m = Material::preset("acrylic");
-  ImplicitOptions o = options();
-  o.polish = ConsistentPolish::Off;
-  o.pseudo_transient = PseudoTransient::Off;
-  run_implicit("cylinder implicit, no polish", shipped_cylinder(m), m, o);
-}
-
-// The one-step path (the route before the pseudo-transient continuation) on the three beds.
-TEST(FrictionalBed, DISABLED_OneStepPathFromTheInput) {
-  const Material m = Material::preset("acrylic");
-  ImplicitOptions o = options();
-  o.pseudo_transient = PseudoTransient::Off;
-  for (const auto& [what, p] : {std::pair<const char*, Packing>{"cylinder one-step", shipped_cylinder(m)},
-                                {"tomography bed one-step", shipped_tomography_bed(m)},
-                                {"suite case one-step", suite_case(m)}}) {
-    const auto r = run_implicit(what, p, m, o);
-    expect_every_mobile_sphere_balanced(r.state, 1e300);  // prints the all-sphere residual
-  }
-}
-
-TEST(FrictionalBed, DISABLED_HybridOnTheCylinderAtSeveralSwitchRatios) {
-  const Material m = Material::preset("acrylic");
-  const Packing p = shipped_cylinder(m);
-  for (double sw : {1e-4, 3e-4, 1e-3}) {
-    char what[64];
-    std::snprintf(what, sizeof what, "cylinder hybrid switch %.0e", sw);
-    run_hybrid(what, p, m, sw);
-  }
-}
-
-TEST(FrictionalBed, DISABLED_SuiteCaseHybrid) {
-  const Material m = Material::preset("acrylic");
-  const Packing p = suite_case(m);
-  run_hybrid("suite hybrid", p, m, 1e-4);
+  EXPECT_EQ(r.summary_json()["options"]["max_wall_seconds"], o.max_wall_seconds);
 }
 
 // Local patches (HybridOptions::patch_fraction, on by default): at the DEM's switch the residual sits
@@ -392,7 +234,7 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
   const Packing p = suite_case(m);
   const auto r = run_hybrid("suite hybrid, local patches", p, m, 1e-4);
   EXPECT_TRUE(r.converged) << r.message;
-  expect_converged(r.implicit.summary);
+  expect_converged(r.implicit);
   expect_every_mobile_sphere_balanced(r.implicit.state);
   const auto& s = r.implicit.summary;
   EXPECT_GE(s.patch_rounds, 1);
@@ -419,7 +261,7 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
   ImplicitOptions o = options();
   o.polish_krylov_iterations = 20;
   const auto r = run_implicit("cylinder implicit, polish by GMRES on a stale LU", p, m, o);
-  expect_converged(r.summary);
+  expect_converged(r);
   expect_every_mobile_sphere_balanced(r.state);
   const auto& s = r.summary;
   EXPECT_EQ(r.summary_json()["consistent_polish"]["krylov_iterations"], s.polish_krylov_iterations);
@@ -430,6 +272,8 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
               s.polish_krylov_iterations);
 }
 
+// The suite's case on the implicit route, every mobile sphere balanced, with the polish settings of
+// the environment: disabled (the suite runs this case), for runs with --gtest_also_run_disabled_tests.
 TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
@@ -439,34 +283,18 @@ TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   expect_every_mobile_sphere_balanced(r.state);
 }
 
-// Robustness: the suite construction with other perturbation seeds and friction coefficients.
-TEST(FrictionalBed, DISABLED_SuiteConstructionAtOtherSeedsAndFrictions) {
-  for (const double mu : {0.1, 0.28, 0.5, 1.0}) {
-    Material m = Material::preset("acrylic");
-    m.friction = mu;
-    for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6, 2024}) {
-      if (mu != 0.28 && seed != 2024) continue;
-      const Packing p = packrelax::suite::perturbed_cylinder_packing(seed);
-      char what[64];
-      std::snprintf(what, sizeof what, "suite construction, seed %llu, mu %.2f", static_cast<unsigned long long>(seed), mu);
-      const auto r = run_implicit(what, p, m);
-      expect_converged(r.summary);
-      expect_every_mobile_sphere_balanced(r.state);
-    }
-  }
-}
-
 // Stage 2 (Ipopt) at the stage-1 geometry of the shipped tomography bed (155 mobile, ~465
-// contacts): it used to end at its 1000-iteration limit (forces were scaled by the bead weight while
-// the trapped stress makes them ~10³ times larger, and the quadratic cone μ²f_n² − |f_t|² ≥ 0 is not
-// a concave function). Checked from the returned forces, not from the solver's report: balance on
-// every balanced sphere, every force inside its cone, and optimality against a known admissible
-// network — the stage-1 forces themselves — whose complementary energy it must not exceed.
+// contacts), whose trapped stress makes the stage-1 forces ~10³ bead weights. Checked from the
+// returned forces, not from the solver's report: balance on every balanced sphere (the stage-2
+// forces put into the state's contact records and recomputed by the balance oracle, in units of the
+// bead weight, the scale of this network), every force inside its cone and in its tangent plane, and
+// optimality against a known admissible network — the stage-1 forces themselves — whose
+// complementary energy it must not exceed.
 TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   const auto r = run_implicit("tomography bed implicit (for stage 2)", p, m);
-  expect_converged(r.summary);
+  expect_converged(r);
   const StaticState& s = r.state;
 
   const friction::FrictionProblem fp = stage2_problem(s, m);
@@ -492,32 +320,31 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
   ASSERT_TRUE(res.ok()) << res.summary.message;
   EXPECT_EQ(res.summary.status, friction::FrictionStatus::Solved);
 
-  std::vector<Vec3> F(s.size(), Vec3::Zero()), T(s.size(), Vec3::Zero()), stage2(fp.contacts.size());
-  double mean_stage1 = 0, mean_stage2 = 0;
+  std::vector<Vec3> stage2(fp.contacts.size());
+  StaticState network = s;  // the stage-2 forces in the state's records
+  double mean_stage1 = 0;
   for (std::size_t c = 0; c < fp.contacts.size(); ++c) {
     const auto& k = fp.contacts[c];
     const auto& f = res.forces[c];
-    EXPECT_GE(f.normal, 0.0);
-    EXPECT_LE(f.tangential.norm(), k.friction * f.normal * (1 + 1e-9)) << "contact " << c << " outside its cone";
-    EXPECT_LT(std::abs(f.tangential.dot(k.normal)), 1e-12 * (f.normal + f.tangential.norm()) + 1e-300);
+    ASSERT_EQ(network.contacts[c].j, k.j);
+    network.contacts[c].normal = k.normal;
+    network.contacts[c].normal_force = f.normal;
+    network.contacts[c].tangential_force = f.tangential;
     stage2[c] = f.normal * k.normal + f.tangential;
-    F[k.i] += stage2[c];
-    F[k.j] -= stage2[c];
-    T[k.i] += (k.point - fp.centres[k.i]).cross(stage2[c]);
-    T[k.j] -= (k.point - fp.centres[k.j]).cross(stage2[c]);
     mean_stage1 += fp.initial_forces[c].norm();
-    mean_stage2 += stage2[c].norm();
   }
   mean_stage1 /= static_cast<double>(fp.contacts.size());
-  mean_stage2 /= static_cast<double>(fp.contacts.size());
-  double worst = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (fp.balance[i] == friction::BalanceMode::Fixed) continue;
-    const double w = fp.external_force[i].norm();  // the bead weight: the scale of this network
-    worst = std::max(worst, (F[i] + fp.external_force[i]).norm() / w);
-    worst = std::max(worst, T[i].norm() / (w * s.radii[i]));
-  }
-  EXPECT_LE(worst, 1e-9);
+  packrelax::testing::BalanceOptions bo;
+  bo.cone_tolerance = 1e-9;
+  bo.plane_tolerance = 1e-12;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.mobility[i] == Mobility::Mobile && fp.balance[i] == friction::BalanceMode::Fixed) bo.excused.push_back(static_cast<Index>(i));
+  const packrelax::testing::BalanceReport b = packrelax::testing::recompute_balance(network, bo);
+  EXPECT_TRUE(packrelax::testing::contacts_admissible(b));
+  const double w = m.bead_mass(s.diameter) * s.gravity.norm();
+  const double worst = std::max(b.max_force_ratio, b.max_torque_ratio) * b.mean_contact_force / w;
+  EXPECT_LE(worst, 1e-9) << b.describe();
+  const double mean_stage2 = b.mean_contact_force;
   const double e1 = energy(fp.initial_forces), e2 = energy(stage2);
   EXPECT_LE(e2, e1 * (1 + 1e-9));
   EXPECT_NEAR(res.summary.complementary_energy, e2, 1e-9 * e1);
@@ -529,8 +356,7 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
 
   // The default start (WarmStart::Auto) refuses the stage-1 forces on this bed: they carry the
   // trapped self-stress (~10³ bead weights per contact, printed above), so it starts cold. A failed
-  // start must never certify a feasible problem infeasible (the squared-slack diagnosis once did, at
-  // an imbalance of 4e-6).
+  // start must never certify a feasible problem infeasible.
   friction::FrictionOptions cold;
   const friction::FrictionResult rc = friction::solve_friction(fp, cold);
   std::printf("  stage 2 default: %s | %s | %s\n", friction::to_string(rc.summary.status), rc.summary.start_choice.c_str(),
@@ -547,13 +373,13 @@ TEST(FrictionalBed, FrictionStageCertifiesAnAdmissibleNetworkOnTheShippedBed) {
 }
 
 // The same stage-2 problem solved twice in one process gives the same network, bit for bit, with
-// the default ordering (AMD) and with SCOTCH. SCOTCH's orderings used to differ from solve to solve
-// (111 and 116 iterations; 77 and 90 on this bed): its threads and its pseudo-random generator. The
-// friction stage now runs it on one thread and resets the generator before every solve.
+// the default ordering (AMD) and with SCOTCH. SCOTCH's orderings vary from solve to solve with its
+// threads and its pseudo-random generator; the friction stage runs it on one thread and resets the
+// generator before every solve.
 TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
   const Material m = Material::preset("acrylic");
   const auto r = run_implicit("tomography bed implicit (stage 2 twice)", shipped_tomography_bed(m), m);
-  expect_converged(r.summary);
+  expect_converged(r);
   const friction::FrictionProblem fp = stage2_problem(r.state, m);
   for (const auto ordering : {friction::KktOrdering::Amd, friction::KktOrdering::Scotch}) {
     friction::FrictionOptions fo;
@@ -577,14 +403,16 @@ TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
 
 // A stage 2 stopped by the CPU cap on every start is reported failed for that reason, with what would
 // help, and without an infeasibility diagnosis, which would solve a program of the same size under
-// the same cap (the 6 980-mobile bed: ~9 s per Ipopt iteration against the default 120 s).
+// the same cap (the 6 980-mobile bed: ~9 s per Ipopt iteration against the default 120 s). The cap,
+// 1 ns, is below the CPU time of Ipopt's initialisation: every start reaches it at its first
+// convergence check, on any machine.
 TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
   const Material m = Material::preset("acrylic");
   const auto r = run_implicit("tomography bed implicit (stage 2 capped)", shipped_tomography_bed(m), m);
-  expect_converged(r.summary);
+  expect_converged(r);
   const friction::FrictionProblem fp = stage2_problem(r.state, m);
   friction::FrictionOptions fo;
-  fo.max_seconds = 0.02;  // the solve needs ~0.4 s of CPU
+  fo.max_seconds = 1e-9;
   fo.warm_start = friction::WarmStart::Primal;  // then the cold start: both are tried
   const friction::FrictionResult res = friction::solve_friction(fp, fo);
   std::printf("  %s\n", res.summary.message.c_str());
@@ -592,61 +420,29 @@ TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
   EXPECT_FALSE(res.summary.diagnosed);
   ASSERT_EQ(res.summary.attempt_log.size(), 2u);
   for (const auto& at : res.summary.attempt_log) EXPECT_EQ(at.ipopt_status, "Maximum_CpuTime_Exceeded");
-  EXPECT_NE(res.summary.message.find("reached the CPU cap of 0.02 s per solve"), std::string::npos) << res.summary.message;
+  std::ostringstream cap;
+  cap << "reached the CPU cap of " << fo.max_seconds << " s per solve";
+  EXPECT_NE(res.summary.message.find(cap.str()), std::string::npos) << res.summary.message;
   EXPECT_NE(res.summary.message.find("--friction-stage off"), std::string::npos) << res.summary.message;
   EXPECT_NE(res.summary.message.find("no infeasibility diagnosis"), std::string::npos) << res.summary.message;
 }
 
-// Measurement run: stage 2 from the warm (stage-1 forces) and the default (cold) start on four
-// relaxed beds, per KKT ordering and cone curvature (friction/contact_terms.hpp). PACKRELAX_IPOPT_PRINT=L prints Ipopt's log, PACKRELAX_IPOPT_SECONDS=S caps each solve.
-TEST(FrictionalBed, DISABLED_FrictionStageStarts) {
-  const Material m = Material::preset("acrylic");
-  std::vector<std::pair<std::string, StaticState>> states;
-  {
-    const Packing p = shipped_tomography_bed(m);
-    states.emplace_back("tomo implicit", run_implicit("tomo implicit", p, m).state);
-    states.emplace_back("tomo hybrid", run_hybrid("tomo hybrid", p, m, 1e-4).implicit.state);
-    const Packing q = shipped_cylinder(m);
-    states.emplace_back("cyl implicit", run_implicit("cyl implicit", q, m).state);
-    const Packing sc = suite_case(m);
-    states.emplace_back("suite implicit", run_implicit("suite implicit", sc, m).state);
-  }
-  for (const auto& [name, s] : states) {
-    const friction::FrictionProblem fp = stage2_problem(s, m);
-    // per KKT ordering: the cold start (then the warm one if it fails); the warm start (then the cold one)
-    for (const auto curvature : {friction::ConeCurvature::Convex, friction::ConeCurvature::Exact})
-    for (const auto ordering : {friction::KktOrdering::Amd, friction::KktOrdering::Scotch})
-    for (int start = 0; start < 2; ++start) {
-      friction::FrictionOptions o;
-      o.ordering = ordering;
-      o.cone_curvature = curvature;
-      if (const char* pl = std::getenv("PACKRELAX_IPOPT_PRINT")) o.print_level = std::atoi(pl);
-      if (const char* ms = std::getenv("PACKRELAX_IPOPT_SECONDS")) o.max_seconds = std::atof(ms);
-      static const char* names[] = {"cold", "warm"};
-      o.warm_start = start ? friction::WarmStart::Primal : friction::WarmStart::None;
-      const auto r = friction::solve_friction(fp, o);
-      std::printf("%-16s %-6s %-6s %-5s: %s it %d %.2f s, %zu dependent rows |", name.c_str(), friction::to_string(curvature),
-                  ordering == friction::KktOrdering::Amd ? "amd" : "scotch", names[start], friction::to_string(r.summary.status),
-                  r.summary.iterations, r.summary.seconds, r.summary.dependent_rows);
-      for (const auto& at : r.summary.attempt_log)
-        std::printf(" [%s: %s %d it %.2f s]", at.start.c_str(), at.ipopt_status.c_str(), at.iterations, at.seconds);
-      std::printf("\n");
-    }
-  }
-}
-
 // The hybrid never returns a state further from balance than the DEM left it (on the 10 000-sphere
-// sample the implicit stage ended at 1.75e-3 from the DEM's 1.1e-4; too slow for the suite). Here
-// the implicit stage is made to fail by construction: it is given twice the DEM's gravity and 1 ms,
-// so it stops where it starts, unbalanced by the extra weight. The route must report not converged,
-// return the DEM's state (positions and contacts) and say so in its message and summary.
+// sample the implicit stage can end at 1.75e-3 from the DEM's 1.1e-4; too slow for the suite). Here
+// the implicit stage is made to fail by construction: it is given twice the DEM's gravity and a stop
+// request at its first poll, so it stops where it starts, unbalanced by the extra weight. The route
+// must report not converged, return the DEM's state (positions and contacts) and say so in its
+// message and summary.
 TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   relax::HybridOptions ho = hybrid_options();
   ho.implicit.gravity = 2.0 * ho.dem.integrator.gravity;
-  ho.implicit.max_wall_seconds = 1e-3;
+  int polls = 0;
+  ho.implicit.stop_requested = [&polls] { return ++polls >= 1; };
   const auto r = relax::relax_hybrid(p, m, ho, nullptr);
+  EXPECT_EQ(polls, 1);
+  EXPECT_EQ(r.implicit.summary.stop_reason, "interrupted");
   std::printf("  %s\n", r.message.c_str());
   ASSERT_FALSE(r.dem_failed);
   const double dem_ratio = r.dem.summary.residual.max_force_ratio;

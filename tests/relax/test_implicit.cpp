@@ -22,6 +22,10 @@
 #include "relax/implicit/implicit.hpp"
 #include "relax/implicit/stage1.hpp"
 
+#include "balance_oracle.hpp"
+#include "nest.hpp"
+#include "testing.hpp"
+
 using namespace packrelax;
 using namespace packrelax::implicit;
 
@@ -135,82 +139,50 @@ TEST(Stage1Potential, FiniteDifferencesInStickWithRotations) { check_fd(Regime::
 TEST(Stage1Potential, FiniteDifferencesInSlipWithRotations) { check_fd(Regime::Slip); }
 
 // ---------------------------------------------------------------------------------------------
-// The nest: one mobile sphere on three fixed ones (equilateral triangle of circumradius a, z = 0).
+// The nest (nest.hpp): one mobile sphere on three fixed ones. Its closed forms on every route are in
+// test_nest_routes.cpp; here, what only the implicit route has (stage 2, load steps, the one-step
+// and pseudo-transient paths, carried-over springs, rattlers, summary.json).
+using packrelax::nest::acrylic;
+using packrelax::nest::hertz_kn;
+using packrelax::nest::kD;
+using packrelax::nest::kG;
+using packrelax::nest::nest_packing;
+using packrelax::nest::weight;
+
 namespace {
 
-constexpr double kD = 1.59e-3;
-
-Packing nest_packing(double a, double gap) {
-  Packing p;
-  p.nominal_diameter = kD;
-  const double h = std::sqrt(kD * kD - a * a) + gap;  // gap > 0: starts just above touching
-  p.centres.push_back(Vec3(0.2e-3, -0.1e-3, h));
-  for (int k = 0; k < 3; ++k) {
-    const double ph = 2 * std::numbers::pi * k / 3 + 0.4;
-    p.centres.push_back(Vec3(0.2e-3 + a * std::cos(ph), -0.1e-3 + a * std::sin(ph), 0.0));
-  }
-  p.mobility = {Mobility::Mobile, Mobility::Fixed, Mobility::Fixed, Mobility::Fixed};
-  for (std::size_t i = 0; i < p.centres.size(); ++i) p.ids.push_back(static_cast<std::int64_t>(100 + i));
-  return p;
-}
-
-Material acrylic(double mu) {
-  Material m;
-  m.friction = mu;
-  return m;
-}
-
-// The nest tests use 100 g: overlaps ξ/d ~ 2e-4 put the round-off floor of the force ratio,
-// ≈ (3/2) ε d / ξ, near 1e-12, well below the 1e-10 asserted (at 1 g, ξ/d ~ 1e-5, the floor is ~1e-10).
-constexpr double kG = 100 * 9.81;
-double weight(const Material& m) { return m.bead_mass(kD) * kG; }
 ImplicitOptions nest_options() {
   ImplicitOptions o;
   o.gravity = Vec3(0, 0, -kG);
   return o;
 }
-double hertz_kn(const Material& m) {
-  return contact::pair_properties(m, kD / 2, kD / 2, m.bead_mass(kD), 0, contact::DampingOptions::none()).kn;
-}
 
-double cos_beta(const StaticState& s, const ContactRecord& c) { return std::abs(c.normal.z()); }
-
+// Converged to the target, as the route reports it and as the balance oracle recomputes it from the
+// contact records; fixed spheres never move.
 void expect_balanced(const ImplicitResult& r) {
   EXPECT_TRUE(r.summary.converged) << r.summary.message;
   EXPECT_LE(r.summary.max_force_ratio, 1e-10);
   EXPECT_LE(r.summary.max_torque_ratio, 1e-10);
+  packrelax::testing::BalanceOptions o;
+  o.excused = r.summary.frozen_rattlers;
+  packrelax::testing::expect_balanced(r.state, 1e-10, o);
   for (std::size_t i = 0; i < r.state.size(); ++i) {
     if (r.state.mobility[i] == Mobility::Fixed) {
-      EXPECT_EQ(r.state.positions[i], r.state.initial_positions[i]);  // fixed spheres never move
+      EXPECT_EQ(r.state.positions[i], r.state.initial_positions[i]);
     }
   }
 }
 
 }  // namespace
 
-TEST(ImplicitNest, FrictionlessForcesAreWeightOverThreeCosBeta) {
-  const double a = kD / std::sqrt(3.0) * 1.05;
+// The frictionless nest's stage 2 and summary (its closed form: NestOnEveryRoute in
+// test_nest_routes.cpp).
+TEST(ImplicitNest, FrictionlessStage2AgreesAndTheSummaryIsComplete) {
+  const double a = packrelax::nest::circumradius();
   const Material m = acrylic(0.0);
   auto r = relax_implicit(nest_packing(a, 1e-3 * kD), m, nest_options());
   expect_balanced(r);
   ASSERT_EQ(r.state.contacts.size(), 3u);
-  const double W = weight(m);
-  // Independent 1-D solve of the vertical balance for the overlap ξ: 3 k_n ξ^{3/2} cos β(ξ) = W with
-  // cos β = h/(d − ξ), h = √((d − ξ)² − a²).
-  const double kn = hertz_kn(m);
-  auto bal = [&](double xi) {
-    const double dist = kD - xi, h = std::sqrt(dist * dist - a * a);
-    return 3 * kn * std::pow(xi, 1.5) * h / dist - W;
-  };
-  double lo = 0, hi = 1e-5 * kD;
-  while (bal(hi) < 0) hi *= 2;
-  for (int it = 0; it < 200; ++it) (bal(0.5 * (lo + hi)) > 0 ? hi : lo) = 0.5 * (lo + hi);
-  const double xi = 0.5 * (lo + hi);
-  for (const auto& c : r.state.contacts) {
-    EXPECT_NEAR(c.normal_force * 3 * cos_beta(r.state, c) / W, 1.0, 1e-10);
-    EXPECT_NEAR(c.overlap / xi, 1.0, 1e-9);
-    EXPECT_LT(c.tangential_force.norm(), 1e-12 * W);
-  }
   // Stage 2 agrees (frictionless: the network is unique).
   ASSERT_TRUE(r.friction.has_value());
   EXPECT_TRUE(r.friction->ok()) << r.friction->summary.message;
@@ -254,7 +226,7 @@ void expect_friction_holds_up(const ImplicitResult& r) {
 // monotone (its Newton steps overshoot the Hertz equilibrium and come back, unloading the springs
 // into stick), so it is off here and checked with path-independent assertions below.
 void check_slip_closed_form(int load_steps) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const double a = packrelax::nest::circumradius(), mu = 0.28;
   const Material m = acrylic(mu);
   const double W = weight(m);
   ImplicitOptions o = nest_options();
@@ -289,7 +261,7 @@ TEST(ImplicitNest, SlipWithFourLoadStepsGivesTheSameClosedForm) { check_slip_clo
 // symmetric), inside the cone, friction holding the sphere up, the vertical balance
 // 3 (F_n cos β + |F_t| sin β) = W — reached by committed implicit steps, then the polish.
 TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const double a = packrelax::nest::circumradius(), mu = 0.28;
   const Material m = acrylic(mu);
   const double W = weight(m);
   ImplicitOptions o = nest_options();
@@ -345,10 +317,10 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
 
 // Slip, hybrid-style start: the sphere is half as deep as its frictionless depth, touching, with
 // carried-over springs beyond the Coulomb cap pointing the way a descending sphere loads them. The
-// sphere keeps descending and the contacts keep slipping: the closed form holds for stage 1 (the
-// previous, history-committing lagging unloaded the contacts into stick here).
+// sphere keeps descending and the contacts keep slipping: the closed form holds for stage 1 (a lagging
+// that committed the history within the step would unload the contacts into stick here).
 TEST(ImplicitNest, SlipWithCarriedOverHistoryGivesTheClosedForm) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const double a = packrelax::nest::circumradius(), mu = 0.28;
   const Material m = acrylic(mu);
   const double W = weight(m), kn = hertz_kn(m);
   const double cb0 = std::sqrt(kD * kD - a * a) / kD;
@@ -393,7 +365,7 @@ TEST(ImplicitNest, SlipWithCarriedOverHistoryGivesTheClosedForm) {
 // |F_t|/F_n = (k_t/k_n) tan β (history from touch, vertical descent), checked to 1e-4 (the tangent
 // plane turns by ~ξ/d during the descent).
 TEST(ImplicitNest, StickFromFirstTouchIsBalancedSymmetricAndInsideTheCone) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 1.2;
+  const double a = packrelax::nest::circumradius(), mu = 1.2;
   const Material m = acrylic(mu);
   const double W = weight(m);
   auto r = relax_implicit(nest_packing(a, 0.0), m, nest_options());
@@ -426,7 +398,7 @@ TEST(ImplicitNest, StickFromFirstTouchIsBalancedSymmetricAndInsideTheCone) {
 // (exactly on top of a fixed sphere) next to the nest. Both are handled and reported; the nest still
 // converges to its closed form.
 TEST(ImplicitNest, RattlersAreHandledAndReported) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.0;
+  const double a = packrelax::nest::circumradius(), mu = 0.0;
   const Material m = acrylic(mu);
   Packing p = nest_packing(a, 1e-3 * kD);
   const Vec3 far(10 * kD, 0, 0);
@@ -461,7 +433,7 @@ TEST(ImplicitNest, RattlersAreHandledAndReported) {
 }
 
 TEST(ImplicitApi, NeverReportsAnUnconvergedStateAsConverged) {
-  const double a = kD / std::sqrt(3.0) * 1.05;
+  const double a = packrelax::nest::circumradius();
   ImplicitOptions o;
   o.max_outer_iterations = 1;
   o.max_transient_steps = 1;
@@ -483,7 +455,7 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   EXPECT_THROW(o.validate(), InputError);
   o = {};
   o.rattlers = RattlerPolicy::Error;
-  Packing q = nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD);
+  Packing q = nest_packing(packrelax::nest::circumradius(), 1e-3 * kD);
   q.centres.push_back(Vec3(10 * kD, 0, 0));
   q.mobility.push_back(Mobility::Mobile);
   q.ids.push_back(999);
@@ -520,20 +492,29 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   EXPECT_THROW(o.validate(), InputError);
 }
 
-// What the CLI writes: summary.json fields (issues 3 and 4), a complete StaticState, progress reports.
+// What the CLI writes: summary.json fields, a complete StaticState, progress reports.
 TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
-  const double a = kD / std::sqrt(3.0) * 1.05, mu = 0.28;
+  const double a = packrelax::nest::circumradius(), mu = 0.28;
   const Material m = acrylic(mu);
   ImplicitOptions o = nest_options();
   int calls = 0;
   double last_ratio = -1;
   ImplicitProgress last;
+  std::vector<ImplicitProgress> reports;
   o.on_progress = [&](const ImplicitProgress& p) {
     ++calls;
     last_ratio = std::max(p.max_force_ratio, p.max_torque_ratio);
-    EXPECT_GE(p.elapsed_seconds, 0.0);
-    EXPECT_GE(p.rate_per_second, 0.0);
     EXPECT_EQ(p.load_steps, 2);
+    if (!reports.empty()) {
+      // In order: a monotonic clock, counters that only grow, load steps taken one after the other.
+      EXPECT_GE(p.elapsed_seconds, reports.back().elapsed_seconds);
+      EXPECT_GE(p.newton_iterations, reports.back().newton_iterations);
+      EXPECT_GE(p.outer_iteration, reports.back().outer_iteration);
+      EXPECT_GE(p.load_step, reports.back().load_step);
+      // The outer loop's rate, from the reports before this one: iterations were done, time passed.
+      EXPECT_GT(p.rate_per_second, 0.0) << "report " << reports.size();
+    }
+    reports.push_back(p);
     last = p;
   };
   std::ostringstream lines;
@@ -572,7 +553,12 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
     EXPECT_TRUE(c.sliding);
     EXPECT_TRUE(c.with_fixed);
   }
-  EXPECT_LT(st.net_force[0].norm(), 1e-10 * st.contacts[0].normal_force);
+  // The state's own net forces are those of its contact records and the weight.
+  const packrelax::testing::BalanceReport b = packrelax::testing::recompute_balance(st);
+  for (std::size_t i = 0; i < st.size(); ++i) {
+    EXPECT_LT((st.net_force[i] - b.net_force[i]).norm(), 1e-10 * b.mean_contact_force) << i;
+    EXPECT_LT((st.net_torque[i] - b.net_torque[i]).norm(), 1e-10 * b.mean_contact_force * kD) << i;
+  }
   // summary.json
   const auto j = r.summary_json();
   for (const char* k : {"route", "converged", "stop_reason", "message", "iterations", "residual", "residual_history",
@@ -596,6 +582,8 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
   EXPECT_TRUE(j["friction_stage"].contains("sliding_by_mobilisation"));
   EXPECT_TRUE(j["friction_stage"].contains("sliding_by_slip_ratio"));
   EXPECT_GE(j["seconds"]["total"].get<double>(), j["seconds"]["stage1"].get<double>());
+  EXPECT_LE(last.elapsed_seconds, j["seconds"]["stage1"].get<double>());
+  EXPECT_EQ(last.newton_iterations, r.summary.newton_iterations);
   EXPECT_EQ(j["options"]["load_steps"], 2);
 }
 
@@ -603,13 +591,13 @@ TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
   ImplicitOptions o;
   o.max_outer_iterations = 1;
   o.max_transient_steps = 1;
-  auto r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
+  auto r = relax_implicit(nest_packing(packrelax::nest::circumradius(), 1e-3 * kD), acrylic(0.28), o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_FALSE(r.friction.has_value());
   EXPECT_EQ(r.summary.friction_stage.rfind("skipped", 0), 0u) << r.summary.friction_stage;
   EXPECT_EQ(r.summary_json()["friction_stage"]["status"], r.summary.friction_stage);
   o.friction_stage = FrictionStage::Always;
-  r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
+  r = relax_implicit(nest_packing(packrelax::nest::circumradius(), 1e-3 * kD), acrylic(0.28), o);
   EXPECT_TRUE(r.friction.has_value());
 }
 
@@ -618,8 +606,7 @@ TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
 // frictionless: contact-set changes, large initial unbalance, force and torque balance to 1e-10.
 // (The frictional beds: tests/relax/test_frictional_bed.cpp.)
 TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
-  const std::filesystem::path file =
-      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "voropp_pack_cylinder.txt";
+  const std::filesystem::path file = packrelax::testing::source_dir() / "data" / "voropp_pack_cylinder.txt";
   std::ifstream in(file);
   ASSERT_TRUE(in.good()) << file;
   Packing ideal;
@@ -650,20 +637,18 @@ TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
   EXPECT_LE(r.summary.max_torque_ratio, 1e-10);
   EXPECT_GT(r.summary.residual_history.front(), 1.0);  // it really started far from balance
   EXPECT_GT(r.summary.z_mean, 4.0);  // (wall time is printed, never asserted)
-  double mean_fc = 0;
-  for (const auto& c : r.state.contacts) mean_fc += std::hypot(c.normal_force, c.tangential_force.norm());
-  mean_fc /= static_cast<double>(r.state.contacts.size());
+  // Every mobile sphere but the frozen ones balanced, recomputed from the contact records.
+  packrelax::testing::BalanceOptions bo;
+  bo.excused = r.summary.frozen_rattlers;
+  bo.excused.insert(bo.excused.end(), r.summary.frozen_few_contacts.begin(), r.summary.frozen_few_contacts.end());
+  const auto b = packrelax::testing::expect_balanced(r.state, 1e-10, bo);
+  std::cout << "  recomputed: " << b.describe() << " (" << bo.excused.size() << " frozen spheres excused)\n";
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.mobility[i] == Mobility::Fixed) {
       EXPECT_EQ(r.state.positions[i], p.centres[i]);
       continue;
     }
-    if (std::find(r.summary.frozen_rattlers.begin(), r.summary.frozen_rattlers.end(), static_cast<Index>(i)) !=
-            r.summary.frozen_rattlers.end() ||
-        std::find(r.summary.frozen_few_contacts.begin(), r.summary.frozen_few_contacts.end(), static_cast<Index>(i)) !=
-            r.summary.frozen_few_contacts.end())
-      continue;
-    EXPECT_LE(r.state.net_force[i].norm(), 1e-10 * mean_fc);  // the StaticState carries the balanced forces
+    if (std::find(bo.excused.begin(), bo.excused.end(), static_cast<Index>(i)) != bo.excused.end()) continue;
     EXPECT_LT((r.state.positions[i] - p.centres[i]).norm(), 0.05 * kD);  // a relaxation, not a re-packing
   }
 }

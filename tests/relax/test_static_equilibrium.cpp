@@ -6,7 +6,8 @@
 using namespace packrelax::suite;
 
 // Frictional (acrylic, μ = 0.28): all three routes (the implicit one from the input by its
-// pseudo-transient path, newton/implicit.hpp), every mobile sphere to the route's own tolerance.
+// pseudo-transient path, relax/implicit/implicit.hpp), every mobile sphere to the route's own
+// tolerance, recomputed from the contact records.
 class StaticEquilibrium : public ::testing::TestWithParam<Route> {};
 // Frictionless (μ = 0): the same assertions on all three routes.
 class StaticEquilibriumFrictionless : public ::testing::TestWithParam<Route> {};
@@ -32,7 +33,5 @@ TEST_P(StaticEquilibrium, PerturbedCylinderRelaxesToBalancedForcesAndTorques) {
 
 INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibrium, ::testing::Values(Route::Explicit, Route::Implicit, Route::Hybrid),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
-// The explicit route runs the frictionless case in test_route_agreement.cpp, with these same
-// assertions, beside the implicit route it is compared with (one DEM run of that case, not two).
-INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibriumFrictionless, ::testing::Values(Route::Implicit, Route::Hybrid),
+INSTANTIATE_TEST_SUITE_P(Routes, StaticEquilibriumFrictionless, ::testing::Values(Route::Explicit, Route::Implicit, Route::Hybrid),
                          [](const ::testing::TestParamInfo<Route>& i) { return route_name(i.param); });
