@@ -3,13 +3,13 @@
 
 #include <cmath>
 #include <numbers>
-#include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <thread>
 
 #include <Eigen/Geometry>
 
+#include "balance_oracle.hpp"
 #include "friction/friction.hpp"
 
 using namespace packrelax;
@@ -63,6 +63,39 @@ Vec3 meridional(const Vec3& n) {
 
 double weight(const FrictionProblem& p) { return p.external_force[0].norm(); }
 
+// A solved problem as a StaticState for the balance oracle (tests/common/balance_oracle.hpp): the
+// problem's geometry (radii, overlaps from the centres), mobile = the balanced spheres, one contact
+// record per problem contact with the returned forces. The oracle recomputes every balanced sphere's
+// force and torque from these records and the weight of a sphere of diameter 2 radii[0].
+StaticState as_state(const FrictionProblem& p, const std::vector<double>& radii, const FrictionResult& res, double mu,
+                     const Vec3& gravity) {
+  StaticState s;
+  s.positions = p.centres;
+  s.initial_positions = p.centres;
+  s.radii = radii;
+  for (std::size_t i = 0; i < p.centres.size(); ++i) {
+    s.ids.push_back(static_cast<std::int64_t>(i));
+    s.mobility.push_back(p.balance[i] == BalanceMode::Fixed ? Mobility::Fixed : Mobility::Mobile);
+  }
+  s.diameter = 2 * radii[0];
+  s.material = acrylic(mu);
+  s.gravity = gravity;
+  s.has_forces = true;
+  for (std::size_t c = 0; c < p.contacts.size(); ++c) {
+    const FrictionContact& k = p.contacts[c];
+    const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
+    ContactRecord rec;
+    rec.i = k.i;
+    rec.j = k.j;
+    rec.overlap = radii[i] + radii[j] - (p.centres[i] - p.centres[j]).norm();
+    rec.normal = k.normal;
+    rec.normal_force = res.forces[c].normal;
+    rec.tangential_force = res.forces[c].tangential;
+    s.contacts.push_back(rec);
+  }
+  return s;
+}
+
 }  // namespace
 
 TEST(FrictionNest, FrictionlessGivesWeightOverThreeCosBeta) {
@@ -77,7 +110,7 @@ TEST(FrictionNest, FrictionlessGivesWeightOverThreeCosBeta) {
     EXPECT_NEAR(f.normal / expected, 1.0, 1e-8);
     EXPECT_EQ(f.tangential.norm(), 0.0);
   }
-  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-10);
+  packrelax::testing::expect_balanced(as_state(p, n.r, res, 0.0, g), 1e-10);  // recomputed from the forces
   EXPECT_EQ(res.summary.n_sliding, 0u);
 }
 
@@ -121,9 +154,7 @@ TEST(FrictionNest, SlipSitsOnTheConeWithClosedFormForces) {
   const double R = 0.795e-3, mu = 0.28;
   Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
   auto p = build_friction_problem(n.x, n.r, n.bal, n.pairs, acrylic(mu), g);
-  FrictionOptions o;
-  o.print_level = std::getenv("FRICTION_VERBOSE") ? 5 : 0;
-  auto res = solve_friction(p, o);
+  auto res = solve_friction(p);
   ASSERT_TRUE(res.ok()) << res.summary.message;
   std::cout << res.summary.message << "\n";
   const double fn = weight(p) / (3 * (n.cos_beta + mu * n.sin_beta));
@@ -502,6 +533,7 @@ TEST(FrictionApi, TangentFrameIsOrthonormal) {
 // without friction the six rows on two unknowns would be "too few degrees of freedom".
 struct Groove {
   FrictionProblem p;
+  std::vector<double> radii;
   double cos_beta;
 };
 
@@ -511,7 +543,8 @@ Groove make_groove(double mu, const Vec3& gravity) {
   const Vec3 o(0.2e-3, -0.1e-3, 0.05e-3);
   const std::vector<Vec3> x = {o + Vec3(0, 0, h), o + Vec3(-a, 0, 0), o + Vec3(a, 0, 0)};
   Groove gr;
-  gr.p = build_friction_problem(x, {R, R, R}, {BalanceMode::ForceAndTorque, BalanceMode::Fixed, BalanceMode::Fixed},
+  gr.radii = {R, R, R};
+  gr.p = build_friction_problem(x, gr.radii, {BalanceMode::ForceAndTorque, BalanceMode::Fixed, BalanceMode::Fixed},
                                 {{0, 1}, {0, 2}}, acrylic(mu), gravity);
   gr.cos_beta = h / dist;
   return gr;
@@ -526,7 +559,7 @@ TEST(FrictionGroove, FrictionlessSphereOnTwoContactsGetsTheClosedFormForces) {
   EXPECT_EQ(res.summary.reduced_spheres[0], 0);
   const double W = weight(gr.p);
   for (const auto& f : res.forces) EXPECT_NEAR(f.normal / (W / (2 * gr.cos_beta)), 1.0, 1e-9);
-  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-9);
+  packrelax::testing::expect_balanced(as_state(gr.p, gr.radii, res, 0.0, g), 1e-9);  // recomputed from the forces
 }
 
 TEST(FrictionGroove, FrictionalSphereOnTwoContactsIsBalancedSymmetrically) {
@@ -534,7 +567,8 @@ TEST(FrictionGroove, FrictionalSphereOnTwoContactsIsBalancedSymmetrically) {
   const auto res = solve_friction(gr.p);
   ASSERT_TRUE(res.ok()) << res.summary.message;
   EXPECT_EQ(res.summary.dependent_rows, 1u);
-  EXPECT_LT(res.summary.max_imbalance_ratio, 1e-9);  // all six rows, from the physical forces
+  // All six rows, recomputed from the returned forces.
+  packrelax::testing::expect_balanced(as_state(gr.p, gr.radii, res, 0.28, g), 1e-9);
   ASSERT_EQ(res.forces.size(), 2u);
   // mirror symmetry of the groove: equal normal forces, mirrored tangential ones
   EXPECT_NEAR(res.forces[0].normal / res.forces[1].normal, 1.0, 1e-7);
