@@ -8,12 +8,14 @@
 #include <nlohmann/json.hpp>
 
 #include "io/state_io.hpp"
+#include "balance_oracle.hpp"
 #include "io/json_io.hpp"
 #include "run_cli.hpp"
 #include "testing.hpp"
 
 using packrelax::read_json;
 using packrelax::testing::run_cli;
+using packrelax::testing::run_cli_interrupted;
 using packrelax::testing::scratch_dir;
 using packrelax::testing::source_dir;
 
@@ -53,10 +55,12 @@ TEST(CliRelax, ExplicitRunReachesEquilibriumAndWritesTheRunDirectory) {
   EXPECT_NE(r.err.find("ETA "), std::string::npos) << "with a remaining-time estimate";
   EXPECT_NE(r.err.find("unmet: "), std::string::npos) << "and the criteria still unmet";
 
-  // The state reads back and agrees with the summary.
+  // The state reads back and agrees with the summary: balanced to the same tolerance, recomputed from
+  // contacts.csv.
   const auto st = packrelax::read_state(out);
   EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
   EXPECT_TRUE(st.has_forces);
+  packrelax::testing::expect_balanced(st, 1e-4);
   // The analysis runs on it.
   auto a = run_cli("analyze " + out.string() + " -o " + (out / "analysis").string());
   ASSERT_EQ(a.exit_code, 0) << a.err;
@@ -169,22 +173,30 @@ TEST(CliRelax, ImplicitRunFrictionlessConvergesToTheRoundOffFloor) {
   EXPECT_EQ(st.route, "implicit");
   EXPECT_TRUE(st.has_forces);
   EXPECT_EQ(st.contacts.size(), s["n_contacts"].get<std::size_t>());
+  packrelax::testing::expect_balanced(st, 1e-10);  // recomputed from contacts.csv
 }
 
 // Ctrl-C during the implicit route (the pure implicit route needs minutes on the 10 000-sphere bed and
 // never converges there: README, Performance): the stages stop where they are, the state reached is
 // written as a complete run directory, not converged, exit 3 (a process killed mid-solve would exit
-// 130 without a summary; one that ignored the signal would be killed at 60 s, 137).
+// 130 without a summary; one that ignored the signal would be killed 60 s later, 137). The signal is
+// sent when the route prints its progress line after 10 pseudo-transient steps (lines are printed
+// every 10 steps): the same point inside the solve on any machine.
 TEST(CliRelax, ImplicitRunStoppedBySigintWritesTheStateReached) {
   const auto out = scratch_dir("relax_implicit_sigint");
-  auto r = run_cli("relax " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() +
-                       " --length-unit d --diameter 1 --mode implicit --progress-every 1 -o " + out.string(),
-                   "timeout --preserve-status -s INT -k 60 4");
+  auto r = run_cli_interrupted("relax " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() +
+                                   " --length-unit d --diameter 1 --mode implicit --progress-every 1 -o " + out.string(),
+                               "implicit: transient    10 (");
+  ASSERT_TRUE(r.marker_seen) << r.err;
   ASSERT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("relax: interrupted: stop requested with residual"), std::string::npos) << r.err;
-  // A large frictional bed on the implicit route is told what has been measured there.
-  EXPECT_NE(r.err.find("implicit: note: 2836 mobile spheres with friction"), std::string::npos) << r.err;
   auto s = read_json(out / "summary.json");
+  EXPECT_GE(s["pseudo_transient"]["steps"].get<int>(), 10);
+  // A large frictional bed on the implicit route is told what has been measured there, with its own
+  // count of mobile spheres (data/README.md: 2 836 for this file with the default 4 d shell).
+  EXPECT_NE(r.err.find("implicit: note: " + std::to_string(s["n_mobile"].get<int>()) + " mobile spheres with friction"),
+            std::string::npos)
+      << r.err;
   EXPECT_FALSE(s["converged"].get<bool>());
   EXPECT_EQ(s["stop_reason"], "interrupted");
   EXPECT_EQ(s["friction_stage"]["status"], "skipped: interrupted");
@@ -259,13 +271,12 @@ TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
   const auto name = sample.filename();
   EXPECT_EQ(slurp(sample / "relaxed" / "spheres.csv"), slurp(again / name / "relaxed" / "spheres.csv"));
   EXPECT_EQ(slurp(out / "tables.csv"), slurp(again / "tables.csv"));
-  // Figures when matplotlib is present (python3 or Debian's /usr/bin/python3).
+  // Figures when matplotlib is present (python3 or Debian's /usr/bin/python3); on CI it must be.
   const bool plotting = std::system("python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ||
                         std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
-  if (plotting) {
-    EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig02_gr.png"));
-    EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig01_barycentre_height.pdf"));
-  }
+  if (!plotting) PACKRELAX_SKIP_OR_FAIL_ON_CI("figures not checked: no python3 with matplotlib");
+  EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig02_gr.png"));
+  EXPECT_TRUE(std::filesystem::exists(sample / "figures" / "fig01_barycentre_height.pdf"));
 }
 
 // `run` on the same small sample through the implicit and hybrid routes: every output file there
@@ -289,6 +300,7 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
   EXPECT_EQ(summary["route"], mode);
   EXPECT_EQ(summary["converged"], true) << summary["message"];
   EXPECT_LE(summary["residual"]["max_force_ratio"].get<double>(), 1e-10);
+  packrelax::testing::expect_balanced(packrelax::read_state(sample / "relaxed"), 1e-10);  // from contacts.csv
   const auto a = read_json(sample / "analysis_relaxed" / "analysis.json");
   EXPECT_EQ(a["route"], mode);
   EXPECT_EQ(a["n_mobile"].get<int>(), summary["n_mobile"].get<int>());
@@ -309,12 +321,15 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));
 
 // Ctrl-C during `run` stops the whole run, not only the sample being relaxed: the next samples are
-// listed as not run, the tables hold the one done, exit 3.
+// listed as not run, the tables hold the one done, exit 3. The signal is sent when the first
+// sample's implicit route prints its large-bed note (its handler installed, the solve not started).
 TEST(CliRun, SigintStopsTheRunAfterTheSampleInProgress) {
   const auto out = scratch_dir("run_sigint");
-  auto r = run_cli("run " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() + " " + perturbed_cylinder() +
-                       " --length-unit d --diameter 1 --mode implicit --figures off -o " + out.string(),
-                   "timeout --preserve-status -s INT -k 60 4");
+  auto r = run_cli_interrupted("run " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() + " " +
+                                   perturbed_cylinder() + " --length-unit d --diameter 1 --mode implicit --figures off -o " +
+                                   out.string(),
+                               "implicit: note: ");
+  ASSERT_TRUE(r.marker_seen) << r.err;
   ASSERT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("run: interrupted by signal 2: 1 remaining sample(s) not run"), std::string::npos) << r.err;
   const auto info = read_json(out / "run_info.json");
