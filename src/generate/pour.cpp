@@ -1,5 +1,6 @@
 #include "generate/pour.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -25,9 +26,12 @@ struct Uniform {
   std::uint64_t s;
 };
 
-// Random sequential addition in the cylinder ρ ≤ rho_max, z ∈ [z_lo, z_hi], minimum centre distance
-// dmin, with a hash grid of cells of size dmin.
-std::vector<Vec3> deposit(std::size_t n, double rho_max, double z_lo, double z_hi, double dmin, Uniform& u) {
+// Random sequential addition in the cylinder ρ ≤ rho_max, z ∈ [z_lo, z_hi]: sphere s (radius
+// radii[s]) is rejected when its surface gap to an earlier one is below `gap`. Hash grid of cells of
+// the largest pair distance 2 r_max + gap.
+std::vector<Vec3> deposit(const std::vector<double>& radii, double rho_max, double z_lo, double z_hi, double gap,
+                          Uniform& u) {
+  const std::size_t n = radii.size();
   std::vector<Vec3> c;
   c.reserve(n);
   auto key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
@@ -35,7 +39,8 @@ std::vector<Vec3> deposit(std::size_t n, double rho_max, double z_lo, double z_h
            static_cast<std::uint64_t>(i + (1 << 20));
   };
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
-  auto cell = [&](double q) { return static_cast<std::int64_t>(std::floor(q / dmin)); };
+  const double cs = 2 * *std::max_element(radii.begin(), radii.end()) + gap;
+  auto cell = [&](double q) { return static_cast<std::int64_t>(std::floor(q / cs)); };
   const std::int64_t max_tries = 200000;
   for (std::size_t s = 0; s < n; ++s) {
     bool placed = false;
@@ -51,11 +56,13 @@ std::vector<Vec3> deposit(std::size_t n, double rho_max, double z_lo, double z_h
           for (std::int64_t k = ck - 1; k <= ck + 1 && free; ++k) {
             auto it = grid.find(key(a, b, k));
             if (it == grid.end()) continue;
-            for (std::uint32_t q : it->second)
-              if ((c[q] - p).squaredNorm() < dmin * dmin) {
+            for (std::uint32_t q : it->second) {
+              const double lim = radii[s] + radii[q] + gap;
+              if ((c[q] - p).squaredNorm() < lim * lim) {
                 free = false;
                 break;
               }
+            }
           }
       if (!free) continue;
       grid[key(ci, cj, ck)].push_back(static_cast<std::uint32_t>(c.size()));
@@ -69,13 +76,79 @@ std::vector<Vec3> deposit(std::size_t n, double rho_max, double z_lo, double z_h
   return c;
 }
 
+// Standard deviation of the standard normal truncated to [−t, t].
+double truncated_normal_sd(double t) {
+  const double phi = std::exp(-0.5 * t * t) / std::sqrt(2 * std::numbers::pi);
+  return std::sqrt(1.0 - 2.0 * t * phi / std::erf(t / std::numbers::sqrt2));
+}
+
 }  // namespace
+
+DiameterTruncation diameter_truncation() {
+  // Fixed point of t = 3 c(t): c varies slowly (|dc/dt| < 0.03 near t = 3), so it converges fast.
+  DiameterTruncation tr{3.0, truncated_normal_sd(3.0)};
+  for (int k = 0; k < 100; ++k) {
+    const double t = 3.0 * tr.c;
+    if (t == tr.t) break;
+    tr.t = t;
+    tr.c = truncated_normal_sd(t);
+  }
+  return tr;
+}
+
+std::vector<double> draw_diameters(std::size_t n, double s, std::uint64_t seed) {
+  if (!(std::isfinite(s) && s >= 0 && s < 1.0 / 3.0))
+    throw InputError("generate: polydispersity must lie in [0, 1/3) (diameters d (1 ± 3S) > 0), got " +
+                     std::to_string(s));
+  std::vector<double> dia(n, 1.0);
+  if (s == 0) return dia;
+  const DiameterTruncation tr = diameter_truncation();
+  Uniform u(seed ^ 0xD1B54A32D192ED03ull);  // a stream of its own: the deposit's draws do not depend on S
+  // Box–Muller on the 53-bit uniforms (std::normal_distribution is not specified bit for bit); one
+  // pair of uniforms per normal.
+  auto normal = [&] {
+    const double u1 = 1.0 - u(), u2 = u();  // u1 ∈ (0, 1]
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+  };
+  for (double& x : dia) {
+    double g = normal();
+    while (std::abs(g) > tr.t) g = normal();
+    x = 1.0 + s * g / tr.c;
+  }
+  return dia;
+}
+
+nlohmann::json DiameterStats::to_json() const {
+  return {{"mean_d", mean}, {"sd_over_mean", sd_over_mean}, {"min_d", min}, {"max_d", max}};
+}
+
+DiameterStats diameter_stats(const Packing& p) {
+  DiameterStats st;
+  if (p.radii.empty() || !(p.nominal_diameter > 0)) return st;
+  const double n = static_cast<double>(p.radii.size());
+  st.min = st.max = 2 * p.radii.front() / p.nominal_diameter;
+  double sum = 0;
+  for (double r : p.radii) {
+    const double x = 2 * r / p.nominal_diameter;
+    sum += x;
+    st.min = std::min(st.min, x);
+    st.max = std::max(st.max, x);
+  }
+  st.mean = sum / n;
+  double ss = 0;
+  for (double r : p.radii) ss += (2 * r / p.nominal_diameter - st.mean) * (2 * r / p.nominal_diameter - st.mean);
+  st.sd_over_mean = p.radii.size() > 1 ? std::sqrt(ss / (n - 1)) / st.mean : 0.0;
+  return st;
+}
 
 void PourOptions::validate() const {
   auto bad = [](const std::string& what) { throw InputError("generate: " + what); };
   if (n_spheres < 1) bad("need at least one sphere (N >= 1)");
-  if (!(std::isfinite(container_diameter) && container_diameter > 1.0 + 2 * deposit_gap))
-    bad("container diameter must exceed one sphere diameter (in d), got " + std::to_string(container_diameter));
+  if (!(std::isfinite(polydispersity) && polydispersity >= 0 && polydispersity < 1.0 / 3.0))
+    bad("polydispersity must lie in [0, 1/3) (diameters d (1 ± 3S) > 0), got " + std::to_string(polydispersity));
+  if (!(std::isfinite(container_diameter) && container_diameter > 1.0 + 3 * polydispersity + 2 * deposit_gap))
+    bad("container diameter must exceed the largest sphere diameter, (1 + 3 polydispersity) d, got " +
+        std::to_string(container_diameter));
   material.validate();
   if (!(std::isfinite(stiffness_scale) && stiffness_scale > 0 && stiffness_scale <= 1))
     bad("stiffness scale must lie in (0, 1], got " + std::to_string(stiffness_scale));
@@ -110,6 +183,11 @@ nlohmann::json PourSummary::to_json(const PourOptions& o) const {
   j["stop_reason"] = to_string(stop);
   j["message"] = message;
   j["n_spheres"] = o.n_spheres;
+  j["polydispersity"] = o.polydispersity;
+  j["diameter_distribution"] =
+      o.polydispersity > 0 ? "normal, mean 1 d, sd/mean = polydispersity, truncated (redrawn) at mean +- 3 sd"
+                           : "monodisperse";
+  j["diameters_written"] = diameters.to_json();
   j["seed"] = o.seed;
   j["container_diameter_d"] = o.container_diameter;
   j["bead_diameter_m"] = o.material.bead_diameter;
@@ -143,18 +221,22 @@ PourResult pour_cylinder(const PourOptions& opt, const PourProgressFn& progress,
   opt.validate();
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
-  const double d = opt.material.bead_diameter, r = 0.5 * d;
+  const double d = opt.material.bead_diameter;
   const double rc = 0.5 * opt.container_diameter * d;
   const double gap = opt.deposit_gap * d;
-  // Column height for φ₀ over the container's cross-section.
+  std::vector<double> radii = draw_diameters(opt.n_spheres, opt.polydispersity, opt.seed);
+  for (double& x : radii) x *= 0.5 * d;
+  const double rmax = *std::max_element(radii.begin(), radii.end());
+  // Column height for φ₀ over the container's cross-section (spheres of the mean diameter).
   const double v_sphere = std::numbers::pi * d * d * d / 6.0;
   const double h_col = static_cast<double>(opt.n_spheres) * v_sphere / (opt.initial_packing_fraction * std::numbers::pi * rc * rc);
   Uniform u(opt.seed);
-  const double z_lo = r + gap;
-  std::vector<Vec3> centres = deposit(opt.n_spheres, rc - r - gap, z_lo, z_lo + std::max(h_col, d), d + gap, u);
+  const double z_lo = rmax + gap;
+  std::vector<Vec3> centres = deposit(radii, rc - rmax - gap, z_lo, z_lo + std::max(h_col, d), gap, u);
 
   Packing p;
   p.centres = centres;
+  p.radii = radii;
   p.nominal_diameter = d;
   p.source = "generate";
   for (std::size_t i = 0; i < centres.size(); ++i) p.ids.push_back(static_cast<std::int64_t>(i + 1));
@@ -167,13 +249,15 @@ PourResult pour_cylinder(const PourOptions& opt, const PourProgressFn& progress,
   io.skin = opt.skin;
   io.damping = opt.damping;
   io.threads = opt.threads;
+  io.min_parallel_pairs = opt.min_parallel_pairs;
+  io.radii = dem::RadiusPolicy::Measured;
   io.walls = {contact::Wall::floor(0.0), contact::Wall::cylinder(0.0, 0.0, rc)};
   dem::DemSystem s(p, soft, io);
 
   PourSummary sum;
   sum.dt = s.dt();
   sum.pour_youngs_modulus = soft.youngs_modulus;
-  sum.deposit_height = (z_lo + h_col + r) / d;
+  sum.deposit_height = (z_lo + h_col + rmax) / d;
   const double mgd = opt.material.bead_mass(d) * 9.81 * d;
   const double n = static_cast<double>(opt.n_spheres);
   const double t_fall = std::sqrt(2.0 * h_col / 9.81);
@@ -235,14 +319,14 @@ PourResult pour_cylinder(const PourOptions& opt, const PourProgressFn& progress,
 
   PourResult out;
   out.packing = p;
-  out.packing.radii.assign(p.size(), r);
   double top = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     out.packing.centres[i] = s.position(i);
-    top = std::max(top, s.position(i).z() + r);
+    top = std::max(top, s.position(i).z() + radii[i]);
   }
   out.packing.mobility.clear();
   sum.bed_height = top / d;
+  sum.diameters = diameter_stats(out.packing);
   sum.wall_seconds = std::chrono::duration<double>(clock::now() - t0).count();
   out.summary = sum;
   return out;

@@ -3,10 +3,18 @@
 // the container walls of contact/hertz_mindlin.hpp: one law for sphere–sphere and sphere–wall).
 //
 // Protocol (reproducible for a seed, and independent of the thread count):
+//   0. Diameters: D_i = d (monodisperse, polydispersity S = 0) or, for S > 0, D_i = d (1 + S g_i/c)
+//      with g_i a standard normal redrawn until |g_i| ≤ t, where t solves t = 3 c(t) and c(t) is
+//      the standard deviation of the standard normal truncated at ±t (t ≈ 2.954, c ≈ 0.9848): every
+//      D_i lies within d (1 ± 3S), the distribution has mean d and sd/mean exactly S
+//      (draw_diameters). They come from their own random stream of the seed, so the deposit's draws
+//      do not depend on S. d is the material's bead diameter (the mean diameter).
 //   1. Loose deposit: N centres by random sequential addition (uniform in the cylinder, rejected if
-//      closer than d·(1 + gap) to an earlier one) at packing fraction φ₀ (default 0.30, below RSA
-//      jamming ≈ 0.38) in a column above the floor. Spheres start at rest.
-//   2. Pour: everything falls under gravity; Hertz–Mindlin with the material's μ (the "pour friction",
+//      the surface gap to an earlier sphere is below gap · d) at packing fraction φ₀ (default 0.30,
+//      below RSA jamming ≈ 0.38; counted with the volume of the mean diameter: ⟨D³⟩ = d³(1 + 3S²),
+//      0.12 % more at S = 0.02) in a column above the floor. Spheres start at rest.
+//   2. Pour: everything falls under gravity, each sphere with its own radius and mass
+//      (dem::RadiusPolicy::Measured); Hertz–Mindlin with the material's μ (the "pour friction",
 //      the main control of the final density: lower friction packs denser), damping as in the
 //      relaxation (β_n = 1, β_t = 0.5), walls of the same material.
 //   3. Settle: once the bed has formed (t > t_fall = √(2 H₀/g), the free-fall time of the column top,
@@ -30,10 +38,17 @@
 // tomography (and of `perturb`). The packing that comes out is only geometry: any later relaxation uses
 // the real material. The stiffness used is recorded in the summary.
 // Output: centres in metres, axis at (0, 0), floor at z = 0 (so the file in units of d has the floor at
-// 0 and the axis at the origin), radii d/2, ids 1..N in deposit order.
+// 0 and the axis at the origin), each sphere's own radius D_i/2, ids 1..N in deposit order.
+//
+// A polydisperse pour read at the nominal (mean) diameter d — as the relaxation reads a tomography
+// packing — has overlaps: touching spheres i, j sit at |x_i − x_j| ≈ (D_i + D_j)/2, so the overlap
+// at d is d − (D_i + D_j)/2, normal with sd S d/√2; the half of the contacts where it is positive
+// overlap by S d/√π ≈ 0.56 S d on average (≈ 0.011 d at S = 0.02), and never by more than 3 S d
+// (the truncation) plus the elastic overlap.
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,6 +60,7 @@ namespace packrelax::generate {
 
 struct PourOptions {
   std::size_t n_spheres = 10000;
+  double polydispersity = 0.0;           // S: sd/mean of the diameters, in [0, 1/3) (0 = monodisperse)
   double container_diameter = 22.0;      // inner diameter of the cylinder, in d
   Material material = Material::preset("acrylic");  // material.friction is the pour friction μ
   double stiffness_scale = 0.01;         // E during the pour = stiffness_scale · material E
@@ -61,9 +77,27 @@ struct PourOptions {
   std::int64_t check_every = 500;        // steps between checks
   std::int64_t max_steps = 2'000'000;
   int threads = 1;
-  // Throws InputError naming the bad field (N < 1, diameter too small for one sphere, φ₀ ∉ (0, 0.36], …).
+  std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the DEM runs serially (as dem's default)
+  // Throws InputError naming the bad field (N < 1, S ∉ [0, 1/3), diameter too small for the largest
+  // sphere, φ₀ ∉ (0, 0.36], …).
   void validate() const;
 };
+
+// Diameters of a packing's spheres (from its radii), in units of its nominal diameter.
+struct DiameterStats {
+  double mean = 0, sd_over_mean = 0, min = 0, max = 0;  // sd: sample standard deviation (n − 1)
+  nlohmann::json to_json() const;
+};
+DiameterStats diameter_stats(const Packing& packing);
+
+// The N diameters of step 0 of the protocol, in units of the mean diameter d (all exactly 1 for S = 0).
+// Throws InputError for S ∉ [0, 1/3).
+std::vector<double> draw_diameters(std::size_t n, double polydispersity, std::uint64_t seed);
+// t and c of step 0: g is redrawn beyond ±t, and D = d (1 + S g / c).
+struct DiameterTruncation {
+  double t = 0, c = 0;
+};
+DiameterTruncation diameter_truncation();
 
 enum class PourStop : std::uint8_t { Settled, StepLimit, Diverged };
 std::string to_string(PourStop s);
@@ -84,6 +118,7 @@ struct PourSummary {
   double max_overlap = 0;         // largest sphere–sphere overlap at the end [d]
   std::int64_t n_contacts = 0, n_wall_contacts = 0;
   double z_mean = 0;              // contacts per sphere (sphere–sphere only)
+  DiameterStats diameters;        // of the spheres written
   double pour_youngs_modulus = 0; // [Pa]
   nlohmann::json to_json(const PourOptions& options) const;
 };
