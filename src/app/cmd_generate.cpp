@@ -1,6 +1,6 @@
 // `packrelax generate`: a seeded DEM pour into a vertical cylinder with a floor (generate/pour.hpp),
-// written as a CSV (id,x,y,z,r) in units of d (default) or metres, with a JSON sidecar (OUT.json) that
-// records every parameter and how the pour ended. Exit 3, and nothing written, if it did not settle.
+// written as a CSV (id,x,y,z,r; r is each bead's own radius) in units of d (default) or metres, with
+// a JSON sidecar (OUT.json) that records every parameter and how the pour ended. Exit 3, and nothing written, if it did not settle.
 #include <cstdio>
 #include <iostream>
 
@@ -26,9 +26,11 @@ int run_generate(GenerateArgs& a) {
   if (a.bead_diameter) a.pour.material.bead_diameter = *a.bead_diameter;
   a.pour.validate();
   const double d = a.pour.material.bead_diameter;
-  std::fprintf(stderr, "generate: pouring %zu spheres (d = %.4g m, %s, pour friction %.3g) into a cylinder of %.4g d, seed %llu\n",
-               a.pour.n_spheres, d, a.pour.material.name.c_str(), a.pour.material.friction, a.pour.container_diameter,
-               static_cast<unsigned long long>(a.pour.seed));
+  std::fprintf(stderr,
+               "generate: pouring %zu spheres (d = %.4g m, polydispersity %.3g, %s, pour friction %.3g) into a "
+               "cylinder of %.4g d, seed %llu\n",
+               a.pour.n_spheres, d, a.pour.polydispersity, a.pour.material.name.c_str(), a.pour.material.friction,
+               a.pour.container_diameter, static_cast<unsigned long long>(a.pour.seed));
   auto progress = [](const generate::PourProgress& p) {
     char eta[48] = "? (settling)";
     if (p.eta_seconds >= 0) std::snprintf(eta, sizeof eta, "~%.0fs (fall-time estimate)", p.eta_seconds);
@@ -41,6 +43,9 @@ int run_generate(GenerateArgs& a) {
   std::fprintf(stderr, "generate: %s after %lld steps (%.4f s simulated, %.1f s wall); bed height %.2f d, z = %.2f, max overlap %.2e d\n",
                s.settled() ? "settled" : "NOT settled", static_cast<long long>(s.steps), s.simulated_time, s.wall_seconds,
                s.bed_height, s.z_mean, s.max_overlap);
+  if (a.pour.polydispersity > 0)
+    std::fprintf(stderr, "generate: diameters mean %.5f d, sd/mean %.5f, range [%.5f, %.5f] d\n", s.diameters.mean,
+                 s.diameters.sd_over_mean, s.diameters.min, s.diameters.max);
   if (!s.settled()) {
     std::cerr << "generate: " << s.message << "; nothing written (raise --max-steps or loosen --settle-*)\n";
     return 3;
@@ -67,6 +72,11 @@ Command add_generate_command(CLI::App& app) {
   auto a = std::make_shared<GenerateArgs>();
   CLI::App* cmd = app.add_subcommand("generate", "Pour a packing (DEM) into a vertical cylinder with a floor, reproducibly for a seed");
   cmd->add_option("-n,--spheres", a->pour.n_spheres, "Number of spheres N")->capture_default_str();
+  cmd->add_option("--polydispersity", a->pour.polydispersity,
+                  "Spread S of the bead diameters, sd/mean (0 = equal beads): normal with mean d, truncated at "
+                  "d (1 +- 3S) by redrawing, scaled so that the truncated distribution has sd/mean exactly S; "
+                  "every bead pours with its own radius, which the r column records")
+      ->capture_default_str();
   cmd->add_option("--container-diameter", a->pour.container_diameter, "Inner diameter of the cylinder, in d")
       ->capture_default_str();
   add_material_options(*cmd, a->material);  // --friction is the pour friction
