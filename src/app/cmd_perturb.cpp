@@ -34,11 +34,19 @@ int run_perturb(PerturbArgs& a) {
 
 Command add_perturb_command(CLI::App& app) {
   auto args = std::make_shared<PerturbArgs>();
-  CLI::App* cmd = app.add_subcommand("perturb", "Make a tomography-like input: polydisperse radii, jittered centres");
+  CLI::App* cmd = app.add_subcommand(
+      "perturb",
+      "Make a tomography-like input: rewrite the radius column and jitter the centres. The geometry stays "
+      "the input's plus the jitter: read at the nominal diameter (as the relaxation reads it: it ignores "
+      "the radius column) neighbours overlap by ~E d, not by ~0.56 S d as in a polydisperse pour "
+      "(generate --polydispersity)");
   add_packing_options(*cmd, args->input);
-  cmd->add_option("--polydispersity", args->perturb.polydispersity, "Relative spread S of the radii")
+  cmd->add_option("--polydispersity", args->perturb.polydispersity,
+                  "Relative spread S of the radii written, r = (d/2)(1 + S g) with g standard normal redrawn "
+                  "beyond +-4; it replaces every input radius (S = 0 writes d/2 for all) and moves no sphere")
       ->capture_default_str();
-  cmd->add_option("--position-noise", args->perturb.position_noise, "Centre jitter E, in units of d")
+  cmd->add_option("--position-noise", args->perturb.position_noise,
+                  "Centre jitter E, in units of d: sd per axis (--jitter isotropic: rms of the displacement length)")
       ->capture_default_str();
   cmd->add_option("--jitter", args->jitter, "Jitter model")
       ->check(CLI::IsMember({"per-coordinate", "isotropic"}))
