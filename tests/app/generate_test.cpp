@@ -63,7 +63,10 @@ TEST(CliGenerate, PolydispersePourHasTheSpreadAndTheOverlapsAtTheNominalDiameter
   auto r = run_cli(cmd + "-o " + a.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_EQ(run_cli(cmd + "--threads 2 -o " + b.string()).exit_code, 0);
-  EXPECT_EQ(slurp(a), slurp(b));  // same seed, other thread count: the same bytes
+  // Same seed, other thread count: the same bytes. (300 beads list fewer pairs than the DEM's
+  // min_parallel_pairs, so both runs take the serial force loop; Pour.PolydisperseParallelPourIs-
+  // ThreadIndependent in tests/generate runs the parallel one.)
+  EXPECT_EQ(slurp(a), slurp(b));
 
   const packrelax::Packing p = packrelax::read_packing(a);
   ASSERT_EQ(p.size(), 300u);
@@ -90,11 +93,11 @@ TEST(CliGenerate, PolydispersePourHasTheSpreadAndTheOverlapsAtTheNominalDiameter
   // Touching neighbours (overlapping with their own radii) sit at |x_i − x_j| ≈ (D_i + D_j)/2, so read
   // at the nominal diameter 1 their overlap 1 − |x_i − x_j| ≈ −(ε_i + ε_j)/2 (D = 1 + ε) is normal with
   // sd S/√2, and those where it is positive overlap by S/√π on average (the mean of a half-normal,
-  // σ √(2/π)); the elastic overlaps of the pour (~10⁻⁴ d on average, < 2·10⁻³ d: checked) shift it
-  // by ~1 %.
-  // Statistical error: ~N z/4 ≈ 350 positive overlaps, the half-normal's sd/mean 0.76, contacts
-  // sharing beads (each bead in ~5 contacts) roughly double the error of the mean: ≈ 8 %. Bounds
-  // ±30 % (the monodisperse pour gives ~10⁻⁴, 100× below the lower bound).
+  // σ √(2/π)); the elastic overlaps of the pour (~2·10⁻⁴ d on average, < 2·10⁻³ d: checked) raise
+  // it by ~2 %. Statistical error: ~300 positive overlaps (half of N z/2 ≈ 600 contacts) of a
+  // half-normal (sd/mean 0.76), contacts sharing beads, and the sample sd of 300 diameters (±4 %):
+  // measured over seeds 1–10 of this pour, mean overlap / (S/√π) = 0.83–1.06 (sd 0.065). Bounds
+  // ±30 %, 4.6 of those sd (a monodisperse pour gives ~2·10⁻⁴ d, 50× below the lower bound).
   double pos_sum = 0, max_true = 0;
   std::size_t touching = 0, pos = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
