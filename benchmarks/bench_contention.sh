@@ -23,6 +23,7 @@ STEPS=${STEPS:-3000}
 REPEAT=${1:-3}
 CASES=${CASES:-as_is busy}
 OUT_DIR=${OUT_DIR:-$(mktemp -d)}
+mkdir -p "$OUT_DIR"
 for b in $BINARIES; do [ -x "$b" ] || { echo "no packrelax binary at $b" >&2; exit 2; }; done
 CORES=$(nproc)
 LAST=$((CORES - 1))

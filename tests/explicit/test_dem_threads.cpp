@@ -8,10 +8,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include "explicit/dem.hpp"
+#include "fcc_block.hpp"
 #include "util/step_barrier.hpp"
 
 using namespace packrelax;
@@ -21,29 +21,8 @@ namespace {
 
 constexpr double kD = 1.59e-3;
 
-// A perturbed FCC block (nc³ cells) with a fixed outer shell of one diameter.
-Packing block(int nc, unsigned seed) {
-  const double a = std::sqrt(2.0) * kD;
-  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-  Packing p;
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> nd(0.0, 0.003 * kD);
-  for (int i = 0; i < nc; ++i)
-    for (int j = 0; j < nc; ++j)
-      for (int k = 0; k < nc; ++k)
-        for (const Vec3& b : basis) {
-          Vec3 x = a * (Vec3(i, j, k) + b);
-          const Vec3 c = x / a;
-          const bool fixed = c.minCoeff() < 0.6 || c.maxCoeff() > nc - 1.0;
-          if (!fixed) x += Vec3(nd(rng), nd(rng), nd(rng));
-          p.centres.push_back(x);
-          p.mobility.push_back(fixed ? Mobility::Fixed : Mobility::Mobile);
-          p.ids.push_back(static_cast<std::int64_t>(p.ids.size() + 1));
-        }
-  p.nominal_diameter = kD;
-  p.source = "block";
-  return p;
-}
+// A perturbed FCC block (nc³ cells) with a fixed outer layer.
+Packing block(int nc, unsigned seed) { return packrelax::testing::fcc_block(nc, kD, 0.003, seed, "block"); }
 
 }  // namespace
 

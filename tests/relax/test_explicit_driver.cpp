@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "relax/explicit/explicit_relax.hpp"
+#include "fcc_block.hpp"
 #include "testing.hpp"
 
 using namespace packrelax;
@@ -20,29 +21,7 @@ namespace {
 constexpr double kD = 1.59e-3;
 
 // A small perturbed FCC block (4×4×4 cells) with a fixed outer layer: ~50 mobile spheres.
-Packing small_block(unsigned seed) {
-  const double a = std::sqrt(2.0) * kD;
-  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-  Packing p;
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> nd(0.0, 0.001 * kD);
-  const int nc = 4;
-  for (int i = 0; i < nc; ++i)
-    for (int j = 0; j < nc; ++j)
-      for (int k = 0; k < nc; ++k)
-        for (const Vec3& b : basis) {
-          Vec3 x = a * (Vec3(i, j, k) + b);
-          const Vec3 c = x / a;
-          const bool fixed = c.minCoeff() < 0.6 || c.maxCoeff() > nc - 1.0;
-          if (!fixed) x += Vec3(nd(rng), nd(rng), nd(rng));
-          p.centres.push_back(x);
-          p.mobility.push_back(fixed ? Mobility::Fixed : Mobility::Mobile);
-          p.ids.push_back(static_cast<std::int64_t>(p.ids.size() + 1));
-        }
-  p.nominal_diameter = kD;
-  p.source = "small_block";
-  return p;
-}
+Packing small_block(unsigned seed) { return packrelax::testing::fcc_block(4, kD, 0.001, seed, "small_block"); }
 
 ExplicitOptions quiet() {
   ExplicitOptions o;

@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 #include <string>
 
+#include "fcc_block.hpp"
 #include "relax/explicit/explicit_relax.hpp"
 
 using namespace packrelax;
@@ -18,29 +18,7 @@ constexpr double kD = 1.59e-3;
 
 // A perturbed FCC block (4×4×4 cells, nearest-neighbour distance kD) with a fixed outer layer:
 // ~50 mobile spheres.
-Packing fcc_block(unsigned seed) {
-  const double a = std::sqrt(2.0) * kD;
-  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-  Packing p;
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> nd(0.0, 0.001 * kD);
-  const int nc = 4;
-  for (int i = 0; i < nc; ++i)
-    for (int j = 0; j < nc; ++j)
-      for (int k = 0; k < nc; ++k)
-        for (const Vec3& b : basis) {
-          Vec3 x = a * (Vec3(i, j, k) + b);
-          const Vec3 c = x / a;
-          const bool fixed = c.minCoeff() < 0.6 || c.maxCoeff() > nc - 1.0;
-          if (!fixed) x += Vec3(nd(rng), nd(rng), nd(rng));
-          p.centres.push_back(x);
-          p.mobility.push_back(fixed ? Mobility::Fixed : Mobility::Mobile);
-          p.ids.push_back(static_cast<std::int64_t>(p.ids.size() + 1));
-        }
-  p.nominal_diameter = kD;
-  p.source = "fcc_block";
-  return p;
-}
+Packing fcc_block(unsigned seed) { return packrelax::testing::fcc_block(4, kD, 0.001, seed); }
 
 ExplicitOptions quiet() {
   ExplicitOptions o;

@@ -5,8 +5,8 @@
 // The loop advances the DEM in chunks of `check_every` steps. After every chunk the driver collects
 // the events of the chunk — contact made, contact lost, stick→slip, slip→stick (counted per pair by
 // the integrator) — evaluates the residuals, and emits the driver events: equilibrium reached,
-// diverged (NaN/inf state, runaway kinetic energy, an overlap beyond the bound), limit reached,
-// interrupted (SIGINT/SIGTERM). From these it decides to stop, to sample a trace row, to write a
+// diverged (NaN/inf state, runaway kinetic energy, an overlap beyond the bound, a sphere far from
+// its start, mechanical energy gained), limit reached, interrupted (SIGINT/SIGTERM). From these it decides to stop, to sample a trace row, to write a
 // checkpoint, and to print progress.
 //
 // Equilibrium (all of them, at a check):
@@ -35,8 +35,8 @@
 // Checkpoints: binary file (relax/explicit/checkpoint.hpp: driver counters + traces + DemSystem::save)
 // written atomically every `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall
 // time, on SIGINT/SIGTERM (relax/stop_signal.hpp; the run then stops with stop_reason "interrupted"),
-// and at the end. `resume_from` continues a
-// run bit-for-bit: same packing, material and options are required (checked: sizes, dt, radii).
+// and at the end. `resume_from` continues a run bit-for-bit: same packing, material and options are
+// required (checked: sizes, dt, radii).
 #include <cstdint>
 #include <filesystem>
 #include <string>
