@@ -180,18 +180,18 @@ TEST(CliRelax, ImplicitRunFrictionlessConvergesToTheRoundOffFloor) {
 // never converges there: README, Performance): the stages stop where they are, the state reached is
 // written as a complete run directory, not converged, exit 3 (a process killed mid-solve would exit
 // 130 without a summary; one that ignored the signal would be killed 60 s later, 137). The signal is
-// sent when the route prints its progress line after 10 pseudo-transient steps (lines are printed
-// every 10 steps): the same point inside the solve on any machine.
+// sent when the route prints the first progress line of its pseudo-transient path (at step 0, then
+// every 10 steps), inside the solve: the same point of the run on any machine.
 TEST(CliRelax, ImplicitRunStoppedBySigintWritesTheStateReached) {
   const auto out = scratch_dir("relax_implicit_sigint");
   auto r = run_cli_interrupted("relax " + (source_dir() / "data/poured_cylinder_10k_tomo.csv").string() +
                                    " --length-unit d --diameter 1 --mode implicit --progress-every 1 -o " + out.string(),
-                               "implicit: transient    10 (");
+                               "implicit: transient     0 (");
   ASSERT_TRUE(r.marker_seen) << r.err;
   ASSERT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("relax: interrupted: stop requested with residual"), std::string::npos) << r.err;
   auto s = read_json(out / "summary.json");
-  EXPECT_GE(s["pseudo_transient"]["steps"].get<int>(), 10);
+  EXPECT_TRUE(s["pseudo_transient"]["used"].get<bool>());
   // A large frictional bed on the implicit route is told what has been measured there, with its own
   // count of mobile spheres (data/README.md: 2 836 for this file with the default 4 d shell).
   EXPECT_NE(r.err.find("implicit: note: " + std::to_string(s["n_mobile"].get<int>()) + " mobile spheres with friction"),
