@@ -1,6 +1,6 @@
 #pragma once
-// Internal to the implicit route, exposed for tests: the STATIC force law of one load step and its
-// exact (non-symmetric) Jacobian, for the consistent Newton polish of newton/implicit.cpp.
+// The STATIC force law of one load step of the implicit route and its exact (non-symmetric) Jacobian,
+// for the consistent Newton steps of relax/implicit (the pseudo-transient path and the polish).
 //
 // The static law of a pair within a load step is the DEM kernel contact::hertz_mindlin_step with
 // dt = 1, the spring committed at the step start as history and, as "velocities", the displacements
@@ -63,20 +63,21 @@ inline contact::ContactForce static_pair_force(const contact::PairProperties& p,
   return cf;
 }
 
-// Which branch of the Coulomb cap a pair's law takes. Kernel: the kernel's own choice (slip iff the
-// trial spring force exceeds μ k_n ξ^{3/2}). Stick / Slip: that branch whatever the trial says — the
-// stick branch is the uncapped spring F_s = −k_t ξ^{1/2} s, the slip branch F_s = −μ k_n ξ^{3/2} ŝ.
-// With the branch fixed the law is smooth, so a Newton line search never crosses the stick/slip kink
-// (the active-set polish of implicit.cpp fixes it per pair during a step and updates it after).
-enum class Branch : std::uint8_t { Kernel = 0, Stick = 1, Slip = 2 };
+// Which branch of the Coulomb cap a pair's law takes, stick or slip. Kernel: the kernel's own choice
+// (slip iff the trial spring force exceeds μ k_n ξ^{3/2}). Stick / Slip: that branch whatever the
+// trial says — the stick branch is the uncapped spring F_s = −k_t ξ^{1/2} s, the slip branch
+// F_s = −μ k_n ξ^{3/2} ŝ. With the branch fixed the law is smooth, so a Newton line search never
+// crosses the stick/slip kink (the active-set polish of relax/implicit/polish.cpp fixes it per pair
+// during a step and updates it after).
+enum class SlipBranch : std::uint8_t { Kernel = 0, Stick = 1, Slip = 2 };
 
 // The static law on a given branch (Kernel: exactly static_pair_force). `slipping` receives the
 // branch taken, `trial_over_cap` (if given) |F_trial| / (μ k_n ξ^{3/2}) — the kernel slips iff > 1.
-inline contact::ContactForce static_pair_force_on(const contact::PairProperties& p, const StaticPairInput& in, Branch branch,
+inline contact::ContactForce static_pair_force_on(const contact::PairProperties& p, const StaticPairInput& in, SlipBranch branch,
                                                   Vec3& spring, bool* slipping = nullptr, double* trial_over_cap = nullptr) {
   if (slipping) *slipping = false;
   if (trial_over_cap) *trial_over_cap = 0.0;
-  if (branch == Branch::Kernel || !(p.mu > 0)) {
+  if (branch == SlipBranch::Kernel || !(p.mu > 0)) {
     contact::ContactForce cf = static_pair_force(p, in, spring);
     if (cf.in_contact && (slipping || trial_over_cap) && p.mu > 0) {
       // Recover the trial from the kernel's result: on the cap the spring was scaled down.
@@ -96,7 +97,7 @@ inline contact::ContactForce static_pair_force_on(const contact::PairProperties&
   if (!cf.in_contact) return cf;
   const double cap = p.mu * cf.normal_force_elastic, ft2 = cf.spring_force.squaredNorm();
   if (trial_over_cap) *trial_over_cap = std::sqrt(ft2) / cap;
-  if (branch == Branch::Slip && ft2 > 0) {
+  if (branch == SlipBranch::Slip && ft2 > 0) {
     const double scale = cap / std::sqrt(ft2);  // the kernel's own operations on its slip branch
     spring *= scale;
     const Vec3 fs = cf.spring_force * scale;
@@ -120,11 +121,11 @@ inline Mat3 skew(const Vec3& v) {
 
 // Force (from the kernel) and its exact Jacobian J (9×12; zero when not in contact).
 inline contact::ContactForce static_pair_jacobian(const contact::PairProperties& p, const StaticPairInput& in,
-                                                  Mat9x12& J, bool* sliding = nullptr, Branch branch = Branch::Kernel) {
+                                                  Mat9x12& J, bool* sliding = nullptr, SlipBranch branch = SlipBranch::Kernel) {
   assert(p.gamma_n == 0 && p.gamma_t == 0);
   Vec3 spring_out;
   bool slip = false;
-  const bool forced = branch != Branch::Kernel && p.mu > 0;
+  const bool forced = branch != SlipBranch::Kernel && p.mu > 0;
   const contact::ContactForce cf =
       forced ? static_pair_force_on(p, in, branch, spring_out, &slip) : static_pair_force(p, in, spring_out);
   J.setZero();

@@ -22,7 +22,7 @@ contact::PairProperties props(double mu) {
   return contact::pair_properties(m, kR, kR, m.bead_mass(kD), 0.0, contact::DampingOptions::none());
 }
 
-Eigen::Matrix<double, 9, 1> output(const contact::PairProperties& p, const StaticPairInput& in, Branch branch) {
+Eigen::Matrix<double, 9, 1> output(const contact::PairProperties& p, const StaticPairInput& in, SlipBranch branch) {
   Vec3 s;
   const auto cf = static_pair_force_on(p, in, branch, s);
   Eigen::Matrix<double, 9, 1> o;
@@ -75,7 +75,7 @@ StaticPairInput case_input(Case c, const contact::PairProperties& p, double& xi_
 // The finite-difference step is hrel·ξ: the slip branch turns with the spring over lengths of |s|
 // (0.3 s* in the stick case), so off the kernel's branch the step must be ≪ |s| (1e-5 ξ; 1e-3 ξ
 // leaves a 1.5e-4 truncation error there).
-void check(Case c, Branch branch = Branch::Kernel, double hrel = 1e-3) {
+void check(Case c, SlipBranch branch = SlipBranch::Kernel, double hrel = 1e-3) {
   const auto p = props(c == Case::Frictionless ? 0.0 : 0.28);
   double xi = 0;
   const StaticPairInput in = case_input(c, p, xi);
@@ -83,7 +83,7 @@ void check(Case c, Branch branch = Branch::Kernel, double hrel = 1e-3) {
   bool sliding = false;
   const auto cf = static_pair_jacobian(p, in, J, &sliding, branch);
   ASSERT_TRUE(cf.in_contact);
-  if (branch == Branch::Kernel) {
+  if (branch == SlipBranch::Kernel) {
     if (c == Case::Slip) {
       EXPECT_TRUE(sliding);
     }
@@ -91,7 +91,7 @@ void check(Case c, Branch branch = Branch::Kernel, double hrel = 1e-3) {
       EXPECT_FALSE(sliding);
     }
   } else {
-    EXPECT_EQ(sliding, branch == Branch::Slip);
+    EXPECT_EQ(sliding, branch == SlipBranch::Slip);
   }
   Vec3 spring;
   const auto cf2 = static_pair_force_on(p, in, branch, spring);
@@ -119,11 +119,11 @@ TEST(ConsistentJacobian, FixedPartner) { check(Case::FixedPartner); }
 
 // The active-set polish fixes each pair's branch; on the other branch the law is the smooth
 // continuation of that branch, and its Jacobian must still be exact.
-TEST(ConsistentJacobian, StickCaseForcedOntoTheSlipBranch) { check(Case::Stick, Branch::Slip, 1e-5); }
-TEST(ConsistentJacobian, SlipCaseForcedOntoTheStickBranch) { check(Case::Slip, Branch::Stick, 1e-5); }
+TEST(ConsistentJacobian, StickCaseForcedOntoTheSlipBranch) { check(Case::Stick, SlipBranch::Slip, 1e-5); }
+TEST(ConsistentJacobian, SlipCaseForcedOntoTheStickBranch) { check(Case::Slip, SlipBranch::Stick, 1e-5); }
 TEST(ConsistentJacobian, ClosingPairOnBothForcedBranches) {
-  check(Case::Closing, Branch::Stick, 1e-5);
-  check(Case::Closing, Branch::Slip, 1e-5);
+  check(Case::Closing, SlipBranch::Stick, 1e-5);
+  check(Case::Closing, SlipBranch::Slip, 1e-5);
 }
 
 // On the branch the kernel itself takes, the forced law IS the kernel (bit for bit); on the other
@@ -137,11 +137,11 @@ TEST(ConsistentJacobian, ForcedBranchesAgreeWithTheKernelOnItsOwnBranch) {
     bool slip = false;
     double over = 0;
     const auto kern = static_pair_force(p, in, sk);
-    const auto own = static_pair_force_on(p, in, Branch::Kernel, sk, &slip, &over);
+    const auto own = static_pair_force_on(p, in, SlipBranch::Kernel, sk, &slip, &over);
     EXPECT_EQ(slip, c == Case::Slip);
     EXPECT_EQ(slip, over > 1.0) << "trial / cap " << over;
-    const Branch same = c == Case::Slip ? Branch::Slip : Branch::Stick;
-    const Branch other = c == Case::Slip ? Branch::Stick : Branch::Slip;
+    const SlipBranch same = c == Case::Slip ? SlipBranch::Slip : SlipBranch::Stick;
+    const SlipBranch other = c == Case::Slip ? SlipBranch::Stick : SlipBranch::Slip;
     const auto forced = static_pair_force_on(p, in, same, sf);
     EXPECT_EQ(forced.force_on_i, kern.force_on_i);
     EXPECT_EQ(forced.torque_on_i, kern.torque_on_i);

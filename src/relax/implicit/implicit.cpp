@@ -483,7 +483,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
   // block order of `dof`) and, when `trip` is given, the triplets of K = −∂R/∂z (unknowns u/d, θ),
   // at the current X, theta with the history of the step start (Xn, springs_n).
   auto assemble_static = [&](double lambda, const std::vector<int>& dof, std::size_t nblocks, newton::Vector& r,
-                             std::vector<Eigen::Triplet<double>>* trip, const std::vector<contact::Branch>* branch = nullptr) {
+                             std::vector<Eigen::Triplet<double>>* trip, const std::vector<contact::SlipBranch>* branch = nullptr) {
     const double fs = 1.0 / F0, ts = 1.0 / (F0 * R);
     const Vec3 w = lambda * mg;
     const Eigen::Index N = 6 * static_cast<Eigen::Index>(nblocks);
@@ -495,7 +495,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
       const int di = dof[p.i], dj = dof[p.j];
       if (di < 0 && dj < 0) continue;
       const auto in = pair_input(p);
-      const contact::Branch b = branch ? (*branch)[k] : contact::Branch::Kernel;
+      const contact::SlipBranch b = branch ? (*branch)[k] : contact::SlipBranch::Kernel;
       contact::ContactForce cf;
       if (trip) {
         cf = contact::static_pair_jacobian(pp, in, J, nullptr, b);
@@ -563,17 +563,17 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     // iteration: at convergence every pair is on the branch the kernel itself takes, so the residual
     // is the true one).
     const bool active_set = opt.polish_branches == PolishBranches::ActiveSet && pp.mu > 0;
-    std::vector<contact::Branch> branch;
+    std::vector<contact::SlipBranch> branch;
     auto classify = [&]() {
       int changed = 0;
       if (!active_set) return changed;
-      branch.resize(pairs.size(), contact::Branch::Kernel);
+      branch.resize(pairs.size(), contact::SlipBranch::Kernel);
       for (std::size_t k = 0; k < pairs.size(); ++k) {
         Vec3 spring;
         bool slip = false;
-        contact::static_pair_force_on(pp, pair_input(pairs[k]), contact::Branch::Kernel, spring, &slip);
-        const contact::Branch b = slip ? contact::Branch::Slip : contact::Branch::Stick;
-        changed += branch[k] != contact::Branch::Kernel && branch[k] != b;
+        contact::static_pair_force_on(pp, pair_input(pairs[k]), contact::SlipBranch::Kernel, spring, &slip);
+        const contact::SlipBranch b = slip ? contact::SlipBranch::Slip : contact::SlipBranch::Stick;
+        changed += branch[k] != contact::SlipBranch::Kernel && branch[k] != b;
         branch[k] = b;
       }
       return changed;
