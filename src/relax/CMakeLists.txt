@@ -8,8 +8,3 @@ target_link_libraries(packrelax_relax
          nlohmann_json::nlohmann_json
   PRIVATE packrelax_warnings)
 set_target_properties(packrelax_relax PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# UMFPACK (non-symmetric sparse LU) for the implicit stages' consistent Newton; Eigen::SparseLU when absent.
-if(UMFPACK_FOUND)
-  target_link_libraries(packrelax_relax PUBLIC UMFPACK::UMFPACK)
-  target_compile_definitions(packrelax_relax PRIVATE PACKRELAX_HAVE_UMFPACK=1)
-endif()

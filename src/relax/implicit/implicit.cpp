@@ -18,12 +18,8 @@
 #include "model/progress_rate.hpp"
 #include "contact/static_law.hpp"
 #include "newton/linear.hpp"
+#include "newton/sparse_lu.hpp"
 #include "relax/implicit/stage1.hpp"
-
-#include <Eigen/SparseLU>
-#ifdef PACKRELAX_HAVE_UMFPACK
-#include <Eigen/UmfPackSupport>
-#endif
 
 namespace packrelax::implicit {
 
@@ -225,12 +221,7 @@ nlohmann::json ImplicitResult::summary_json() const {
                             {"branches", to_string(options.polish_branches)},
                             {"branch_changes", s.polish_branch_changes},
                             {"krylov_iterations", s.polish_krylov_iterations},
-#ifdef PACKRELAX_HAVE_UMFPACK
-                            {"linear_solver", "umfpack_lu"}
-#else
-                            {"linear_solver", "eigen_sparse_lu"}
-#endif
-  };
+                            {"linear_solver", newton::SparseLu::name()}};
   j["local_patches"] = {{"fraction", options.patch_fraction}, {"radius_d", options.patch_radius}, {"rounds", s.patch_rounds},
                         {"spheres", s.patch_spheres}, {"seconds", s.seconds_patches}};
   j["pseudo_transient"] = {{"used", s.transient_used}, {"steps", s.transient_steps}, {"rejected_steps", s.transient_rejections},
@@ -586,11 +577,7 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
     const std::vector<Vec3> X_start = X;
     const double rebuild = 0.25 * opt.skin * d;
     const double max_u = std::min(opt.max_step, 0.25 * opt.skin), max_t = opt.max_rotation;
-#ifdef PACKRELAX_HAVE_UMFPACK
-    Eigen::UmfPackLU<newton::SparseMatrix> lu;
-#else
-    Eigen::SparseLU<newton::SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
-#endif
+    newton::SparseLu lu;
     newton::Vector r, r_trial, delta;
     std::vector<Eigen::Triplet<double>> trip;
     bool watchdog = false;
@@ -642,10 +629,10 @@ ImplicitResult relax_implicit(const Packing& packing, const Material& material, 
           break;
         }
       } else {
-        lu.compute(K);
+        const bool factorized = lu.compute(K);
         S.seconds_factorize += since(tf);
         ++out.factorizations;
-        if (lu.info() != Eigen::Success) {
+        if (!factorized) {
           out.termination = "factorization_failed";
           break;
         }
