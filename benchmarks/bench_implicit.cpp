@@ -6,7 +6,7 @@
 //
 // Usage: bench_implicit [FILE] [--target R] [--no-friction-stage] [--mu MU] [--json] [--quiet]
 //                       [--noise E] [--poly S] [--load-steps K] [--max-step D] [--damping C]
-//                       [--inner-rel R] [--relax 0|1|2 (none, fixed, aitken)] [--omega W]
+//                       [--inner-rel R] [--omega W]
 //                       [--ipopt-print-level L] [--ipopt-cold-start] [--ipopt-tol T]
 #include <chrono>
 #include <cstdio>
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   bool stage2 = true, json = false, quiet = false, ipopt_cold = false;
   int load_steps = -1;
   double max_step = -1, damping = -1, inner_rel = -1, omega = -1;
-  int relax_mode = -1, ipopt_print = 0;
+  int ipopt_print = 0;
   double ipopt_tol = -1;
   for (int a = 1; a < argc; ++a) {
     const std::string s = argv[a];
@@ -49,7 +49,6 @@ int main(int argc, char** argv) {
     else if (s == "--load-steps") load_steps = std::atoi(next());
     else if (s == "--max-step") max_step = std::atof(next());
     else if (s == "--damping") damping = std::atof(next());
-    else if (s == "--relax") relax_mode = std::atoi(next());
     else if (s == "--omega") omega = std::atof(next());
     else if (s == "--inner-rel") inner_rel = std::atof(next());
     else if (s == "--no-friction-stage") stage2 = false;
@@ -100,9 +99,8 @@ int main(int argc, char** argv) {
     if (load_steps > 0) o.load_steps = load_steps;
     if (max_step > 0) o.max_step = max_step;
     if (damping >= 0) o.step_damping = damping;
-    if (relax_mode >= 0) o.lag_relaxation_mode = static_cast<implicit::LagRelaxation>(relax_mode);
-    if (omega > 0) o.lag_relaxation = omega, o.lag_relaxation_min = std::min(o.lag_relaxation_min, omega);
-    if (inner_rel > 0) o.inner_relative_tolerance = inner_rel;
+    if (omega > 0) o.lagged.relaxation = omega, o.lagged.relaxation_min = std::min(o.lagged.relaxation_min, omega);
+    if (inner_rel > 0) o.lagged.inner_relative_tolerance = inner_rel;
     o.friction.print_level = ipopt_print;
     if (ipopt_cold) o.friction.warm_start = friction::WarmStart::None;
     if (ipopt_tol > 0) o.friction.tolerance = ipopt_tol;
@@ -111,7 +109,7 @@ int main(int argc, char** argv) {
     const auto r = implicit::relax_implicit(p, m, o);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto& S = r.summary;
-    std::printf("\nimplicit: %s (%s) — %s\n", S.converged ? "CONVERGED" : "NOT CONVERGED", S.stop_reason.c_str(),
+    std::printf("\nimplicit: %s (%s) — %s\n", S.converged ? "CONVERGED" : "NOT CONVERGED", implicit::to_string(S.stop_reason),
                 S.message.c_str());
     std::printf("wall %.2f s (stage 1 %.2f s: newton %.2f s, neighbours %.2f s; stage 2 %.2f s)\n", wall, S.seconds_stage1,
                 S.seconds_newton, S.seconds_neighbors, S.seconds_stage2);

@@ -29,7 +29,7 @@
 //             Its ratios are the static law's (relax::StopCriteria::forces, no dashpot), as the implicit
 //             stages' are; the hybrid's DEM part switches on the DEM's own forces (relax/hybrid.cpp).
 //   implicit  implicit::relax_implicit; ImplicitOptions::on_progress is called at every entry of
-//             ImplicitSummary::residual_history (same instants as residual_seconds) and gives the force
+//             ImplicitSummary::residual_history (ratio and elapsed seconds) and gives the force
 //             ratio on its own, which is what is compared with the explicit route (residual_history is the
 //             max(force, torque) ratio: its crossing times are the CSV's t_force_or_torque_* columns, and
 //             both ratios go to --traces). The implicit stages report once per outer iteration (and per
@@ -258,11 +258,11 @@ struct Options {
   int switch_hold = 10;
   implicit::PseudoTransient transient = implicit::PseudoTransient::Auto;
   bool implicit_log = false;  // the implicit stages' own progress lines on stderr
-  implicit::PolishBranches polish_branches = implicit::ImplicitOptions{}.polish_branches;
-  double polish_start_ratio = implicit::ImplicitOptions{}.polish_start_ratio;
+  implicit::PolishBranches polish_branches = implicit::ImplicitOptions{}.polish.branches;
+  double polish_start_ratio = implicit::ImplicitOptions{}.polish.start_ratio;
   double patch_fraction = -1;  // < 0: each route's default (implicit: off; hybrid: HybridOptions)
-  double patch_radius = implicit::ImplicitOptions{}.patch_radius;
-  int patch_rounds = implicit::ImplicitOptions{}.patch_rounds;
+  double patch_radius = implicit::ImplicitOptions{}.patches.radius;
+  int patch_rounds = implicit::ImplicitOptions{}.patches.rounds;
   int polish_krylov = -1;  // < 0: each route's default (implicit: ImplicitOptions, hybrid: HybridOptions)
   bool quiet = false;
 };
@@ -314,13 +314,13 @@ implicit::ImplicitOptions implicit_options(const Options& o, double target) {
   i.max_outer_iterations = o.max_outer;
   i.max_wall_seconds = o.budget;
   i.friction_stage = implicit::FrictionStage::Off;  // timed to force ratios: stage 1 only (stage 2 is reported by relax)
-  i.pseudo_transient = o.transient;
-  i.polish_branches = o.polish_branches;
-  i.polish_start_ratio = o.polish_start_ratio;
-  if (o.patch_fraction >= 0) i.patch_fraction = o.patch_fraction;
-  i.patch_radius = o.patch_radius;
-  i.patch_rounds = o.patch_rounds;
-  if (o.polish_krylov >= 0) i.polish_krylov_iterations = o.polish_krylov;
+  i.transient.mode = o.transient;
+  i.polish.branches = o.polish_branches;
+  i.polish.start_ratio = o.polish_start_ratio;
+  if (o.patch_fraction >= 0) i.patches.fraction = o.patch_fraction;
+  i.patches.radius = o.patch_radius;
+  i.patches.rounds = o.patch_rounds;
+  if (o.polish_krylov >= 0) i.polish.krylov_iterations = o.polish_krylov;
   if (o.implicit_log) i.progress = &std::cerr;
   return i;
 }
@@ -461,7 +461,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     r.wall = since(t0);
     const auto& S = res.summary;
     r.converged = S.converged;
-    r.stop = S.stop_reason.empty() ? "max_outer_iterations" : S.stop_reason;
+    r.stop = implicit::to_string(S.stop_reason);
     r.message = S.message;
     r.setup = r.points.empty() ? NAN : r.points.front().t;
     r.implicit_seconds = r.wall;
@@ -470,13 +470,12 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     r.final_force = S.max_force_ratio;
     r.final_torque = S.max_torque_ratio;
     r.n_frozen = S.frozen_rattlers.size() + S.frozen_few_contacts.size();
-    // max(force, torque) from residual_history / residual_seconds, on the route's clock.
+    // max(force, torque) from residual_history, on the route's clock.
     r.t_first_ft.assign(o.thresholds.size(), NAN);
     const double off = std::isnan(rec.offset) ? 0.0 : rec.offset;
-    for (std::size_t h = 0; h < S.residual_history.size() && h < S.residual_seconds.size(); ++h)
+    for (const auto& point : S.residual_history)
       for (std::size_t k = 0; k < o.thresholds.size(); ++k)
-        if (std::isnan(r.t_first_ft[k]) && S.residual_history[h] <= o.thresholds[k])
-          r.t_first_ft[k] = S.residual_seconds[h] + off;
+        if (std::isnan(r.t_first_ft[k]) && point.ratio <= o.thresholds[k]) r.t_first_ft[k] = point.seconds + off;
     for (auto& t : r.t_first_ft)
       if (o.budget > 0 && t > o.budget) t = NAN;
     r.summary = res.summary_json();
@@ -518,7 +517,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
       r.state = res.dem.state;
     } else {
       const auto& S = res.implicit.summary;
-      r.stop = S.stop_reason.empty() ? "max_outer_iterations" : S.stop_reason;
+      r.stop = implicit::to_string(S.stop_reason);
       if (D.stop_reason != relax::StopReason::Equilibrium) r.stop += " (DEM: " + std::string(relax::to_string(D.stop_reason)) + ")";
       r.implicit_seconds = r.wall - (std::isnan(rec.offset) ? r.dem_seconds : rec.offset);
       r.outer = S.outer_iterations;
@@ -863,9 +862,9 @@ int main(int argc, char** argv) try {
               "fraction %g (implicit) / %g (hybrid), radius %g d, at most %d rounds; polish GMRES iterations %d (implicit) / %d (hybrid)\n",
               o.transient == implicit::PseudoTransient::On ? "on" : o.transient == implicit::PseudoTransient::Off ? "off" : "auto",
               o.polish_branches == implicit::PolishBranches::ActiveSet ? "active-set" : "kernel", o.polish_start_ratio,
-              o.patch_fraction >= 0 ? o.patch_fraction : implicit::ImplicitOptions{}.patch_fraction,
+              o.patch_fraction >= 0 ? o.patch_fraction : implicit::ImplicitOptions{}.patches.fraction,
               o.patch_fraction >= 0 ? o.patch_fraction : relax::HybridOptions{}.patch_fraction, o.patch_radius, o.patch_rounds,
-              o.polish_krylov >= 0 ? o.polish_krylov : implicit::ImplicitOptions{}.polish_krylov_iterations,
+              o.polish_krylov >= 0 ? o.polish_krylov : implicit::ImplicitOptions{}.polish.krylov_iterations,
               o.polish_krylov >= 0 ? o.polish_krylov : relax::HybridOptions{}.polish_krylov_iterations);
 
   std::vector<std::unique_ptr<Bed>> beds;

@@ -17,7 +17,7 @@ void write_residual_history(const std::filesystem::path& path, const implicit::I
   write_file_atomically(path, [&](std::ostream& os) {
     CsvWriter w(os, {"outer_iteration", "max_force_or_torque_ratio"});
     for (std::size_t k = 0; k < s.residual_history.size(); ++k) {
-      w << static_cast<std::int64_t>(k) << s.residual_history[k];
+      w << static_cast<std::int64_t>(k) << s.residual_history[k].ratio;
       w.end_row();
     }
   });
@@ -209,7 +209,8 @@ RelaxOutcome relax_to_directory(const Packing& p, const Material& material, cons
     relax::write_run_directory(out, result.state, summary);
     write_residual_history(out / "traces.csv", result.summary);
     outcome.converged = result.summary.converged && !stage2_interrupted(result.friction);
-    outcome.message = result.summary.stop_reason + ": " + result.summary.message + friction_stage_line(result.friction);
+    outcome.message = std::string(implicit::to_string(result.summary.stop_reason)) + ": " + result.summary.message +
+                      friction_stage_line(result.friction);
     outcome.summary = summary;
     outcome.state = std::move(result.state);
     return outcome;

@@ -71,7 +71,7 @@ RouteOutcome relax_with(Route route, const SuiteCase& c) {
       out.state = r.state;
       out.converged = r.summary.converged;
       out.reported_max_force_ratio = r.summary.max_force_ratio;
-      out.description = r.summary.stop_reason + ": " + r.summary.message;
+      out.description = std::string(implicit::to_string(r.summary.stop_reason)) + ": " + r.summary.message;
       break;
     }
     case Route::Hybrid: {

@@ -91,17 +91,20 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 void print(const char* what, const ImplicitSummary& s, double wall) {
   std::printf("%s: %s (%s) | %.2f s, outer %d, newton %d (polish passes %d, steps %d, failed %d) | force %.3e torque %.3e | "
               "%zu contacts, %zu sliding, frozen %zu+%zu\n",
-              what, s.stop_reason.c_str(), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
+              what, to_string(s.stop_reason), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
               s.polish_passes, s.polish_iterations, s.failed_polish_passes, s.max_force_ratio, s.max_torque_ratio,
               s.n_contacts, s.n_sliding, s.frozen_rattlers.size(), s.frozen_few_contacts.size());
   if (s.patch_rounds > 0) std::printf("  local patches: %d rounds, %d spheres in all, %.2f s\n", s.patch_rounds, s.patch_spheres, s.seconds_patches);
   if (std::getenv("PACKRELAX_VERBOSE")) {
     std::printf("  residual history:");
-    for (double r : s.residual_history) std::printf(" %.2e", r);
+    for (const auto& r : s.residual_history) std::printf(" %.2e", r.ratio);
     std::printf("\n  polish terminations:");
-    for (const auto& t : s.polish_terminations) std::printf(" %s", t.c_str());
+    for (const auto& t : s.outer_steps)
+      if (t.stage == Stage::Polish) std::printf(" %s", to_string(t.polish));
     std::printf("\n  polish residuals:");
-    for (double r : s.polish_residual_history) std::printf(" %.2e", r);
+    for (const auto& t : s.outer_steps)
+      if (t.stage == Stage::Polish)
+        for (double r : t.residuals) std::printf(" %.2e", r);
     std::printf("\n");
   }
   std::fflush(stdout);
@@ -132,7 +135,7 @@ relax::HybridResult run_hybrid(const char* what, const Packing& p, const Materia
 }
 
 void expect_converged(const ImplicitSummary& s) {
-  EXPECT_TRUE(s.converged) << s.stop_reason << ": " << s.message;
+  EXPECT_TRUE(s.converged) << to_string(s.stop_reason) << ": " << s.message;
   EXPECT_LE(s.max_force_ratio, 1e-10);
   EXPECT_LE(s.max_torque_ratio, 1e-10);
 }
@@ -226,7 +229,7 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   ImplicitOptions o = options();
-  o.polish_branches = PolishBranches::ActiveSet;
+  o.polish.branches = PolishBranches::ActiveSet;
   const auto r = run_hybrid("cylinder hybrid switch 3e-4, active-set polish", p, m, 3e-4, o);
   EXPECT_TRUE(r.converged) << r.message;
   expect_converged(r.implicit.summary);
@@ -249,7 +252,7 @@ TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   expect_converged(r.summary);
   expect_every_mobile_sphere_balanced(r.state);
   EXPECT_TRUE(r.summary.transient_used);
-  EXPECT_GT(r.summary.residual_history.front(), 1.0);
+  EXPECT_GT(r.summary.residual_history.front().ratio, 1.0);
   EXPECT_GT(r.summary.n_sliding, 0u);
   EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
   EXPECT_TRUE(r.summary.frozen_rattlers.empty());
@@ -282,7 +285,7 @@ TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   o.stop_requested = [&polls] { return ++polls < 0; };  // counts, never stops
   const auto ref = run_implicit("tomography bed frictionless, polls counted", p, m, o);
   expect_converged(ref.summary);
-  ASSERT_FALSE(ref.summary.newton_terminations.empty());
+  ASSERT_FALSE(ref.summary.outer_steps.empty());
   ASSERT_GE(ref.summary.newton_iterations, 6);
   std::cout << "  " << polls << " polls, " << ref.summary.newton_iterations << " Newton iterations\n";
 
@@ -291,12 +294,12 @@ TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   o.friction_stage = FrictionStage::Always;  // even so, no stage 2 after a stop request
   const auto r = run_implicit("tomography bed frictionless, stop requested at the 5th poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "interrupted");
+  EXPECT_EQ(r.summary.stop_reason, StopReason::Interrupted);
   EXPECT_NE(r.summary.message.find("stop requested"), std::string::npos) << r.summary.message;
-  ASSERT_EQ(r.summary.newton_terminations.size(), 1u);
-  EXPECT_EQ(r.summary.newton_terminations.back(), "interrupted");
+  ASSERT_EQ(r.summary.outer_steps.size(), 1u);
+  EXPECT_EQ(r.summary.outer_steps.back().termination(), "interrupted");
   EXPECT_LT(r.summary.newton_iterations, ref.summary.newton_iterations);
-  EXPECT_EQ(r.summary.friction_stage, "skipped: interrupted");
+  EXPECT_EQ(r.summary.friction_stage, FrictionStageStatus::SkippedInterrupted);
   EXPECT_FALSE(r.friction.has_value());
   EXPECT_EQ(r.state.positions.size(), p.size());
   EXPECT_GT(r.summary.max_force_ratio, ref.summary.max_force_ratio);
@@ -334,7 +337,7 @@ TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
   o.max_wall_seconds = 1e-3;  // far less than the ~1 s the bed needs
   const auto r = run_implicit("tomography bed, 1 ms wall limit", p, m, o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
+  EXPECT_EQ(r.summary.stop_reason, StopReason::WallTimeLimit);
   EXPECT_GT(r.summary.max_force_ratio, o.target_force_ratio);
   EXPECT_NE(r.summary.message.find("max_wall_seconds"), std::string::npos) << r.summary.message;
   EXPECT_EQ(r.state.positions.size(), p.centres.size());
@@ -347,8 +350,8 @@ TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
 TEST(FrictionalBed, DISABLED_ImplicitWithoutPolishStalls) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
-  o.polish = ConsistentPolish::Off;
-  o.pseudo_transient = PseudoTransient::Off;
+  o.polish.mode = ConsistentPolish::Off;
+  o.transient.mode = PseudoTransient::Off;
   run_implicit("cylinder implicit, no polish", shipped_cylinder(m), m, o);
 }
 
@@ -356,7 +359,7 @@ TEST(FrictionalBed, DISABLED_ImplicitWithoutPolishStalls) {
 TEST(FrictionalBed, DISABLED_OneStepPathFromTheInput) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
-  o.pseudo_transient = PseudoTransient::Off;
+  o.transient.mode = PseudoTransient::Off;
   for (const auto& [what, p] : {std::pair<const char*, Packing>{"cylinder one-step", shipped_cylinder(m)},
                                 {"tomography bed one-step", shipped_tomography_bed(m)},
                                 {"suite case one-step", suite_case(m)}}) {
@@ -409,7 +412,7 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
   expect_every_mobile_sphere_balanced(off.implicit.state);
 }
 
-// The polish's linear solves by GMRES on a stale LU (polish_krylov_iterations > 0, an inexact Newton
+// The polish's linear solves by GMRES on a stale LU (polish.krylov_iterations > 0, an inexact Newton
 // with forcing term polish_krylov_tolerance): the same target on every mobile sphere, with fewer
 // factorisations than polish steps.
 // (The hybrid route's default; here on the implicit route, whose default is an LU every step.)
@@ -417,7 +420,7 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   ImplicitOptions o = options();
-  o.polish_krylov_iterations = 20;
+  o.polish.krylov_iterations = 20;
   const auto r = run_implicit("cylinder implicit, polish by GMRES on a stale LU", p, m, o);
   expect_converged(r.summary);
   expect_every_mobile_sphere_balanced(r.state);
@@ -433,8 +436,6 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
 TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
-  if (const char* v = std::getenv("PACKRELAX_POLISH_MAX")) o.polish_max_ratio = std::atof(v);
-  if (const char* v = std::getenv("PACKRELAX_POLISH_COOLDOWN")) o.polish_cooldown = std::atoi(v);
   const auto r = run_implicit("suite implicit", suite_case(m), m, o);
   expect_every_mobile_sphere_balanced(r.state);
 }

@@ -20,7 +20,7 @@
 #include "geometry/perturb.hpp"
 #include "geometry/region.hpp"
 #include "relax/implicit/implicit.hpp"
-#include "relax/implicit/stage1.hpp"
+#include "relax/implicit/lagged_potential.hpp"
 
 using namespace packrelax;
 using namespace packrelax::implicit;
@@ -32,8 +32,8 @@ namespace {
 // the scaled unknowns: 3 mobile spheres and 1 fixed one, all four pairs touching, rotations non-zero.
 enum class Regime { Onset, Stick, Slip };
 
-detail::Stage1 make_potential(Regime regime, bool project) {
-  detail::Stage1 p;
+detail::LaggedPotential make_potential(Regime regime, bool project) {
+  detail::LaggedPotential p;
   p.project_psd = project;
   p.kn = 1.2e8;  // ≈ k_n d^{3/2} / (m g) for acrylic
   p.rsum = 1.0;
@@ -75,7 +75,7 @@ detail::Stage1 make_potential(Regime regime, bool project) {
   return p;
 }
 
-newton::Vector small_state(const detail::Stage1& p, double scale) {
+newton::Vector small_state(const detail::LaggedPotential& p, double scale) {
   newton::Vector x(p.size());
   for (Eigen::Index k = 0; k < x.size(); ++k) x[k] = scale * std::sin(1.7 * k + 0.3);  // translations & rotations
   return x;
@@ -112,7 +112,7 @@ void check_fd(Regime regime) {
   // Every tangential contact is in the intended regime at x.
   for (const auto& t : p.terms) {
     if (!t.lagged) continue;
-    const double s = contact::tangential_displacement(t.lag, detail::Stage1::q_of(x, t)).norm();
+    const double s = contact::tangential_displacement(t.lag, detail::LaggedPotential::q_of(x, t)).norm();
     if (regime == Regime::Slip) EXPECT_GT(s, 1.5 * t.lag.threshold());
     else EXPECT_LT(s, 0.9 * t.lag.threshold());
   }
@@ -259,7 +259,7 @@ void check_slip_closed_form(int load_steps) {
   const double W = weight(m);
   ImplicitOptions o = nest_options();
   o.load_steps = load_steps;
-  o.pseudo_transient = PseudoTransient::Off;
+  o.transient.mode = PseudoTransient::Off;
   auto r = relax_implicit(nest_packing(a, 0.0), m, o);
   expect_balanced(r);
   ASSERT_EQ(r.state.contacts.size(), 3u);
@@ -293,7 +293,7 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
   const Material m = acrylic(mu);
   const double W = weight(m);
   ImplicitOptions o = nest_options();
-  ASSERT_EQ(o.pseudo_transient, PseudoTransient::Auto);
+  ASSERT_EQ(o.transient.mode, PseudoTransient::Auto);
   int calls = 0, transient_calls = 0;
   o.on_progress = [&](const ImplicitProgress& p) {
     ++calls;
@@ -305,7 +305,7 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
   expect_balanced(r);
   EXPECT_TRUE(r.summary.transient_used);
   EXPECT_GT(r.summary.transient_steps, 0);
-  EXPECT_EQ(r.summary.residual_history.size(), r.summary.residual_seconds.size());
+  EXPECT_EQ(r.summary_json()["residual_history"].size(), r.summary_json()["residual_seconds"].size());
   EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
   EXPECT_EQ(transient_calls, r.summary.transient_steps + 1);  // the start and every accepted step
   EXPECT_NE(lines.str().find("implicit: transient"), std::string::npos) << lines.str();
@@ -313,7 +313,7 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
   // the target.
   EXPECT_NE(lines.str().find("steps/s, switch ETA "), std::string::npos) << lines.str();
   EXPECT_NE(lines.str().find("outer/s, ETA "), std::string::npos) << lines.str();
-  EXPECT_EQ(r.summary.transient_terminations.size(), 1u);
+  EXPECT_EQ(r.summary.transient_passes.size(), 1u);
   ASSERT_EQ(r.state.contacts.size(), 3u);
   const auto cs = nest_contacts(r);
   double vertical = 0;
@@ -334,7 +334,7 @@ TEST(ImplicitNest, PseudoTransientPathGivesABalancedSymmetricStateInsideTheCone)
   EXPECT_EQ(j["pseudo_transient"]["steps"], r.summary.transient_steps);
   EXPECT_EQ(j["options"]["pseudo_transient"], "auto");
   // Off gives the closed form of the monotone one-step path (above): a different, equally static state.
-  o.pseudo_transient = PseudoTransient::Off;
+  o.transient.mode = PseudoTransient::Off;
   o.on_progress = nullptr;
   o.progress = nullptr;
   const auto r_off = relax_implicit(nest_packing(a, 0.0), m, o);
@@ -464,11 +464,11 @@ TEST(ImplicitApi, NeverReportsAnUnconvergedStateAsConverged) {
   const double a = kD / std::sqrt(3.0) * 1.05;
   ImplicitOptions o;
   o.max_outer_iterations = 1;
-  o.max_transient_steps = 1;
+  o.transient.max_steps = 1;
   o.friction_stage = FrictionStage::Off;
   auto r = relax_implicit(nest_packing(a, 1e-3 * kD), acrylic(0.28), o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "max_outer_iterations");
+  EXPECT_EQ(r.summary.stop_reason, StopReason::MaxOuterIterations);
   EXPECT_GT(r.summary.max_force_ratio, o.target_force_ratio);
   EXPECT_FALSE(r.friction.has_value());
   EXPECT_EQ(r.summary_json()["converged"], false);
@@ -482,41 +482,41 @@ TEST(ImplicitApi, InputsAndOptionsAreValidated) {
   o.skin = -1;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.rattlers = RattlerPolicy::Error;
+  o.rattlers.policy = RattlerPolicy::Error;
   Packing q = nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD);
   q.centres.push_back(Vec3(10 * kD, 0, 0));
   q.mobility.push_back(Mobility::Mobile);
   q.ids.push_back(999);
   EXPECT_THROW(relax_implicit(q, acrylic(0.3), o), InputError);
   o = {};
-  o.pseudo_transient = PseudoTransient::On;
+  o.transient.mode = PseudoTransient::On;
   o.load_steps = 2;  // the transient is a load path of its own
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.transient_creep_factor = 1.0;
+  o.transient.creep_factor = 1.0;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.transient_reject_growth = 1.0;
+  o.transient.reject_growth = 1.0;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.transient_switch_ratio = 0;
+  o.transient.switch_ratio = 0;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
   o.max_wall_seconds = -1;
   EXPECT_THROW(o.validate(), InputError);
   for (const double f : {-0.1, 1.0, std::numeric_limits<double>::quiet_NaN()}) {
     o = {};
-    o.patch_fraction = f;
+    o.patches.fraction = f;
     EXPECT_THROW(o.validate(), InputError) << f;
   }
   o = {};
-  o.patch_radius = 0;
+  o.patches.radius = 0;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.patch_rounds = -1;
+  o.patches.rounds = -1;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
-  o.polish_branches = static_cast<PolishBranches>(7);
+  o.polish.branches = static_cast<PolishBranches>(7);
   EXPECT_THROW(o.validate(), InputError);
 }
 
@@ -543,7 +543,7 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
   auto r = relax_implicit(p, m, o);
   expect_balanced(r);
   EXPECT_EQ(calls, static_cast<int>(r.summary.residual_history.size()));
-  EXPECT_EQ(last_ratio, r.summary.residual_history.back());
+  EXPECT_EQ(last_ratio, r.summary.residual_history.back().ratio);
   // The converged reference is reported at its target, not as "0 s to go".
   EXPECT_TRUE(last.at_target);
   EXPECT_EQ(last.eta_seconds, 0.0);
@@ -602,12 +602,12 @@ TEST(ImplicitApi, SummaryStateAndProgressAreComplete) {
 TEST(ImplicitApi, FrictionStageIsSkippedAndReportedWhenStage1DidNotConverge) {
   ImplicitOptions o;
   o.max_outer_iterations = 1;
-  o.max_transient_steps = 1;
+  o.transient.max_steps = 1;
   auto r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_FALSE(r.friction.has_value());
-  EXPECT_EQ(r.summary.friction_stage.rfind("skipped", 0), 0u) << r.summary.friction_stage;
-  EXPECT_EQ(r.summary_json()["friction_stage"]["status"], r.summary.friction_stage);
+  EXPECT_EQ(r.summary.friction_stage_text().rfind("skipped", 0), 0u) << r.summary.friction_stage_text();
+  EXPECT_EQ(r.summary_json()["friction_stage"]["status"], r.summary.friction_stage_text());
   o.friction_stage = FrictionStage::Always;
   r = relax_implicit(nest_packing(kD / std::sqrt(3.0) * 1.05, 1e-3 * kD), acrylic(0.28), o);
   EXPECT_TRUE(r.friction.has_value());
@@ -648,7 +648,7 @@ TEST(ImplicitBed, FrictionlessCylinderSampleConvergesToTheTarget) {
   EXPECT_TRUE(r.summary.converged) << r.summary.message;
   EXPECT_LE(r.summary.max_force_ratio, 1e-10);
   EXPECT_LE(r.summary.max_torque_ratio, 1e-10);
-  EXPECT_GT(r.summary.residual_history.front(), 1.0);  // it really started far from balance
+  EXPECT_GT(r.summary.residual_history.front().ratio, 1.0);  // it really started far from balance
   EXPECT_GT(r.summary.z_mean, 4.0);  // (wall time is printed, never asserted)
   double mean_fc = 0;
   for (const auto& c : r.state.contacts) mean_fc += std::hypot(c.normal_force, c.tangential_force.norm());

@@ -49,8 +49,8 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   eo.stop.kinetic_energy_ratio = 1e300;  // what kinetic energy is left, the implicit stage removes
   eo.stop.consecutive_checks = options.switch_hold_checks;
   // The DEM's own forces (dashpots included): spheres still creeping at the switch are what the
-  // implicit stage balances in the static law. Measured on the 10 000-sphere sample: with the
-  // static law's forces the switch comes at ~240 000 DEM steps instead of ~138 000.
+  // implicit stage balances in the static law; with the static law's forces the DEM would run much
+  // longer before the switch on large beds.
   eo.stop.forces = dem::ResidualForces::Dynamic;
   const auto t0 = std::chrono::steady_clock::now();
   out.dem = relax_explicit(packing, material, eo, sink);
@@ -65,8 +65,8 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   implicit::TangentialHistory carry;
   for (const auto& h : out.dem.histories) carry.springs[{std::min(h.i, h.j), std::max(h.i, h.j)}] = h.spring;
   implicit::ImplicitOptions io = options.implicit;
-  io.patch_fraction = options.patch_fraction;
-  io.polish_krylov_iterations = options.polish_krylov_iterations;
+  io.patches.fraction = options.patch_fraction;
+  io.polish.krylov_iterations = options.polish_krylov_iterations;
   if (options.max_wall_seconds > 0) {
     const double left = options.max_wall_seconds -
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -82,7 +82,7 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   char buf[160];
   std::snprintf(buf, sizeof buf, "hybrid: DEM %lld steps to force ratio %.3e, then implicit ",
                 static_cast<long long>(out.dem.summary.steps), dem_ratio);
-  out.message = buf + out.implicit.summary.stop_reason + ": " + out.implicit.summary.message;
+  out.message = buf + std::string(implicit::to_string(out.implicit.summary.stop_reason)) + ": " + out.implicit.summary.message;
   if (!out.converged && !(out.implicit_end_force_ratio <= dem_ratio)) {
     out.final_state = HybridFinalState::Dem;
     out.implicit.state = out.dem.state;

@@ -6,9 +6,9 @@
 // of the implicit route.
 //
 // The switch defaults to the explicit route's own quasi-static stop (1e-4). The implicit stage's
-// consistent Newton polish (contact/static_law.hpp) also converges from earlier switches
-// (measured on the perturbed shipped cylinder: 1e-3 and 3e-4 both reach ~1e-11, in ~2 s instead of
-// 0.03 s), but the later switch is the cheaper and the better tested one.
+// consistent Newton polish (contact/static_law.hpp) also converges from earlier switches (1e-3 and
+// 3e-4 on the perturbed shipped cylinder), but far more slowly: the later switch is the cheaper and
+// the better tested one.
 #include <cstdint>
 
 #include <nlohmann/json.hpp>
@@ -26,21 +26,21 @@ struct HybridOptions {
                                        // steps apart): a single check below the switch can be a balanced
                                        // instant of a bed still moving, whose velocities the implicit
                                        // stage does not see
-  double patch_fraction = 0.01;        // the implicit stage's local patches (ImplicitOptions::patch_fraction,
+  double patch_fraction = 0.01;        // the implicit stage's local patches (implicit.patches.fraction,
                                        // which this replaces; 0 = off): the few spheres holding the DEM's
                                        // residual are relaxed in their neighbourhood before the polish
   int polish_krylov_iterations = 20;   // the implicit stage's polish: GMRES on a stale LU
-                                       // (ImplicitOptions::polish_krylov_iterations, which this replaces;
-                                       // 0 = an LU every step). 10 000-sphere sample, one thread: the
-                                       // implicit stage 13 s instead of 68 s
+                                       // (implicit.polish.krylov_iterations, which this replaces; 0 = an LU
+                                       // every step): on large beds a few Krylov iterations replace most
+                                       // factorisations of the polish
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError
 };
 
 // Which state the route returns. An implicit stage that does not converge can end further from
-// balance than the DEM left the bed (measured on the 10 000-sphere sample: 1.1e-4 → 1.75e-3); the
-// route then returns the DEM's state, never a worse one, and says so.
+// balance than the DEM left the bed (on large beds it does); the route then returns the DEM's state,
+// never a worse one, and says so.
 enum class HybridFinalState : std::uint8_t {
   Implicit = 0,  // the implicit stage's state (converged, or not converged but closer to balance)
   Dem = 1,       // the DEM's state at the switch: the implicit stage did not converge and ended worse

@@ -1,6 +1,9 @@
 #pragma once
-// Internal to the implicit route, exposed for tests: the stage-1 lagged potential of one outer
-// iteration in scaled unknowns (u/d, θ) per active sphere (6-blocks), see newton/implicit.hpp.
+// Internal to the implicit route, exposed for tests: the lagged incremental potential of one outer
+// iteration (relax/implicit/implicit.hpp), in scaled unknowns (u/d, θ) per active sphere (6-blocks):
+//   Π(u, θ) = Σ_c (2/5) k_n ξ_c^{5/2}  +  Σ_c ψ_c(s_c(u, θ))  −  Σ_i λ m g·u_i
+// with the exact Hertz overlap (PSD-projected Hessian blocks) and the Coulomb-capped Mindlin spring as
+// the lagged Huber potential of contact/energy.hpp.
 #include <algorithm>
 #include <functional>
 #include <cmath>
@@ -20,7 +23,7 @@ struct PairTerm {
 };
 
 // One outer iteration's potential, in scaled unknowns (u/d, θ) per active sphere.
-class Stage1 final : public newton::Objective {
+class LaggedPotential final : public newton::Objective {
  public:
   std::vector<PairTerm> terms;
   std::vector<Vec3> weight;  // per block: m g / F0

@@ -1,0 +1,173 @@
+#pragma once
+// Options of the implicit route (relax/implicit/implicit.hpp describes the method): the shared
+// tolerances and step limits at the top level, one struct per stage — the pseudo-transient load path
+// (transient), the lagged Newton outer iteration (lagged), the consistent Newton polish (polish), the
+// local patches (patches) — and the rattler policy (rattlers).
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+
+#include <nlohmann/json.hpp>
+
+#include "friction/friction.hpp"
+#include "model/types.hpp"
+#include "newton/newton.hpp"
+
+namespace packrelax::implicit {
+
+// One progress report per reference (after the true residual is evaluated): every accepted
+// pseudo-transient step, and every outer iteration.
+struct ImplicitProgress {
+  int load_step = 1, load_steps = 1;  // current step k of K
+  int transient_step = -1;            // accepted pseudo-transient steps so far (−1: in the outer loop)
+  int outer_iteration = 0;            // total, over all load steps
+  int newton_iterations = 0;          // total so far
+  double max_force_ratio = 0, max_torque_ratio = 0, mean_force_ratio = 0;
+  double target_force_ratio = 0;
+  std::size_t n_contacts = 0, n_frozen = 0;
+  double elapsed_seconds = 0;
+  // Over the last 30 s of reports of the same kind (pseudo-transient steps, or outer iterations):
+  // steps or outer iterations per second, and the ETA of a log-linear fit of the ratio to the switch
+  // ratio (transient) or the target (outer loop); < 0 unknown (model/progress_rate.hpp).
+  double rate_per_second = 0, eta_seconds = -1;
+  bool at_target = false;
+};
+
+enum class RattlerPolicy : std::uint8_t {
+  Error = 0,                   // throw InputError naming the first mobile sphere with no partner in reach
+  FreezeUnderconstrained = 1,  // freeze isolated spheres, and unbalanced spheres on ≤ 2 contacts (or 3
+                               // sliding ones) once the outer loop is stuck (implicit.hpp, Rattlers)
+};
+const char* to_string(RattlerPolicy p);
+
+enum class FrictionStage : std::uint8_t {
+  Off = 0,
+  On = 1,      // run stage 2 when stage 1 converged (else skipped and reported: an unbalanced
+               // geometry gives Ipopt nothing to certify and can cost it its whole iteration budget)
+  Always = 2,  // run stage 2 whatever stage 1 did
+};
+const char* to_string(FrictionStage s);
+
+// The consistent Newton polish (contact/static_law.hpp, relax/implicit/polish.hpp).
+enum class ConsistentPolish : std::uint8_t {
+  Off = 0,   // lagged outer iterations only
+  Auto = 1,  // switch to the consistent Newton once the lagged iteration converges slowly (default)
+};
+
+// How the consistent polish treats the stick/slip kink of the Coulomb cap. ActiveSet makes each
+// step's line search minimise a smooth ‖R‖² (the branches are those of the kernel at the iterate;
+// contact::static_pair_force_on), updated after every accepted step. It helps a hybrid start far from
+// balance (3e-4 on the shipped cylinder: fewer polish steps) and hurts the one-step path from the
+// input (PseudoTransient::Off stalls where Kernel converges); on large beds the slip distance
+// |s| ≈ μ k_n ξ / k_t, not the kink, limits the Newton model. Hence not the default.
+enum class PolishBranches : std::uint8_t {
+  Kernel = 0,     // the kernel decides stick/slip at every evaluation, line-search trials included (default)
+  ActiveSet = 1,  // the branch of every pair is fixed during a step and updated after it
+};
+const char* to_string(PolishBranches b);
+
+// The load path from the input: pseudo-transient continuation before the outer loop, or the outer
+// loop straight from the input.
+enum class PseudoTransient : std::uint8_t {
+  Off = 0,   // the outer loop from the input: one backward-Euler step per load step; no restarts
+  On = 1,    // pseudo-transient continuation to switch_ratio, then the outer loop (load_steps = 1)
+  Auto = 2,  // with μ > 0 and load_steps == 1: On without a carried-over history, restarts only with
+             // one (hybrid); else Off (default)
+};
+const char* to_string(PseudoTransient t);
+
+// Pseudo-transient continuation: implicit overdamped steps with a per-sphere drag (transient.hpp).
+struct TransientOptions {
+  PseudoTransient mode = PseudoTransient::Auto;
+  double switch_ratio = 1e-4;      // hand over to the outer loop at this true force-or-torque ratio
+  int max_steps = 2000;            // attempted steps per pass (accepted + rejected)
+  int stall_steps = 400;           // end a pass when the best ratio has not fallen 10 % in this many
+  double initial_drag = 1.0;       // σ₀: drag / median translational stiffness at the input
+  double max_step = 0.01;          // [d] largest translation of a sphere per step (≤ skin/4)
+  double reject_growth = 2.0;      // discard a step that multiplies ‖R‖₂ by more than this (> 1)
+  double creep_factor = 0.3;       // drag factor of a sphere whose residual fell by < 10 % (0, 1)
+  double krylov_tolerance = 1e-4;  // GMRES on the stale LU: relative residual of a step
+  int krylov_iterations = 10;      // GMRES iterations before the Jacobian is refactorised
+  int restarts = 2;                // passes resumed when the outer loop stops improving
+};
+
+// The lagged Newton outer iteration on the incremental potential (lagged_newton.hpp).
+struct LaggedNewtonOptions {
+  int max_newton_iterations = 100;        // per outer iteration
+  newton::NewtonOptions newton;           // residual_tolerance is set per outer iteration (inexact outer loop)
+  double inner_relative_tolerance = 0.1;  // inner tol = max(0.1 target, this × current true residual)
+  double relaxation = 0.5;                // starting ω of the Aitken relaxation of the lagged overlaps, (0, 1]
+  double relaxation_min = 0.02;           // lower clamp of ω
+};
+
+// The consistent Newton polish: Newton on the force-and-torque residual of the static law with its
+// exact non-symmetric Jacobian (polish.hpp). Entered when the lagged residual contracts by less than
+// `contraction` per outer iteration twice in a row, when it stops improving, or when it is below
+// start_ratio; left (for `cooldown` lagged iterations) when a pass fails to halve the residual.
+struct PolishOptions {
+  ConsistentPolish mode = ConsistentPolish::Auto;
+  double contraction = 0.5;
+  double start_ratio = 1e-3;
+  int max_iterations = 40;         // consistent Newton steps per pass (one pass per outer iteration)
+  int cooldown = 4;
+  int watchdog_steps = 3;          // full steps tried past a failed line search (0 = none)
+  PolishBranches branches = PolishBranches::Kernel;
+  int krylov_iterations = 0;       // > 0: GMRES on a stale LU (newton/linear.hpp) before refactorising
+  double krylov_tolerance = 1e-4;  // its relative residual (inexact Newton forcing term)
+};
+
+// Local patches (with friction; fraction 0 = off): the active spheres whose force or torque ratio
+// exceeds fraction × the current max, with every active sphere within `radius` [d] of them, are
+// relaxed by a nested implicit solve with everything else held fixed (the history carried in): once
+// before the outer loop, and whenever a polish pass stalls (no 10 % gain in 4 steps) or fails; at most
+// `rounds` rounds in all (patches.hpp).
+struct PatchOptions {
+  double fraction = 0;
+  double radius = 1.5;
+  int rounds = 10;
+};
+
+struct RattlerOptions {
+  RattlerPolicy policy = RattlerPolicy::FreezeUnderconstrained;
+  int patience = 40;  // FreezeUnderconstrained: outer iterations of a load step between freeze checks
+};
+
+struct ImplicitOptions {
+  double target_force_ratio = 1e-10;  // on both force and torque ratios (implicit.hpp)
+  int load_steps = 1;                 // K backward-Euler load steps, gravity ramped g·k/K (≥ 1)
+  int max_outer_iterations = 300;     // total over all load steps
+  int stall_outer_iterations = 12;    // stop when the true residual has not improved for this many
+  double max_wall_seconds = 0;        // wall-time limit of the whole solve (0 = none): checked at every
+                                      // pseudo-transient step, outer iteration, Newton and polish step;
+                                      // the state reached is returned, not converged, stop_reason
+                                      // "wall_time_limit"
+  // Polled where the wall-time limit is (a signal handler's flag, a GUI): once it returns true the
+  // solve stops as at the limit, stop_reason "interrupted", and the friction stage is not run. It is
+  // also given to the friction stage (FrictionOptions::stop_requested) unless that has its own.
+  // Not serialised; empty = never.
+  std::function<bool()> stop_requested;
+  Vec3 gravity = Vec3(0, 0, -9.81);   // [m/s²]
+  // Step limits shared by the stages.
+  double skin = 0.1;                  // [d] neighbour-search skin; the outer reference is moved when
+                                      // any sphere moved skin/4 (pairs cannot form unseen)
+  double max_step = 0.02;             // [d] largest translation of a sphere per Newton step
+  double max_rotation = 0.05;         // [rad] largest rotation of a sphere per Newton step
+  double step_damping = 1.0;          // per-sphere Levenberg–Marquardt damping λ_b = c |g_b| / max_step
+                                      // (and |τ_b| / max_rotation) on the diagonal; 0 = pure Newton
+  double sliding_tolerance = 1e-6;    // sliding flag of a contact: |F_t| ≥ μ F_n (1 − tol)
+  TransientOptions transient;
+  LaggedNewtonOptions lagged;
+  PolishOptions polish;
+  PatchOptions patches;
+  RattlerOptions rattlers;
+  FrictionStage friction_stage = FrictionStage::On;
+  friction::FrictionOptions friction;
+  // Progress: one line per outer iteration on *progress (if set), and/or the callback.
+  std::ostream* progress = nullptr;
+  std::function<void(const ImplicitProgress&)> on_progress;
+
+  void validate() const;           // throws InputError
+  nlohmann::json to_json() const;  // the numeric options (for summary.json), flat keys
+};
+
+}  // namespace packrelax::implicit

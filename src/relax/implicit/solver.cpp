@@ -1,0 +1,344 @@
+#include "relax/implicit/solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+#include "relax/implicit/result.hpp"
+
+namespace packrelax::implicit::detail {
+
+namespace {
+
+StageEvent event_of(TransientEnd e) {
+  switch (e) {
+    case TransientEnd::Switch: return StageEvent::TransientSwitch;
+    case TransientEnd::Stalled: return StageEvent::TransientStalled;
+    case TransientEnd::MaxSteps: return StageEvent::TransientMaxSteps;
+    case TransientEnd::NoActiveSpheres: return StageEvent::NoActiveSpheres;
+    case TransientEnd::WallTimeLimit: return StageEvent::WallTimeLimit;
+    case TransientEnd::Interrupted: return StageEvent::Interrupted;
+  }
+  return StageEvent::TransientMaxSteps;
+}
+
+StageEvent event_of(StopReason r) {
+  switch (r) {
+    case StopReason::Converged: return StageEvent::Converged;
+    case StopReason::MaxOuterIterations: return StageEvent::MaxOuterIterations;
+    case StopReason::Stalled: return StageEvent::Stalled;
+    case StopReason::NewtonNonFinite:
+    case StopReason::NewtonFactorizationFailed: return StageEvent::NewtonFailed;
+    case StopReason::WallTimeLimit: return StageEvent::WallTimeLimit;
+    case StopReason::Interrupted: return StageEvent::Interrupted;
+  }
+  return StageEvent::Stalled;
+}
+
+}  // namespace
+
+void StallTracker::update(double r) {
+  if (r < best * (1.0 - 1e-3)) {
+    best = r;
+    no_improve = 0;
+  } else {
+    ++no_improve;
+  }
+  if (r < 0.9 * best_progress) {
+    best_progress = r;
+    no_progress = 0;
+  } else {
+    ++no_progress;
+  }
+}
+
+ImplicitSolver::ImplicitSolver(const Packing& packing, const Material& material, const ImplicitOptions& options,
+                               const TangentialHistory* carry_over)
+    : opt_(options),
+      bed_(packing, material, options, carry_over),
+      ctx_(options, res_.summary, bed_),
+      log_(res_.summary.stages),
+      transient_(ctx_),
+      lagged_(ctx_),
+      polish_(ctx_, options.patches.fraction > 0 && bed_.scales.pp.mu > 0),
+      patches_(ctx_, material),
+      load_steps_(options.load_steps) {
+  res_.options = options;
+  res_.options.progress = nullptr;
+  res_.options.on_progress = nullptr;
+  res_.options.friction.progress = nullptr;
+  ImplicitSummary& S = res_.summary;
+  S.force_scale = bed_.scales.F0;
+  S.length_scale = bed_.scales.d;
+  S.load_steps = load_steps_;
+  for (std::size_t i = 0; i < bed_.n; ++i) (bed_.fixed[i] ? S.n_fixed : S.n_mobile)++;
+  // Auto: the transient with friction from the input (no carried-over history); its restarts also
+  // after a carried-over history (hybrid: instead of freezing what the outer loop cannot balance,
+  // the transient resumes from there).
+  const PseudoTransient mode = options.transient.mode;
+  const bool frictional_single_step = bed_.scales.pp.mu > 0 && load_steps_ == 1;
+  use_transient_ = mode == PseudoTransient::On || (mode == PseudoTransient::Auto && frictional_single_step && !carry_over);
+  S.transient_used = use_transient_;
+  restarts_left_ = mode == PseudoTransient::On || (mode == PseudoTransient::Auto && frictional_single_step)
+                       ? options.transient.restarts
+                       : 0;
+}
+
+ImplicitResult ImplicitSolver::solve() {
+  run_stage1();
+  ImplicitSummary& S = res_.summary;
+  S.message = msg_.str();
+  build_stage1_result(bed_, reference_, res_);
+  S.seconds_stage1 = ctx_.elapsed();
+  run_friction_stage(bed_, reference_, opt_, res_);
+  S.seconds_total = ctx_.elapsed();
+  return std::move(res_);
+}
+
+// The driver: every stage, and why each hands over to the next.
+void ImplicitSolver::run_stage1() {
+  // The load path from the input: a local patch round of the spheres holding the residual (hybrid:
+  // the DEM's), then the pseudo-transient continuation (with friction from the input) to its switch.
+  if (patches_.round_available()) try_patch_round(StageEvent::Start);
+  if (use_transient_) run_transient(opt_.transient.switch_ratio, true);
+  // The outer loop, one reference per iteration.
+  for (outer_ = 0;; ++outer_, ++outer_in_step_) {
+    const double lambda = static_cast<double>(step_) / load_steps_;
+    const double r = evaluate_reference(lambda);
+    if (r <= opt_.target_force_ratio) {
+      res_.summary.outer_iterations_per_load_step.push_back(outer_in_step_);
+      if (step_ == load_steps_) return finish(StopReason::Converged);
+      next_load_step();
+      continue;
+    }
+    if (ctx_.out_of_time()) return finish(*ctx_.stop);
+    stall_.update(r);
+    // Stuck: no 0.1 % gain (near balance also no 10 % gain) for stall_outer_iterations/2, or
+    // rattlers.patience outer iterations of this load step gone by.
+    const bool near_balance = r <= opt_.polish.start_ratio;
+    const int flat = near_balance ? std::max(stall_.no_improve, stall_.no_progress) : stall_.no_improve;
+    const bool stuck = flat >= std::max(2, opt_.stall_outer_iterations / 2) ||
+                       (outer_in_step_ > 0 && outer_in_step_ % opt_.rattlers.patience == 0);
+    // Stuck, first fallback: the pseudo-transient resumes from here (the state reached is a point
+    // of the path: its springs are committed). Not an outer iteration.
+    if (stuck && restarts_left_ > 0 && step_ == load_steps_) {
+      restart_transient();
+      --outer_;
+      continue;
+    }
+    // Stuck, second fallback: freeze the unbalanced spheres on few contacts, re-evaluate without them.
+    if (stuck && opt_.rattlers.policy == RattlerPolicy::FreezeUnderconstrained && freeze(near_balance)) {
+      --outer_;
+      continue;
+    }
+    if (stall_.no_improve >= opt_.stall_outer_iterations) return finish(StopReason::Stalled);
+    if (outer_ >= opt_.max_outer_iterations) return finish(StopReason::MaxOuterIterations);
+    // The lagged Newton until it converges slowly, then the consistent polish; a polish pass that
+    // stalls or fails hands over to a patch round (the polish resumes after it), or else back to the
+    // lagged Newton for polish.cooldown iterations.
+    if (polish_due(r)) {
+      polish_pass(lambda, r);
+      continue;
+    }
+    if (!lagged_iteration(lambda, r)) {
+      const bool non_finite = newton_failure_.termination == newton::Termination::NonFinite;
+      return finish(non_finite ? StopReason::NewtonNonFinite : StopReason::NewtonFactorizationFailed);
+    }
+  }
+}
+
+bool ImplicitSolver::try_patch_round(StageEvent why) {
+  const auto sel = patches_.select();
+  if (!sel) return false;
+  log_.hand_over(why);
+  const PatchStage::Outcome o = patches_.relax(*sel);
+  log_.add(Stage::Patch, sel->r_before, std::numeric_limits<double>::quiet_NaN(), o.nested_outer_iterations, o.seconds,
+           StageEvent::Patched);
+  return true;
+}
+
+void ImplicitSolver::run_transient(double switch_ratio, bool record_start) {
+  const auto t0 = Clock::now();
+  const TransientPass tp = transient_.run(switch_ratio, opt_.transient.max_steps, record_start);
+  log_.add(Stage::Transient, tp.residual_in, tp.residual_out, tp.steps, since(t0), event_of(tp.end));
+}
+
+void ImplicitSolver::restart_transient() {
+  ImplicitSummary& S = res_.summary;
+  --restarts_left_;
+  ++S.transient_restarts;
+  S.transient_used = true;
+  log_.hand_over(StageEvent::OuterLoopStuck);
+  bed_.commit(reference_);
+  transient_.reset_drag();
+  run_transient(std::min(opt_.transient.switch_ratio, 0.1 * stall_.best), false);
+  schedule_.reset();
+  lagged_.reset();
+  stall_.reset();
+}
+
+bool ImplicitSolver::freeze(bool near_balance) {
+  // Near balance a few local culprits are what is left: there the freeze also takes the
+  // three-sliding-contact mechanisms.
+  if (bed_.freeze_underconstrained(reference_, near_balance) == 0) return false;
+  log_.hand_over(StageEvent::Froze);
+  stall_.reset();
+  res_.summary.residual_history.pop_back();  // the reference is evaluated again without them
+  return true;
+}
+
+// PolishOptions: the polish starts (after its cooldown) below start_ratio, after two slow
+// contractions, or when the residual stops improving.
+bool ImplicitSolver::polish_due(double r) {
+  PolishSchedule& s = schedule_;
+  if (opt_.polish.mode == ConsistentPolish::Auto) {
+    const bool slow = s.prev_r > 0 && r > opt_.polish.contraction * s.prev_r;
+    s.slow_count = slow ? s.slow_count + 1 : 0;
+    if (s.cooldown > 0) --s.cooldown;
+    // A non-finite residual is left to the lagged Newton, which reports it.
+    if (!s.polishing && s.cooldown == 0 && std::isfinite(r) &&
+        (r <= opt_.polish.start_ratio || s.slow_count >= 2 || stall_.no_improve >= 2)) {
+      s.polishing = true;
+      log_.hand_over(r <= opt_.polish.start_ratio ? StageEvent::BelowStartRatio
+                     : s.slow_count >= 2          ? StageEvent::SlowContraction
+                                                  : StageEvent::NotImproving);
+    }
+  }
+  s.prev_r = r;
+  return s.polishing;
+}
+
+void ImplicitSolver::polish_pass(double lambda, double r) {
+  ImplicitSummary& S = res_.summary;
+  log_.enter(Stage::Polish, r);
+  const auto t0 = Clock::now();
+  OuterStep rec;
+  rec.stage = Stage::Polish;
+  rec.lag_relaxation = 0.0;
+  const PolishOutcome po = polish_.pass(lambda, opt_.target_force_ratio, r, rec.residuals);
+  S.seconds_polish += since(t0);
+  ++S.polish_passes;
+  S.polish_iterations += po.iterations;
+  S.polish_branch_changes += po.branch_changes;
+  S.polish_factorizations += po.factorizations;
+  S.factorizations += po.factorizations;
+  S.newton_iterations += po.iterations;
+  rec.polish = po.end;
+  S.outer_steps.push_back(std::move(rec));
+  log_.count(po.iterations);
+  const bool progressed = po.progressed();
+  // Where the polish stalls, the few spheres holding the residual are relaxed in their
+  // neighbourhood and the polish resumes.
+  const bool stalled = po.end == PolishEnd::Stalled;
+  if ((stalled || !progressed) && patches_.round_available() &&
+      try_patch_round(stalled ? StageEvent::PolishStalled : StageEvent::PolishFailed))
+    return;
+  if (!progressed) {  // back to the lagged iteration for a while, from the current overlaps
+    ++S.failed_polish_passes;
+    schedule_.polishing = false;
+    schedule_.cooldown = opt_.polish.cooldown;
+    schedule_.slow_count = 0;
+    lagged_.reset();
+    log_.hand_over(StageEvent::PolishFailed);
+  }
+}
+
+bool ImplicitSolver::lagged_iteration(double lambda, double r) {
+  log_.enter(Stage::Lagged, r);
+  log_.count(1);
+  OuterStep rec;
+  newton_failure_ = lagged_.iterate(lambda, reference_, r, rec);
+  res_.summary.outer_steps.push_back(std::move(rec));
+  return !LaggedNewton::failed(newton_failure_);
+}
+
+// The true residual at the reference: the DEM kernel (contact candidates and isolated rattlers first).
+double ImplicitSolver::evaluate_reference(double lambda) {
+  ImplicitSummary& S = res_.summary;
+  auto t0 = Clock::now();
+  bed_.rebuild_pairs();
+  S.seconds_neighbors += since(t0);
+  t0 = Clock::now();
+  reference_ = bed_.forces(lambda);
+  S.seconds_residual += since(t0);
+  r_ref_ = reference_.ratio();
+  ctx_.record_reference(r_ref_);
+  S.outer_iterations = outer_;
+  report_outer(r_ref_);
+  return r_ref_;
+}
+
+void ImplicitSolver::report_outer(double r) {
+  if (!(opt_.progress || opt_.on_progress)) return;
+  ImplicitProgress pr = ctx_.progress_at(reference_);
+  pr.load_step = step_;
+  pr.load_steps = load_steps_;
+  pr.outer_iteration = outer_;
+  outer_rate_.add(pr.elapsed_seconds, outer_, r);
+  const ProgressEstimate est = outer_rate_.estimate(opt_.target_force_ratio);
+  pr.rate_per_second = est.rate_per_second;
+  pr.eta_seconds = est.eta_seconds;
+  pr.at_target = est.at_target;
+  if (opt_.on_progress) opt_.on_progress(pr);
+  if (opt_.progress) {
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "implicit: step %d/%d outer %4d newton %5d | force %.3e torque %.3e mean %.3e (target %.1e) | "
+                  "contacts %zu frozen %zu | %.2f outer/s, ETA %s | %.2f s\n",
+                  step_, load_steps_, outer_, res_.summary.newton_iterations, pr.max_force_ratio, pr.max_torque_ratio,
+                  pr.mean_force_ratio, opt_.target_force_ratio, pr.n_contacts, pr.n_frozen, pr.rate_per_second,
+                  format_eta(est).c_str(), pr.elapsed_seconds);
+    *opt_.progress << line << std::flush;
+  }
+}
+
+// The load step is committed: the capped springs become the history, the geometry the start.
+void ImplicitSolver::next_load_step() {
+  log_.hand_over(StageEvent::LoadStep);
+  bed_.commit(reference_);
+  lagged_.reset();
+  schedule_.reset();
+  ++step_;
+  outer_in_step_ = -1;
+  stall_.reset();
+}
+
+void ImplicitSolver::finish(StopReason why) {
+  ImplicitSummary& S = res_.summary;
+  S.stop_reason = why;
+  S.converged = why == StopReason::Converged;
+  const int K = load_steps_;
+  switch (why) {
+    case StopReason::Converged:
+      msg_ << "force and torque ratios " << reference_.max_force_ratio << ", " << reference_.max_torque_ratio
+           << " <= target " << opt_.target_force_ratio << " after ";
+      if (S.transient_used)
+        msg_ << S.transient_steps << " pseudo-transient steps (" << S.transient_rejections << " rejected) and ";
+      msg_ << outer_ << " outer iterations (" << K << " load step" << (K > 1 ? "s" : "") << ")";
+      if (S.patch_rounds > 0) msg_ << ", " << S.patch_rounds << " local patch" << (S.patch_rounds > 1 ? "es" : "");
+      break;
+    case StopReason::WallTimeLimit:
+    case StopReason::Interrupted:
+      if (why == StopReason::Interrupted) msg_ << "stop requested";
+      else msg_ << "reached max_wall_seconds = " << opt_.max_wall_seconds;
+      msg_ << " with residual " << r_ref_ << " after " << S.transient_steps << " pseudo-transient steps and " << outer_
+           << " outer iterations";
+      break;
+    case StopReason::Stalled:
+      msg_ << "true residual stuck at " << stall_.best << " (target " << opt_.target_force_ratio << ") for "
+           << opt_.stall_outer_iterations << " outer iterations (load step " << step_ << "/" << K << ")";
+      break;
+    case StopReason::MaxOuterIterations:
+      msg_ << "reached max_outer_iterations = " << opt_.max_outer_iterations << " with residual " << r_ref_
+           << " (load step " << step_ << "/" << K << ")";
+      break;
+    case StopReason::NewtonNonFinite:
+    case StopReason::NewtonFactorizationFailed:
+      msg_ << "inner Newton failed at outer iteration " << outer_ << ": " << newton_failure_.message;
+      break;
+  }
+  log_.finish(event_of(why), r_ref_);
+}
+
+}  // namespace packrelax::implicit::detail

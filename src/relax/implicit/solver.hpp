@@ -1,0 +1,84 @@
+#pragma once
+// Internal to the implicit route: the solver of stage 1 and its driver, ImplicitSolver::run_stage1,
+// which lists the stages and the fallback chain in one place (relax/implicit/implicit.hpp describes
+// the method).
+#include <limits>
+#include <sstream>
+
+#include "model/progress_rate.hpp"
+#include "relax/implicit/context.hpp"
+#include "relax/implicit/lagged_newton.hpp"
+#include "relax/implicit/patches.hpp"
+#include "relax/implicit/polish.hpp"
+#include "relax/implicit/stage_log.hpp"
+#include "relax/implicit/transient.hpp"
+
+namespace packrelax::implicit::detail {
+
+// Whether the outer loop is still improving: a 0.1 % gain of the best true residual (the stall
+// test), and a 10 % gain (the freeze test near balance: a residual wiggling by 0.1 % around a sphere
+// that cannot be balanced is not progress).
+struct StallTracker {
+  double best = std::numeric_limits<double>::infinity();
+  int no_improve = 0;
+  double best_progress = std::numeric_limits<double>::infinity();
+  int no_progress = 0;
+  void update(double r);
+  void reset() { *this = StallTracker{}; }
+};
+
+// When the outer loop polishes instead of taking lagged steps.
+struct PolishSchedule {
+  bool polishing = false;
+  int slow_count = 0;  // successive outer iterations that contracted by less than polish.contraction
+  int cooldown = 0;    // lagged iterations left before the polish may start again
+  double prev_r = 0;   // the previous outer iteration's true residual
+  void reset() { *this = PolishSchedule{}; }
+};
+
+class ImplicitSolver {
+ public:
+  // The options must be validated and the packing must have its mobility selected.
+  ImplicitSolver(const Packing& packing, const Material& material, const ImplicitOptions& options,
+                 const TangentialHistory* carry_over);
+  ImplicitResult solve();
+
+ private:
+  void run_stage1();
+  // The stages and the hand-overs between them.
+  bool try_patch_round(StageEvent why);
+  void run_transient(double switch_ratio, bool record_start);
+  void restart_transient();
+  bool freeze(bool near_balance);
+  bool polish_due(double r);
+  void polish_pass(double lambda, double r);
+  bool lagged_iteration(double lambda, double r);
+  // The outer loop's bookkeeping.
+  double evaluate_reference(double lambda);
+  void report_outer(double r);
+  void next_load_step();
+  void finish(StopReason why);
+
+  const ImplicitOptions& opt_;
+  ImplicitResult res_;
+  BedState bed_;
+  SolveContext ctx_;
+  StageLog log_;
+  TransientPath transient_;
+  LaggedNewton lagged_;
+  PolishStage polish_;
+  PatchStage patches_;
+  const int load_steps_;
+  bool use_transient_ = false;
+  int restarts_left_ = 0;
+  ForceEvaluation reference_;  // the kernel's forces at the current reference
+  double r_ref_ = 0;           // its true ratio
+  int step_ = 1, outer_ = 0, outer_in_step_ = 0;
+  StallTracker stall_;
+  PolishSchedule schedule_;
+  ProgressRate outer_rate_{30.0};  // rate and ETA of the outer iterations' progress lines
+  newton::NewtonSummary newton_failure_;
+  std::ostringstream msg_;
+};
+
+}  // namespace packrelax::implicit::detail
