@@ -1,6 +1,6 @@
 #pragma once
-// Internal to the implicit route, exposed for tests: non-symmetric sparse solves for a sequence of
-// slowly changing matrices (the consistent Jacobians of the pseudo-transient steps, newton/implicit.hpp).
+// Non-symmetric sparse solves for a sequence of slowly changing matrices (the consistent Jacobians of
+// the implicit route's pseudo-transient steps and polish, relax/implicit).
 //
 // StaleLuGmres::solve(A, b, x) solves A x = b by GMRES (no restart, modified Gram–Schmidt, Givens
 // rotations), right-preconditioned by the sparse LU of an EARLIER matrix of the same size; when there
@@ -10,7 +10,7 @@
 // in badly (the factorisation of a 2 000 × 2 000 Jacobian costs ~100× one of its triangular solves),
 // so while the matrix drifts slowly a few Krylov iterations replace most factorisations.
 // Eigen::SparseLU rather than UMFPACK: with that ordering it factorises as fast as UMFPACK with
-// METIS and solves ~13× faster (measured on the 10 000-sphere sample's pattern, newton/ordering.hpp).
+// METIS and its triangular solves, which GMRES repeats, are an order of magnitude faster.
 #include <Eigen/Core>
 #include <Eigen/Sparse>
 #include <Eigen/SparseLU>

@@ -131,6 +131,73 @@ class Factorization {
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt_;
 };
 
+// The largest |H_ii| (1 when none is positive): the scale of the shifts and of the steepest-descent
+// fallback. The diagonal is the first stored entry of each column of the lower triangle.
+double max_diagonal(const SparseMatrix& H) {
+  double maxdiag = 0;
+  for (Eigen::Index k = 0; k < H.cols(); ++k) maxdiag = std::max(maxdiag, std::abs(H.valuePtr()[H.outerIndexPtr()[k]]));
+  return maxdiag > 0 ? maxdiag : 1.0;
+}
+
+// Factorises H + shift·I with the always-on shift, growing it on failure (Tikhonov fallback);
+// false when every attempt failed (`shift` is then the last one tried).
+bool factorize_shifted(Factorization& fact, const SparseMatrix& H, double maxdiag, const NewtonOptions& o, NewtonSummary& s,
+                       double& shift) {
+  shift = o.base_shift * maxdiag;
+  for (int a = 0; a < o.max_shift_attempts; ++a) {
+    ++s.factorizations;
+    if (fact.factorize(H, shift)) {
+      if (a == 0) return true;
+      // The first shift that succeeds may sit just above −λ_min (a near-zero pivot and an absurd
+      // step): one more growth step guarantees λ_min + shift ≥ (1 − 1/growth) shift.
+      shift *= o.shift_growth;
+      ++s.factorizations;
+      const bool ok = fact.factorize(H, shift);
+      ++s.shifted_factorizations;
+      return ok;
+    }
+    shift = std::max(shift * o.shift_growth, 1e-10 * maxdiag);
+  }
+  return false;
+}
+
+struct LineSearch {
+  bool accepted = false, by_roundoff = false;
+  double alpha = 0, ft = 0;  // the step length taken and the energy there
+  Vector xt;                 // the point reached
+};
+
+// Backtracking Armijo on the energy from x along d (gd = gᵀd < 0); where the energy change is below
+// its round-off (froundoff) the step is judged on the slope and the residual r instead. gt is scratch.
+LineSearch line_search(Objective& prob, const Vector& x, const Vector& d, double f, double gd, double r, double froundoff,
+                       const NewtonOptions& o, NewtonSummary& s, Vector& gt) {
+  LineSearch ls;
+  ls.ft = f;
+  double alpha = std::min(1.0, prob.max_step(x, d));
+  for (int k = 0; k < o.max_backtracks && alpha > 0; ++k, alpha *= o.backtrack) {
+    ls.xt = x + alpha * d;
+    ls.ft = prob.value(ls.xt);
+    ++s.line_search_evaluations;
+    if (!std::isfinite(ls.ft)) continue;
+    if (ls.ft <= f + o.armijo_c1 * alpha * gd) {
+      ls.accepted = true;
+      break;
+    }
+    if (std::abs(ls.ft - f) <= froundoff) {  // the energy cannot tell: use the slope and the residual
+      prob.evaluate(ls.xt, gt, nullptr);
+      ++s.line_search_evaluations;
+      // Strong-Wolfe curvature (the minimum along d is bracketed, not overshot, and the step is
+      // not vanishingly short) or a real decrease of the residual.
+      if (gt.allFinite() && (std::abs(gt.dot(d)) <= o.curvature_c2 * std::abs(gd) || prob.residual(ls.xt, gt) <= 0.5 * r)) {
+        ls.accepted = ls.by_roundoff = true;
+        break;
+      }
+    }
+  }
+  ls.alpha = alpha;
+  return ls;
+}
+
 }  // namespace
 
 struct Workspace::Impl {
@@ -203,27 +270,9 @@ NewtonSummary minimize(Objective& prob, Vector& x, const NewtonOptions& o, Works
       analyzed = true;
       ++s.symbolic_analyses;
     }
-    double maxdiag = 0;
-    for (Eigen::Index k = 0; k < n; ++k) maxdiag = std::max(maxdiag, std::abs(H.valuePtr()[H.outerIndexPtr()[k]]));
-    if (!(maxdiag > 0)) maxdiag = 1.0;
-    double shift = o.base_shift * maxdiag;
-    bool ok = false;
-    for (int a = 0; a < o.max_shift_attempts; ++a) {
-      ++s.factorizations;
-      if (fact.factorize(H, shift)) {
-        ok = true;
-        if (a > 0) {
-          // The first shift that succeeds may sit just above −λ_min (a near-zero pivot and an absurd
-          // step): one more growth step guarantees λ_min + shift ≥ (1 − 1/growth) shift.
-          shift *= o.shift_growth;
-          ++s.factorizations;
-          ok = fact.factorize(H, shift);
-          ++s.shifted_factorizations;
-        }
-        break;
-      }
-      shift = std::max(shift * o.shift_growth, 1e-10 * maxdiag);
-    }
+    const double maxdiag = max_diagonal(H);
+    double shift = 0;
+    const bool ok = factorize_shifted(fact, H, maxdiag, o, s, shift);
     s.seconds_factorize += since(t0);
     if (!ok) {
       s.termination = Termination::FactorizationFailed;
@@ -244,42 +293,19 @@ NewtonSummary minimize(Objective& prob, Vector& x, const NewtonOptions& o, Works
       d = -g / maxdiag;
       gd = g.dot(d);
     }
-    // --- line search ---
     t0 = Clock::now();
-    double alpha = std::min(1.0, prob.max_step(x, d));
     const double froundoff = o.roundoff_factor * eps * std::max(prob.energy_magnitude(x, f), std::abs(f));
-    bool accepted = false, by_roundoff = false;
-    Vector xt;
-    double ft = f;
-    for (int k = 0; k < o.max_backtracks && alpha > 0; ++k, alpha *= o.backtrack) {
-      xt = x + alpha * d;
-      ft = prob.value(xt);
-      ++s.line_search_evaluations;
-      if (!std::isfinite(ft)) continue;
-      if (ft <= f + o.armijo_c1 * alpha * gd) {
-        accepted = true;
-        break;
-      }
-      if (std::abs(ft - f) <= froundoff) {  // the energy cannot tell: use the slope and the residual
-        prob.evaluate(xt, gt, nullptr);
-        ++s.line_search_evaluations;
-        // Strong-Wolfe curvature (the minimum along d is bracketed, not overshot, and the step is
-        // not vanishingly short) or a real decrease of the residual.
-        if (gt.allFinite() && (std::abs(gt.dot(d)) <= o.curvature_c2 * std::abs(gd) || prob.residual(xt, gt) <= 0.5 * r)) {
-          accepted = by_roundoff = true;
-          break;
-        }
-      }
-    }
+    LineSearch ls = line_search(prob, x, d, f, gd, r, froundoff, o, s, gt);
     s.seconds_line_search += since(t0);
-    if (!accepted) {
+    if (!ls.accepted) {
       s.termination = Termination::LineSearchFailed;
       msg << "line search found no acceptable step at iteration " << it << " (residual " << r << ")";
       break;
     }
-    s.roundoff_acceptances += by_roundoff;
-    s.step_history.push_back(alpha);
-    x = xt;
+    s.roundoff_acceptances += ls.by_roundoff;
+    s.step_history.push_back(ls.alpha);
+    x = ls.xt;
+    const double ft = ls.ft;
     // Stall: in the round-off regime with no new best residual for stall_iterations.
     if (r < best_residual) {
       best_residual = r;

@@ -5,11 +5,9 @@
 // ways) and almost numerically symmetric, so the fill of its LU with partial pivoting is governed by
 // a symmetric fill-reducing ordering of the pattern of A + Aᵀ: CHOLMOD's nested dissection (NESDIS,
 // METIS-based), with its AMD when that is unavailable, and Eigen's COLAMD when CHOLMOD fails.
-// Why not COLAMD (Eigen's default for SparseLU): it orders for AᵀA, blind to the symmetric structure.
-// Measured on the 10 000-sphere sample's contact pattern (solvers/newton ordering test and README):
-// 17 016 unknowns, factorisation 2.5 s → 0.87 s, triangular solves 0.015 s → 0.0076 s; 6 980
-// mobile spheres (41 880 unknowns): 20.6 s → 4.7 s, 0.074 s → 0.026 s. (Eigen's AMDOrdering took
-// 89 s on the first, UMFPACK with METIS 1.0 s with solves 0.10 s.)
+// Why not COLAMD (Eigen's default for SparseLU): it orders for AᵀA, blind to the symmetric structure;
+// on contact networks of thousands of spheres the nested dissection of A + Aᵀ factorises several
+// times faster and halves the cost of the triangular solves (README, Performance).
 #include <Eigen/Core>
 #include <Eigen/OrderingMethods>
 #include <Eigen/Sparse>
