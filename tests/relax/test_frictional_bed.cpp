@@ -99,7 +99,7 @@ TEST(FrictionalBed, HybridSwitchingEarlyConvergesWithTheActiveSetPolish) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   ImplicitOptions o = options();
-  o.polish_branches = PolishBranches::ActiveSet;
+  o.polish.branches = PolishBranches::ActiveSet;
   const auto r = run_hybrid("cylinder hybrid switch 3e-4, active-set polish", p, m, 3e-4, o);
   EXPECT_TRUE(r.converged) << r.message;
   expect_converged(r.implicit);
@@ -124,7 +124,7 @@ TEST(FrictionalBed, ImplicitFromTheInputConvergesOnEveryMobileSphere) {
   expect_converged(r);
   expect_every_mobile_sphere_balanced(r.state);
   EXPECT_TRUE(r.summary.transient_used);
-  EXPECT_GT(r.summary.residual_history.front(), 1.0);
+  EXPECT_GT(r.summary.residual_history.front().ratio, 1.0);
   EXPECT_GT(r.summary.n_sliding, 0u);
   EXPECT_TRUE(r.summary.frozen_few_contacts.empty());
   EXPECT_TRUE(r.summary.frozen_rattlers.empty());
@@ -159,7 +159,7 @@ TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   o.stop_requested = [&polls] { return ++polls < 0; };  // counts, never stops
   const auto ref = run_implicit("tomography bed frictionless, polls counted", p, m, o);
   expect_converged(ref);
-  ASSERT_FALSE(ref.summary.newton_terminations.empty());
+  ASSERT_FALSE(ref.summary.outer_steps.empty());
   ASSERT_GE(ref.summary.newton_iterations, 6);
   std::cout << "  " << polls << " polls, " << ref.summary.newton_iterations << " Newton iterations\n";
 
@@ -168,12 +168,12 @@ TEST(FrictionalBed, StopRequestEndsTheNewtonSolveInProgress) {
   o.friction_stage = FrictionStage::Always;  // even so, no stage 2 after a stop request
   const auto r = run_implicit("tomography bed frictionless, stop requested at the 5th poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "interrupted");
+  EXPECT_EQ(r.summary.stop_reason, StopReason::Interrupted);
   EXPECT_NE(r.summary.message.find("stop requested"), std::string::npos) << r.summary.message;
-  ASSERT_EQ(r.summary.newton_terminations.size(), 1u);
-  EXPECT_EQ(r.summary.newton_terminations.back(), "interrupted");
+  ASSERT_EQ(r.summary.outer_steps.size(), 1u);
+  EXPECT_EQ(r.summary.outer_steps.back().termination(), "interrupted");
   EXPECT_LT(r.summary.newton_iterations, ref.summary.newton_iterations);
-  EXPECT_EQ(r.summary.friction_stage, "skipped: interrupted");
+  EXPECT_EQ(r.summary.friction_stage, FrictionStageStatus::SkippedInterrupted);
   EXPECT_FALSE(r.friction.has_value());
   EXPECT_EQ(r.state.positions.size(), p.size());
   EXPECT_GT(r.summary.max_force_ratio, ref.summary.max_force_ratio);
@@ -213,7 +213,7 @@ TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
   o.max_wall_seconds = std::numeric_limits<double>::denorm_min();
   const auto r = run_implicit("tomography bed, wall limit reached at the first poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.stop_reason, "wall_time_limit");
+  EXPECT_EQ(r.summary.stop_reason, StopReason::WallTimeLimit);
   EXPECT_GT(r.summary.max_force_ratio, o.target_force_ratio);
   EXPECT_NE(r.summary.message.find("max_wall_seconds"), std::string::npos) << r.summary.message;
   EXPECT_EQ(r.state.positions.size(), p.centres.size());
@@ -251,7 +251,7 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
   expect_every_mobile_sphere_balanced(off.implicit.state);
 }
 
-// The polish's linear solves by GMRES on a stale LU (polish_krylov_iterations > 0, an inexact Newton
+// The polish's linear solves by GMRES on a stale LU (polish.krylov_iterations > 0, an inexact Newton
 // with forcing term polish_krylov_tolerance): the same target on every mobile sphere, with fewer
 // factorisations than polish steps.
 // (The hybrid route's default; here on the implicit route, whose default is an LU every step.)
@@ -259,7 +259,7 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_cylinder(m);
   ImplicitOptions o = options();
-  o.polish_krylov_iterations = 20;
+  o.polish.krylov_iterations = 20;
   const auto r = run_implicit("cylinder implicit, polish by GMRES on a stale LU", p, m, o);
   expect_converged(r);
   expect_every_mobile_sphere_balanced(r.state);
@@ -277,8 +277,6 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
 TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
   const Material m = Material::preset("acrylic");
   ImplicitOptions o = options();
-  if (const char* v = std::getenv("PACKRELAX_POLISH_MAX")) o.polish_max_ratio = std::atof(v);
-  if (const char* v = std::getenv("PACKRELAX_POLISH_COOLDOWN")) o.polish_cooldown = std::atoi(v);
   const auto r = run_implicit("suite implicit", suite_case(m), m, o);
   expect_every_mobile_sphere_balanced(r.state);
 }
