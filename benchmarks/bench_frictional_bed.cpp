@@ -48,15 +48,15 @@ void print_balance(const StaticState& s) {
 void implicit_without_polish(const Settings& set) {
   const Material m = Material::preset("acrylic");
   implicit::ImplicitOptions o = bed_options();
-  o.polish = implicit::ConsistentPolish::Off;
-  o.pseudo_transient = implicit::PseudoTransient::Off;
+  o.polish.mode = implicit::ConsistentPolish::Off;
+  o.transient.mode = implicit::PseudoTransient::Off;
   print_balance(run_implicit("cylinder implicit, no polish", shipped_cylinder(m), m, o, set.histories).state);
 }
 
 void one_step(const Settings& set) {
   const Material m = Material::preset("acrylic");
   implicit::ImplicitOptions o = bed_options();
-  o.pseudo_transient = implicit::PseudoTransient::Off;
+  o.transient.mode = implicit::PseudoTransient::Off;
   for (const auto& [what, p] : {std::pair<const char*, Packing>{"cylinder one-step", shipped_cylinder(m)},
                                 {"tomography bed one-step", shipped_tomography_bed(m)},
                                 {"suite case one-step", perturbed_cylinder_packing()}})

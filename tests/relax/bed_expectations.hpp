@@ -14,7 +14,7 @@ namespace packrelax::beds {
 // recomputes it from the state's contact records.
 inline void expect_converged(const implicit::ImplicitResult& r) {
   const implicit::ImplicitSummary& s = r.summary;
-  EXPECT_TRUE(s.converged) << s.stop_reason << ": " << s.message;
+  EXPECT_TRUE(s.converged) << implicit::to_string(s.stop_reason) << ": " << s.message;
   EXPECT_LE(s.max_force_ratio, 1e-10);
   EXPECT_LE(s.max_torque_ratio, 1e-10);
   EXPECT_TRUE(packrelax::testing::forces_balanced(packrelax::testing::recompute_balance(r.state), 1e-10));

@@ -109,17 +109,20 @@ implicit::ImplicitOptions bed_options() {
 void print_summary(const char* what, const implicit::ImplicitSummary& s, double wall, bool histories) {
   std::printf("%s: %s (%s) | %.2f s, outer %d, newton %d (polish passes %d, steps %d, failed %d) | force %.3e torque %.3e | "
               "%zu contacts, %zu sliding, frozen %zu+%zu\n",
-              what, s.stop_reason.c_str(), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
+              what, implicit::to_string(s.stop_reason), s.message.c_str(), wall, s.outer_iterations, s.newton_iterations,
               s.polish_passes, s.polish_iterations, s.failed_polish_passes, s.max_force_ratio, s.max_torque_ratio,
               s.n_contacts, s.n_sliding, s.frozen_rattlers.size(), s.frozen_few_contacts.size());
   if (s.patch_rounds > 0) std::printf("  local patches: %d rounds, %d spheres in all, %.2f s\n", s.patch_rounds, s.patch_spheres, s.seconds_patches);
   if (histories) {
     std::printf("  residual history:");
-    for (double r : s.residual_history) std::printf(" %.2e", r);
+    for (const auto& r : s.residual_history) std::printf(" %.2e", r.ratio);
     std::printf("\n  polish terminations:");
-    for (const auto& t : s.polish_terminations) std::printf(" %s", t.c_str());
+    for (const auto& t : s.outer_steps)
+      if (t.stage == implicit::Stage::Polish) std::printf(" %s", implicit::to_string(t.polish));
     std::printf("\n  polish residuals:");
-    for (double r : s.polish_residual_history) std::printf(" %.2e", r);
+    for (const auto& t : s.outer_steps)
+      if (t.stage == implicit::Stage::Polish)
+        for (double r : t.residuals) std::printf(" %.2e", r);
     std::printf("\n");
   }
   std::fflush(stdout);

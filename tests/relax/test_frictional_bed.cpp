@@ -440,7 +440,7 @@ TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
   ho.implicit.stop_requested = [&polls] { return ++polls >= 1; };
   const auto r = relax::relax_hybrid(p, m, ho, nullptr);
   EXPECT_EQ(polls, 1);
-  EXPECT_EQ(r.implicit.summary.stop_reason, "interrupted");
+  EXPECT_EQ(r.implicit.summary.stop_reason, implicit::StopReason::Interrupted);
   std::printf("  %s\n", r.message.c_str());
   ASSERT_FALSE(r.dem_failed);
   const double dem_ratio = r.dem.summary.residual.max_force_ratio;

@@ -56,7 +56,7 @@ NestOutcome relax_nest(Route route, const Packing& p, const Material& m) {
   io.gravity = Vec3(0, 0, -kG);
   switch (route) {
     case Route::Explicit: {
-      const relax::RelaxResult r = relax::relax_explicit(p, m, explicit_options(nest_tolerance(route)));
+      const relax::ExplicitResult r = relax::relax_explicit(p, m, explicit_options(nest_tolerance(route)));
       out.state = r.state;
       out.converged = r.summary.converged;
       out.description = r.summary.message + "; " + std::to_string(r.summary.steps) + " steps";
@@ -66,7 +66,7 @@ NestOutcome relax_nest(Route route, const Packing& p, const Material& m) {
       const implicit::ImplicitResult r = implicit::relax_implicit(p, m, io);
       out.state = r.state;
       out.converged = r.summary.converged;
-      out.description = r.summary.stop_reason + ": " + r.summary.message;
+      out.description = std::string(implicit::to_string(r.summary.stop_reason)) + ": " + r.summary.message;
       break;
     }
     case Route::Hybrid: {
