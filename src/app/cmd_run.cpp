@@ -14,6 +14,8 @@
 //   <sample>/<sample>.pvd    ParaView collection of those two files (paper Figure 1; docs/output-format.md)
 //   <sample>/report.md       input vs relaxed
 //   <sample>/figures/        PNG + PDF (scripts/plot_figures.py)
+// Every input is read and selected before the first relaxation (bad files: exit 2, nothing run); a
+// sample that fails during the run is recorded and the others go on (exit 3).
 // SIGINT/SIGTERM during a relaxation end the run after that sample (its state analysed as reached):
 // the tables hold the samples done, run_info.json lists the others under samples_not_run, no
 // figures are drawn, and the exit code is 3.
