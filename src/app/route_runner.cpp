@@ -45,7 +45,8 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "fallen by 10 % in this many steps (0: off; converging runs have plateaus of up to ~1e6 steps)")
       ->capture_default_str();
   cmd.add_option("--max-force-ratio", o.max_force_ratio,
-                 "Stop criterion max|F_i + m_i g| / <|F_c|> (default: explicit 1e-4, implicit 1e-10)");
+                 "Stop criterion max|F_i + m_i g| / <|F_c|> (default: explicit 1e-4, implicit 1e-10)")
+      ->check(CLI::PositiveNumber);
   cmd.add_option("--threads", o.threads, "Explicit: OpenMP threads of the force loop")->capture_default_str();
   cmd.add_option("--mass-scaling", o.mass_scaling, "Explicit: mass scaling factor (1 = off; reported)")
       ->capture_default_str();

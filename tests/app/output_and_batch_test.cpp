@@ -62,3 +62,15 @@ TEST(CliRunBatch, EveryInputIsValidatedBeforeTheFirstRelaxation) {
   // Nothing was relaxed: the first (good) sample has no run directory.
   EXPECT_FALSE(std::filesystem::exists(out / "voropp_cylinder_tomo" / "relaxed")) << r.err;
 }
+
+TEST(CliOptions, NonFiniteNumbersAndANonPositiveForceRatioAreRefused) {
+  const auto out = scratch_dir("options_nan") / "run";
+  for (const std::string& opt : std::initializer_list<std::string>{
+           "--progress-every nan", "--progress-every inf", "--dt-fraction nan", "--friction nan", "--shell nan",
+           "--gravity 0 0 nan", "--max-force-ratio 0", "--max-force-ratio -1", "--max-force-ratio nan"}) {
+    const auto r = run_cli("relax " + kCylinder + " --length-unit d --diameter 1 --max-steps 10 " + opt + " -o " +
+                           out.string());
+    EXPECT_EQ(r.exit_code, 2) << opt << "\n" << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << opt;
+  }
+}
