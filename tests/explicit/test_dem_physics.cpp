@@ -85,7 +85,8 @@ TEST(DemPhysics, HeadOnImpactThroughTheIntegrator) {
   const double duration = static_cast<double>(last - first) * s.dt();
   EXPECT_NEAR(duration / tc, 1.0, 0.01);
   EXPECT_NEAR((s.velocity(1) - s.velocity(0)).x() / v, 1.0, 1e-6);
-  EXPECT_GT(s.dt() / s.rayleigh_time(), 0.0);
+  // The step resolves the collision well inside the stability bound dt < T_R.
+  EXPECT_LT(s.dt() / s.rayleigh_time(), 0.1);
 }
 
 TEST(DemPhysics, UndampedFrictionlessPackingConservesEnergy) {

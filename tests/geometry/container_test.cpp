@@ -133,7 +133,7 @@ TEST(Container, BallIsAFreeCluster) {
 
 TEST(Container, VoroppCylinderSample) {
   const auto path = packrelax::testing::shared_dir() / "data/external/voropp_pack_cylinder/pack_cylinder";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "missing " << path;
+  if (!std::filesystem::exists(path)) PACKRELAX_SKIP_OR_FAIL_ON_CI("missing " << path);
   const auto x = packrelax::testing::read_xyz(path.string());
   ASSERT_EQ(x.size(), 2300u);
   auto pk = make_packing(x, kD);  // the file is in d = 1 units
@@ -150,7 +150,7 @@ TEST(Container, VoroppCylinderSample) {
 
 TEST(Container, VoroppCylinderSurvivesTomographyNoise) {
   const auto path = packrelax::testing::shared_dir() / "data/external/voropp_pack_cylinder/pack_cylinder";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "missing " << path;
+  if (!std::filesystem::exists(path)) PACKRELAX_SKIP_OR_FAIL_ON_CI("missing " << path);
   const auto ideal = make_packing(packrelax::testing::read_xyz(path.string()), kD);
   for (double noise : {1e-3, 1e-2}) {
     PerturbOptions o;
@@ -167,7 +167,7 @@ TEST(Container, VoroppCylinderSurvivesTomographyNoise) {
 
 TEST(Container, VoroppBoxSample) {
   const auto path = packrelax::testing::shared_dir() / "data/external/voropp_pack_cylinder/pack_ten_cube";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "missing " << path;
+  if (!std::filesystem::exists(path)) PACKRELAX_SKIP_OR_FAIL_ON_CI("missing " << path);
   auto pk = make_packing(packrelax::testing::read_xyz(path.string()), kD);
   const ContainerFit f = fit_container(pk);
   EXPECT_EQ(f.kind, ContainerKind::Box) << f.describe();
@@ -182,7 +182,7 @@ TEST(Container, VoroppBoxSample) {
 
 TEST(Container, FinneyClusterSample) {
   const auto path = packrelax::testing::shared_dir() / "data/external/finney1970/finney_4021_centres.txt";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "missing " << path;
+  if (!std::filesystem::exists(path)) PACKRELAX_SKIP_OR_FAIL_ON_CI("missing " << path);
   const auto x = packrelax::testing::read_xyz(path.string());
   ASSERT_EQ(x.size(), 4021u);
   auto pk = make_packing(x, 1.0);  // centres as in the file

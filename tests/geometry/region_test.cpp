@@ -188,7 +188,7 @@ namespace {
 TEST(Region, SamplesGiveSensibleShells) {
   const auto cyl = packrelax::testing::shared_dir() / "data/external/voropp_pack_cylinder/pack_cylinder";
   const auto fin = packrelax::testing::shared_dir() / "data/external/finney1970/finney_4021_centres.txt";
-  if (!std::filesystem::exists(cyl) || !std::filesystem::exists(fin)) GTEST_SKIP() << "external samples missing";
+  if (!std::filesystem::exists(cyl) || !std::filesystem::exists(fin)) PACKRELAX_SKIP_OR_FAIL_ON_CI("external samples missing");
   {
     auto pk = make_packing(packrelax::testing::read_xyz(cyl.string()), kD);
     const ContainerFit fit = fit_container(pk);
