@@ -123,6 +123,7 @@ void FrictionOptions::validate() const {
   pos(slip_ratio_threshold, "slip_ratio_threshold");
   if (print_level < 0 || print_level > 12) fail("print_level must lie in [0, 12]");
   pos(progress_every_seconds, "progress_every_seconds");
+  if (progress_every_iterations < 0) fail("progress_every_iterations must be >= 0 (0 = off)");
   if (warm_start != WarmStart::None && warm_start != WarmStart::Primal && warm_start != WarmStart::Auto)
     fail("warm_start is not a WarmStart");
   pos(warm_start_max_scale, "warm_start_max_scale");

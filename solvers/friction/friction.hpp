@@ -163,9 +163,12 @@ struct FrictionOptions {
   ConeCurvature cone_curvature = ConeCurvature::Convex;
   // Progress: a line on *progress at most every progress_every_seconds of wall time while Ipopt
   // iterates (each solve: main, cold retry, diagnosis), with its rate and the CPU cap still left.
-  // Not serialised; null = silent.
+  // progress_every_iterations > 0 replaces the wall-time interval: a line at every N-th Ipopt
+  // iteration of each solve, whatever the wall time (0 = off). The stream is not serialised;
+  // null = silent.
   std::ostream* progress = nullptr;
   double progress_every_seconds = 10.0;
+  int progress_every_iterations = 0;
   // Polled once per Ipopt iteration (a signal handler's flag, a GUI): true ends the solve in
   // progress (status Interrupted; no retry, no diagnosis). Not serialised; empty = never.
   std::function<bool()> stop_requested;

@@ -254,7 +254,9 @@ void FrictionNlp::finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, 
 void FrictionNlp::report(Ipopt::AlgorithmMode mode, int iter, double inf_pr, double inf_du, double mu) {
   const auto now = std::chrono::steady_clock::now();
   if (iter == 0) return;
-  if (std::chrono::duration<double>(now - progress.last).count() < progress.every) return;
+  if (progress.every_iterations > 0 ? iter % progress.every_iterations != 0
+                                    : std::chrono::duration<double>(now - progress.last).count() < progress.every)
+    return;
   progress.last = now;
   const double wall = std::chrono::duration<double>(now - progress.t0).count();
   const double cpu = static_cast<double>(std::clock() - progress.c0) / CLOCKS_PER_SEC;
@@ -326,6 +328,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
   std::lock_guard<std::mutex> lock(ipopt_mutex());
   nlp->progress.os = o.progress;
   nlp->progress.every = o.progress_every_seconds;
+  nlp->progress.every_iterations = o.progress_every_iterations;
   nlp->progress.cpu_cap = o.max_seconds;
   nlp->progress.max_iter = o.max_iterations;
   nlp->progress.label = label;

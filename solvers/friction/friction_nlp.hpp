@@ -79,6 +79,7 @@ class FrictionNlp : public Ipopt::TNLP {
   struct Progress {
     std::ostream* os = nullptr;
     double every = 10, cpu_cap = 0;
+    int every_iterations = 0;  // > 0: a line at every N-th iteration instead of every `every` seconds
     int max_iter = 0;
     std::string label;
     std::chrono::steady_clock::time_point t0, last;

@@ -142,6 +142,7 @@ void ExplicitOptions::validate() const {
   if (!(std::isfinite(divergence.energy_growth) && divergence.energy_growth > 0))
     bad("divergence.energy_growth must be > 0 (a fraction of the energy budget)");
   if (trace_every <= 0) bad("trace_every must be > 0 steps");
+  if (progress_every_checks < 0) bad("progress_every_checks must be >= 0 (0 = off)");
   if (checkpoint_every_steps < 0) bad("checkpoint_every_steps must be >= 0");
   if ((checkpoint_every_steps > 0) && checkpoint_path.empty()) bad("checkpoint_every_steps needs checkpoint_path");
 }
@@ -222,6 +223,7 @@ nlohmann::json ExplicitSummary::to_json() const {
   j["performance"] = {{"wall_seconds", wall_seconds},
                       {"mobile_sphere_steps_per_second", mobile_sphere_steps_per_second},
                       {"threads", threads}};
+  j["progress"] = {{"every_seconds", progress_every_seconds}, {"every_checks", progress_every_checks}};
   return j;
 }
 
@@ -254,6 +256,7 @@ class ExplicitRun {
   bool interrupted();
   void checkpoint();
   void maybe_checkpoint(Clock::time_point now);
+  bool progress_due(Clock::time_point now) const;
   void maybe_progress(Clock::time_point now);
   void stop(StopReason reason, std::string message) {
     reason_ = reason;
@@ -279,6 +282,7 @@ class ExplicitRun {
   dem::Residuals res_;
   double ke_ratio_ = 0;
   int checks_held_ = 0;  // successive checks meeting the criteria
+  std::int64_t checks_ = 0;  // residual checks of this run (progress_every_checks counts them)
   StopReason reason_ = StopReason::StepLimit;
   std::string message_;
 };
@@ -327,6 +331,7 @@ ExplicitResult ExplicitRun::run() {
       break;
     }
     advance(chunk);
+    ++checks_;
     const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
     ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
     if (diverged(ke, ee) || reached_equilibrium()) break;
@@ -505,11 +510,17 @@ void ExplicitRun::maybe_checkpoint(Clock::time_point now) {
   }
 }
 
-// --- progress: a line every progress_every_seconds of wall time.
+// --- progress: a line at every progress_every_checks-th check when that is set, else every
+// progress_every_seconds of wall time.
+bool ExplicitRun::progress_due(Clock::time_point now) const {
+  if (!sink_) return false;
+  if (opt_.progress_every_checks > 0) return checks_ % opt_.progress_every_checks == 0;
+  return opt_.progress_every_seconds > 0 &&
+         std::chrono::duration<double>(now - last_progress_).count() >= opt_.progress_every_seconds;
+}
+
 void ExplicitRun::maybe_progress(Clock::time_point now) {
-  if (!(sink_ && opt_.progress_every_seconds > 0 &&
-        std::chrono::duration<double>(now - last_progress_).count() >= opt_.progress_every_seconds))
-    return;
+  if (!progress_due(now)) return;
   ProgressLine pl;
   pl.step = sys_.steps();
   pl.simulated_time = sys_.time();
@@ -585,6 +596,8 @@ ExplicitResult ExplicitRun::finish(double wall) {
   s.mobile_sphere_steps_per_second =
       wall > 0 ? static_cast<double>(sys_.steps() - start_step_) * static_cast<double>(sys_.n_mobile()) / wall : 0.0;
   s.threads = opt_.integrator.threads;
+  s.progress_every_seconds = opt_.progress_every_seconds;
+  s.progress_every_checks = opt_.progress_every_checks;
   out.state = sys_.static_state();
   out.histories = sys_.contact_histories();
   out.traces = std::move(ds_.traces);

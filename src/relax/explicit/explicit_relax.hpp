@@ -105,6 +105,9 @@ struct ExplicitOptions {
   DivergenceCriteria divergence;
   std::int64_t trace_every = 1000;        // steps between trace rows (a row is also taken at the start and end)
   double progress_every_seconds = 2.0;    // wall seconds between progress lines; ≤ 0 = never
+  // > 0: a progress line at every N-th residual check of the run instead, whatever the wall time
+  // (tests and tools that need a line at known checks); 0 = off (the wall-time interval applies).
+  int progress_every_checks = 0;
   std::filesystem::path checkpoint_path;  // empty = no checkpoints
   std::int64_t checkpoint_every_steps = 0;     // 0 = off
   double checkpoint_every_seconds = 600.0;     // wall clock; ≤ 0 = off
@@ -166,9 +169,13 @@ struct ExplicitSummary {
   EventCounts events;
   double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
   int threads = 1;
+  // The progress interval used (ExplicitOptions::progress_every_seconds / progress_every_checks).
+  double progress_every_seconds = 0;
+  int progress_every_checks = 0;
   // Every field above, named as summary.json has them (route, converged, stop_reason, steps,
   // simulated_time_s, dt_s, dt_over_rayleigh, residual{max_force_ratio, mean_force_ratio}, n_mobile,
-  // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events).
+  // n_fixed, n_contacts, z_mean, sliding_fraction, material, damping, events, progress{every_seconds,
+  // every_checks}).
   nlohmann::json to_json() const;
 };
 

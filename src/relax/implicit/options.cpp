@@ -171,7 +171,9 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["friction"] = {{"tolerance", friction.tolerance}, {"constraint_tolerance", friction.constraint_tolerance},
                    {"feasibility_threshold", friction.feasibility_threshold}, {"max_iterations", friction.max_iterations},
                    {"mobilisation_tolerance", friction.mobilisation_tolerance},
-                   {"slip_ratio_threshold", friction.slip_ratio_threshold}};
+                   {"slip_ratio_threshold", friction.slip_ratio_threshold},
+                   {"progress_every_seconds", friction.progress_every_seconds},
+                   {"progress_every_iterations", friction.progress_every_iterations}};
   return j;
 }
 
