@@ -54,8 +54,8 @@ TEST(ExplicitDriver, ReachesEquilibriumAndReportsIt) {
 }
 
 namespace {
-// Every residual check's max force ratio (progress() is called at every check when the progress
-// interval is ~0).
+// Every residual check's max force ratio (progress() is called at every check with
+// progress_every_checks = 1).
 struct RatioRecorder : ProgressSink {
   std::vector<std::pair<std::int64_t, double>> checks;
   void progress(const ProgressLine& l) override { checks.emplace_back(l.step, l.max_force_ratio); }
@@ -79,7 +79,7 @@ TEST(ExplicitDriver, ConsecutiveChecksHoldTheCriteria) {
   const ExplicitResult once = relax_explicit(p, m, o);
   ASSERT_TRUE(once.summary.converged) << once.summary.message;
   o.stop.consecutive_checks = 20;
-  o.progress_every_seconds = 1e-300;
+  o.progress_every_checks = 1;
   RatioRecorder rec;
   const ExplicitResult held = relax_explicit(p, m, o, &rec);
   ASSERT_TRUE(held.summary.converged) << held.summary.message;
@@ -99,7 +99,7 @@ TEST(ExplicitDriver, ProgressLinesNameTheUnmetCriteriaAndEstimateTheRemainingTim
   LineRecorder rec;
   ExplicitOptions o = quiet();
   o.stop.consecutive_checks = 20;
-  o.progress_every_seconds = 1e-300;
+  o.progress_every_checks = 1;
   const ExplicitResult r = relax_explicit(small_block(1), Material::preset("acrylic"), o, &rec);
   ASSERT_TRUE(r.summary.converged) << r.summary.message;
   ASSERT_GE(rec.lines.size(), 20u);
@@ -170,7 +170,7 @@ TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
   const Packing p = creeper_packing();
   const Material m = creeper_material();
   ExplicitOptions o = creeper_options();
-  o.progress_every_seconds = 1e-300;
+  o.progress_every_checks = 1;
   o.stop.max_steps = 20000;
   LineRecorder rec;
   const ExplicitResult r = relax_explicit(p, m, o, &rec);
@@ -189,6 +189,34 @@ TEST(ExplicitDriver, CreeperIsNamedWhileRunningAndAtTheLimit) {
   EXPECT_NEAR(l.worst_speed_d_per_s, l.worst.speed / kD, 1e-12 * l.worst_speed_d_per_s);
   EXPECT_GT(l.worst_speed_d_per_s, 0);
   std::printf("%s\n", msg.c_str());
+}
+
+// progress_every_checks = N calls the sink at every N-th check of the run, whatever the wall time
+// (the wall-time interval is set so long that it never falls due), and never at the check that
+// ends the run: 30 checks to the step limit, the 30th stops it, lines at checks 3, 6, …, 27. The
+// option is recorded in the summary; a negative one is refused.
+TEST(ExplicitDriver, ProgressEveryChecksCallsTheSinkAtEveryNthCheck) {
+  const Packing p = creeper_packing();
+  const Material m = creeper_material();
+  ExplicitOptions o = creeper_options();
+  o.progress_every_seconds = 1e9;
+  o.progress_every_checks = 3;
+  o.stop.max_steps = 30 * o.stop.check_every;
+  LineRecorder rec;
+  const ExplicitResult r = relax_explicit(p, m, o, &rec);
+  ASSERT_EQ(r.summary.stop_reason, StopReason::StepLimit) << r.summary.message;
+  ASSERT_EQ(rec.lines.size(), 9u);
+  for (std::size_t k = 0; k < rec.lines.size(); ++k)
+    EXPECT_EQ(rec.lines[k].step, static_cast<std::int64_t>(3 * (k + 1)) * o.stop.check_every) << "line " << k;
+  EXPECT_EQ(r.summary.to_json()["progress"]["every_checks"], 3);
+  EXPECT_EQ(r.summary.to_json()["progress"]["every_seconds"], 1e9);
+  // Off (0) with the long wall-time interval: no line at all.
+  o.progress_every_checks = 0;
+  LineRecorder none;
+  relax_explicit(p, m, o, &none);
+  EXPECT_TRUE(none.lines.empty());
+  o.progress_every_checks = -1;
+  EXPECT_THROW(relax_explicit(p, m, o, &rec), InputError);
 }
 
 // The stall stop on the same creeper: it never balances, so after the start-up (the contact loads
@@ -325,7 +353,7 @@ TEST(ExplicitDriver, InterruptCheckpointAndResumeEqualTheUninterruptedRun) {
   ExplicitOptions first = o;
   first.handle_signals = true;
   first.checkpoint_path = dir / "checkpoint.bin";
-  first.progress_every_seconds = 1e-9;  // a progress call after every check
+  first.progress_every_checks = 1;  // a progress call after every check
   InterruptAt sink(ref.summary.steps / 2);
   const ExplicitResult part = relax_explicit(p, m, first, &sink);
   EXPECT_EQ(part.summary.stop_reason, StopReason::Interrupted);
