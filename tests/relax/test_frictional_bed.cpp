@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -204,13 +205,21 @@ TEST(FrictionalBed, HybridSwitchHoldsForSuccessiveChecks) {
 
 // A wall-time limit stops the solve where it is and returns that state (what bench_routes needs to
 // compare routes at a budget): not converged, said so, every sphere still in the state. The limit is
-// the smallest positive double, below any time the clock can measure between the start and the
-// first poll: it is reached at that poll on any machine.
+// the smallest positive double, which any elapsed time of one clock tick or more exceeds. The stop
+// request is polled just before the wall limit (relax/implicit/context.hpp); here it stops nothing
+// but returns only once the steady clock has ticked, so at the first poll the elapsed time is at
+// least one tick for certain, whatever the machine's speed or the clock's resolution.
 TEST(FrictionalBed, WallTimeLimitReturnsTheStateReachedNotConverged) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
   ImplicitOptions o = options();
   o.max_wall_seconds = std::numeric_limits<double>::denorm_min();
+  o.stop_requested = [] {
+    const auto t = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() == t) {
+    }
+    return false;
+  };
   const auto r = run_implicit("tomography bed, wall limit reached at the first poll", p, m, o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.stop_reason, StopReason::WallTimeLimit);
@@ -270,15 +279,6 @@ TEST(FrictionalBed, PolishWithStaleLuGmresConverges) {
   EXPECT_LT(s.polish_factorizations, s.polish_iterations);
   std::printf("  polish: %d steps, %d factorisations, %d GMRES iterations\n", s.polish_iterations, s.polish_factorizations,
               s.polish_krylov_iterations);
-}
-
-// The suite's case on the implicit route, every mobile sphere balanced, with the polish settings of
-// the environment: disabled (the suite runs this case), for runs with --gtest_also_run_disabled_tests.
-TEST(FrictionalBed, DISABLED_SuiteCaseImplicit) {
-  const Material m = Material::preset("acrylic");
-  ImplicitOptions o = options();
-  const auto r = run_implicit("suite implicit", suite_case(m), m, o);
-  expect_every_mobile_sphere_balanced(r.state);
 }
 
 // Stage 2 (Ipopt) at the stage-1 geometry of the shipped tomography bed (155 mobile, ~465
@@ -401,9 +401,11 @@ TEST(FrictionalBed, FrictionStageIsReproducibleWithinAProcess) {
 
 // A stage 2 stopped by the CPU cap on every start is reported failed for that reason, with what would
 // help, and without an infeasibility diagnosis, which would solve a program of the same size under
-// the same cap (the 6 980-mobile bed: ~9 s per Ipopt iteration against the default 120 s). The cap,
-// 1 ns, is below the CPU time of Ipopt's initialisation: every start reaches it at its first
-// convergence check, on any machine.
+// the same cap (the 6 980-mobile bed: ~9 s per Ipopt iteration against the default 120 s). The cap
+// is 1 ns of CPU time. The stop request, polled once per Ipopt iteration, stops nothing here but
+// returns only after the process has used 1 ms more CPU time: by the convergence check after the
+// first poll at the latest, every start has used a million times its cap, whatever the machine's
+// speed or the resolution of its CPU clock.
 TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
   const Material m = Material::preset("acrylic");
   const auto r = run_implicit("tomography bed implicit (stage 2 capped)", shipped_tomography_bed(m), m);
@@ -411,6 +413,12 @@ TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
   const friction::FrictionProblem fp = stage2_problem(r.state, m);
   friction::FrictionOptions fo;
   fo.max_seconds = 1e-9;
+  fo.stop_requested = [] {
+    const std::clock_t c0 = std::clock();
+    while (std::clock() - c0 < CLOCKS_PER_SEC / 1000) {
+    }
+    return false;
+  };
   fo.warm_start = friction::WarmStart::Primal;  // then the cold start: both are tried
   const friction::FrictionResult res = friction::solve_friction(fp, fo);
   std::printf("  %s\n", res.summary.message.c_str());
