@@ -321,6 +321,9 @@ TEST(FrictionApi, OptionsAndProblemAreValidated) {
   o.progress_every_seconds = 0;
   EXPECT_THROW(o.validate(), InputError);
   o = {};
+  o.progress_every_iterations = -1;
+  EXPECT_THROW(o.validate(), InputError);
+  o = {};
   o.ordering = static_cast<KktOrdering>(5);  // METIS: not in Debian's MUMPS
   EXPECT_THROW(o.validate(), InputError);
   o = {};
@@ -413,7 +416,8 @@ INSTANTIATE_TEST_SUITE_P(BothCurvatures, FrictionCurvature,
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 // Progress lines name the solve, its iteration and rate and a bound on the time left, and printing
-// them does not change the result.
+// them does not change the result. Counted (progress_every_iterations), so which iterations print is
+// fixed whatever the machine's speed.
 TEST(FrictionApi, ProgressLinesReportEachSolveWithoutChangingIt) {
   const double R = 0.795e-3;
   Nest n = make_nest(R, 2 * R / std::sqrt(3.0) * 1.05, 4e-9);
@@ -422,7 +426,7 @@ TEST(FrictionApi, ProgressLinesReportEachSolveWithoutChangingIt) {
   std::ostringstream os;
   FrictionOptions o;
   o.progress = &os;
-  o.progress_every_seconds = 1e-12;  // every iteration
+  o.progress_every_iterations = 1;  // every iteration
   const FrictionResult loud = solve_friction(p, o);
   ASSERT_TRUE(loud.ok()) << loud.summary.message;
   std::istringstream in(os.str());
@@ -436,6 +440,23 @@ TEST(FrictionApi, ProgressLinesReportEachSolveWithoutChangingIt) {
   }
   EXPECT_EQ(lines, loud.summary.iterations) << os.str();
   for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(quiet.forces[c].normal, loud.forces[c].normal);
+
+  // Every 2nd iteration: the even ones, whatever the (here never due) wall-time interval.
+  std::ostringstream every2;
+  o.progress = &every2;
+  o.progress_every_iterations = 2;
+  o.progress_every_seconds = 1e9;
+  const FrictionResult half = solve_friction(p, o);
+  ASSERT_EQ(half.summary.iterations, loud.summary.iterations);
+  std::istringstream in2(every2.str());
+  std::vector<int> printed;
+  while (std::getline(in2, line)) {
+    const auto at = line.find("): iteration ");
+    ASSERT_NE(at, std::string::npos) << line;
+    printed.push_back(std::stoi(line.substr(at + 13)));
+  }
+  ASSERT_EQ(static_cast<int>(printed.size()), half.summary.iterations / 2) << every2.str();
+  for (std::size_t k = 0; k < printed.size(); ++k) EXPECT_EQ(printed[k], 2 * static_cast<int>(k + 1));
 }
 
 // A stop request (FrictionOptions::stop_requested, polled once per Ipopt iteration) ends the solve in
