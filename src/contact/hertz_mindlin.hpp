@@ -57,6 +57,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -79,6 +80,52 @@ struct DampingOptions {
   static DampingOptions none() { return {0.0, 0.0, 10.0}; }
 };
 
+// Variants of the law (LawOptions). The default is the paper's law, as written above; the others are
+// the conventions of two codes users compare with, so that a difference between codes can be traced to
+// one switch (docs/validation.md). Each switch only changes the dynamics: at rest (v = 0) every variant
+// gives the same forces, so the static states all routes balance are the same law.
+//   TangentialDashpot  how the tangential dashpot combines with the Coulomb cap:
+//     OutsideCap       F_t = F_s − γ_t v_t with F_s the capped spring (paper eqs. 3 and 6): a sliding
+//                      contact carries μF_n + γ_t|v_t|;
+//     OffWhileSliding  as OutsideCap while the spring is below the cap; a sliding contact carries the
+//                      capped spring alone, F_t = F_s, |F_t| = μF_n (LIGGGHTS 3.8, tangential history);
+//     InsideCap        F_t = −k_t ξ^{1/2} ξ_t − γ_t v_t, and if |F_t| > μF_n it is scaled to the cap and
+//                      the spring rewound to ξ_t = −(F_t + γ_t v_t)/(k_t ξ^{1/2}) (LAMMPS, pair granular
+//                      tangential mindlin).
+//   CapNormalForce     the F_n of the cap μ|F_n|: Elastic, k_n ξ^{3/2} (default), or Total, with the
+//                      normal dashpot, as LIGGGHTS and LAMMPS do.
+//   limit_normal_force true (default): F_n ≥ 0 as above. false: F_n = k_n ξ^{3/2} − c_n v_n may turn
+//                      negative (the dashpot pulls a separating contact), as LIGGGHTS (limitForce off)
+//                      and LAMMPS (without limit_damping) do by default. With the Restitution model this
+//                      is what makes the rebound speed exactly e times the impact speed; with the limit
+//                      the rebound is faster (e = 0.5 gives 0.550, tests/contact/test_kernel.cpp).
+//   DampingModel       CriticalRatio: γ_n, γ_t from β_n, β_t at ξ_ref (DampingOptions, above; normal
+//                      dashpot γ_n ξ^{1/2}, tangential γ_t constant). Restitution: the dashpots of the
+//                      Hertz model of LIGGGHTS, from a restitution coefficient e per contact:
+//                      β = ln e / √(ln²e + π²), S_n = 2E*√(R*ξ), S_t = 8G*√(R*ξ),
+//                      c_n = 2√(5/6)|β|√(S_n m*), c_t = 2√(5/6)|β|√(S_t m*), both ∝ ξ^{1/4}; the
+//                      normal force is k_n ξ^{3/2} − c_n v_n, the tangential dashpot −c_t v_t.
+enum class TangentialDashpot : std::uint8_t { OutsideCap = 0, OffWhileSliding = 1, InsideCap = 2 };
+enum class CapNormalForce : std::uint8_t { Elastic = 0, Total = 1 };
+enum class DampingModel : std::uint8_t { CriticalRatio = 0, Restitution = 1 };
+const char* to_string(TangentialDashpot v);
+const char* to_string(CapNormalForce v);
+const char* to_string(DampingModel v);
+
+struct LawOptions {
+  TangentialDashpot tangential_dashpot = TangentialDashpot::OutsideCap;
+  CapNormalForce cap_normal_force = CapNormalForce::Elastic;
+  DampingModel damping_model = DampingModel::CriticalRatio;
+  double restitution = 0.5;  // e, used by DampingModel::Restitution; 0 < e ≤ 1
+  bool limit_normal_force = true;  // F_n ≥ 0
+  // Throws InputError for e outside (0, 1] or not finite.
+  void validate() const;
+  // Presets: the paper's law (the default), LIGGGHTS 3.8's `model hertz tangential history`, and
+  // LAMMPS's `pair granular hertz/material … tangential mindlin`, each with restitution e where the
+  // code derives its damping from one. Throws InputError for an unknown name.
+  static LawOptions preset(const std::string& name, double restitution = 0.5);
+};
+
 // Everything the force kernel needs for one pair (computed once per pair type, not per step).
 struct PairProperties {
   double radius_i = 0, radius_j = 0;  // R_i, R_j [m]
@@ -93,6 +140,14 @@ struct PairProperties {
   // Stability limiter of the explicit integrator (set by it; +inf = none): the normal dashpot
   // coefficient γ_n ξ^{1/2} is capped at this value [N s/m]. See explicit/dem.hpp.
   double max_normal_dashpot = std::numeric_limits<double>::infinity();
+  // The tangential dashpot coefficient is capped at this value [N s/m] (the same limiter; +inf = none).
+  double max_tangential_dashpot = std::numeric_limits<double>::infinity();
+  TangentialDashpot tangential_dashpot = TangentialDashpot::OutsideCap;
+  CapNormalForce cap_normal_force = CapNormalForce::Elastic;
+  bool limit_normal_force = true;  // LawOptions::limit_normal_force
+  // CriticalRatio: normal dashpot γ_n ξ^{1/2}, tangential γ_t. Restitution: γ_n ξ^{1/4}, γ_t ξ^{1/4}
+  // (γ_n, γ_t then hold the ξ-independent prefactors; units N s/m^{5/4}).
+  DampingModel damping_model = DampingModel::CriticalRatio;
 };
 
 // E* and G* for two (possibly different) materials.
@@ -103,7 +158,8 @@ double effective_shear_modulus(const Material& a, const Material& b);
 // `reference_mass` is the bead mass used for F_ref (the mass of a sphere of the nominal diameter);
 // pass 0 to use m_i. Throws InputError for non-positive radii/masses.
 PairProperties pair_properties(const Material& material, double radius_i, double radius_j, double mass_i,
-                               double mass_j, const DampingOptions& damping, double reference_mass = 0.0);
+                               double mass_j, const DampingOptions& damping, double reference_mass = 0.0,
+                               const LawOptions& law = {});
 
 // Rayleigh time T_R = π R √(ρ/G) / (0.1631 ν + 0.8766) [s].
 double rayleigh_time(const Material& material, double radius);
@@ -126,7 +182,7 @@ struct ContactForce {
   double overlap = 0;           // ξ [m]
   Vec3 normal = Vec3::Zero();   // n, from j to i
   double normal_force_elastic = 0;  // k_n ξ^{3/2}
-  double normal_force = 0;      // F_n (elastic + viscous, ≥ 0)
+  double normal_force = 0;      // F_n (elastic + viscous; ≥ 0 unless PairProperties::limit_normal_force is off)
   Vec3 tangential_force = Vec3::Zero();  // F_t = F_s + F_v, force on i
   Vec3 spring_force = Vec3::Zero();      // F_s (capped spring part), force on i
   Vec3 force_on_i = Vec3::Zero();        // F_n n + F_t (force on j is −force_on_i)
@@ -159,24 +215,40 @@ inline ContactForce hertz_mindlin_at(const PairProperties& p, const Vec3& n, dou
   s += vt * dt;
   const double sq = std::sqrt(xi_n);
   const double fn_el = p.kn * xi_n * sq;
-  double cn = p.gamma_n * sq;
+  const bool restitution = p.damping_model == DampingModel::Restitution;
+  const double qr = restitution ? std::sqrt(sq) : 0.0;  // ξ^{1/4}
+  double cn = p.gamma_n * (restitution ? qr : sq);
   if (cn > p.max_normal_dashpot) cn = p.max_normal_dashpot;
+  double ct = restitution ? p.gamma_t * qr : p.gamma_t;
+  if (ct > p.max_tangential_dashpot) ct = p.max_tangential_dashpot;
   double fn = fn_el - cn * vn;
-  if (fn < 0) fn = 0;
+  if (fn < 0 && p.limit_normal_force) fn = 0;
   const double kt_eff = p.kt * sq;
   Vec3 fs = -kt_eff * s;
-  const double cap = p.mu * fn_el;
-  const double fs2 = fs.squaredNorm();
+  const double cap = p.mu * (p.cap_normal_force == CapNormalForce::Total ? std::abs(fn) : fn_el);
   bool sliding = false;
-  if (fs2 > cap * cap) {
-    const double scale = cap / std::sqrt(fs2);
-    s *= scale;
-    fs *= scale;
-    sliding = true;
+  Vec3 ft;
+  if (p.tangential_dashpot == TangentialDashpot::InsideCap) {
+    ft = fs - ct * vt;
+    const double ft2 = ft.squaredNorm();
+    if (ft2 > cap * cap) {
+      ft *= cap / std::sqrt(ft2);
+      s = -(ft + ct * vt) / kt_eff;  // the spring that gives the capped total with this step's dashpot
+      fs = -kt_eff * s;
+      sliding = true;
+    }
+  } else {
+    const double fs2 = fs.squaredNorm();
+    if (fs2 > cap * cap) {
+      const double scale = cap / std::sqrt(fs2);
+      s *= scale;
+      fs *= scale;
+      sliding = true;
+    }
+    ft = sliding && p.tangential_dashpot == TangentialDashpot::OffWhileSliding ? fs : Vec3(fs - ct * vt);
   }
   history.spring = s;
   history.sliding = sliding;
-  const Vec3 ft = fs - p.gamma_t * vt;
   const Vec3 nxft = n.cross(ft);
   out.in_contact = true;
   out.overlap = xi_n;
@@ -254,7 +326,7 @@ struct Wall {
 
 // Properties of the contact between a sphere (radius R_i, mass m_i) and a wall of the same material.
 PairProperties wall_properties(const Material& material, double radius_i, double mass_i, const DampingOptions& damping,
-                               double reference_mass = 0.0);
+                               double reference_mass = 0.0, const LawOptions& law = {});
 
 // The law between sphere i and a wall; the history is that of this (sphere, wall) contact.
 inline ContactForce hertz_mindlin_wall_step(const PairProperties& p, const Wall& wall, const Vec3& xi, const Vec3& vi,

@@ -31,6 +31,7 @@ void IntegratorOptions::validate() const {
     bad("dashpot_stability must lie in [0, 1] (0 = no limiter)");
   if (!(std::isfinite(drag_time) && drag_time >= 0)) bad("drag_time must be >= 0 s (0 = off)");
   damping.validate();
+  law.validate();
   for (const contact::Wall& w : walls) w.validate();
 }
 
@@ -113,11 +114,8 @@ DemSystem::DemSystem(const Packing& packing, const Material& material, const Int
       auto [it, fresh] = by_radius.try_emplace(rad_[k], static_cast<std::uint32_t>(wall_params_.size()));
       if (fresh) {
         contact::PairProperties pp =
-            contact::wall_properties(material_, rad_[k], mass_phys_[k] * opt_.mass_scaling, opt_.damping, mref);
-        if (opt_.dashpot_stability > 0) {  // same limiter as the sphere pairs (m* = m_i here)
-          pp.max_normal_dashpot = opt_.dashpot_stability * pp.effective_mass / dt_;
-          pp.gamma_t = std::min(pp.gamma_t, opt_.dashpot_stability * (2.0 / 7.0) * pp.effective_mass / dt_);
-        }
+            contact::wall_properties(material_, rad_[k], mass_phys_[k] * opt_.mass_scaling, opt_.damping, mref, opt_.law);
+        apply_dashpot_limiter(pp);  // same limiter as the sphere pairs (m* = m_i here)
         wall_params_.push_back(pp);
       }
       wall_param_[k] = it->second;
@@ -168,12 +166,19 @@ contact::PairProperties DemSystem::pair_properties_of(std::uint32_t i, std::uint
   // Damping uses the (possibly scaled) inertial masses: the damping ratio is what the user asked.
   const double mi = mass_phys_[i] * opt_.mass_scaling;
   const double mj = jfixed ? std::numeric_limits<double>::infinity() : mass_phys_[j] * opt_.mass_scaling;
-  contact::PairProperties pp = contact::pair_properties(material_, rad_[i], rad_[j], mi, mj, opt_.damping, mref);
-  if (opt_.dashpot_stability > 0) {
-    pp.max_normal_dashpot = opt_.dashpot_stability * pp.effective_mass / dt_;
-    pp.gamma_t = std::min(pp.gamma_t, opt_.dashpot_stability * (2.0 / 7.0) * pp.effective_mass / dt_);
-  }
+  contact::PairProperties pp = contact::pair_properties(material_, rad_[i], rad_[j], mi, mj, opt_.damping, mref, opt_.law);
+  apply_dashpot_limiter(pp);
   return pp;
+}
+
+// IntegratorOptions::dashpot_stability: caps the normal and the tangential dashpot coefficients. The
+// critical-ratio model's γ_t is a constant and is capped here once (the summary reports the capped
+// value); the restitution model's grows as ξ^{1/4} and the kernel caps it per contact.
+void DemSystem::apply_dashpot_limiter(contact::PairProperties& pp) const {
+  if (!(opt_.dashpot_stability > 0)) return;
+  pp.max_normal_dashpot = opt_.dashpot_stability * pp.effective_mass / dt_;
+  pp.max_tangential_dashpot = opt_.dashpot_stability * (2.0 / 7.0) * pp.effective_mass / dt_;
+  if (pp.damping_model == contact::DampingModel::CriticalRatio) pp.gamma_t = std::min(pp.gamma_t, pp.max_tangential_dashpot);
 }
 
 int DemSystem::contact_count(std::size_t i) const {

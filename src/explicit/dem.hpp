@@ -74,6 +74,7 @@ struct IntegratorOptions {
   double skin = 0.05;             // Verlet skin, in units of the nominal diameter d
   Vec3 gravity = Vec3(0, 0, -9.81);  // [m/s²]
   contact::DampingOptions damping;   // relative to critical damping (contact/hertz_mindlin.hpp)
+  contact::LawOptions law;           // variants of the law (default: the paper's; contact/hertz_mindlin.hpp)
   double mass_scaling = 1.0;      // 1 = off
   RotationMode rotations = RotationMode::Free;
   RadiusPolicy radii = RadiusPolicy::Nominal;  // Nominal: every sphere gets d/2 (paper §IV)
@@ -268,6 +269,7 @@ class DemSystem {
   void gather_j(std::size_t k, double dt_history);  // + the wall forces on k
   std::uint32_t param_index(std::uint32_t i, std::uint32_t j);
   contact::PairProperties pair_properties_of(std::uint32_t i, std::uint32_t j) const;
+  void apply_dashpot_limiter(contact::PairProperties& pp) const;
 
   // Team or one thread for the next step() call (IntegratorOptions::adapt_threads): the mode with the
   // smaller measured wall time per step (a running mean of the calls that used it), with a probe of

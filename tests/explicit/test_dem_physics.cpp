@@ -394,3 +394,33 @@ TEST(DemCheckpoint, SaveLoadContinuesBitForBit) {
   DemSystem wrong(p, m, other);
   EXPECT_THROW(wrong.load(buf2), InputError);
 }
+
+// The same slope with the LIGGGHTS (dashpot off while sliding) and the LAMMPS (dashpot inside the
+// cap) variants of the law: a sliding contact carries exactly μF_n, so the non-rotating sphere has no
+// terminal speed and accelerates at g (sin θ − μ cos θ), as a block on an incline does.
+TEST(DemPhysics, SlidingSphereAcceleratesWhenTheDashpotIsOffWhileSlidingOrInsideTheCap) {
+  const double mu = 0.28, g = 9.81, th = std::atan(1.5 * mu), T = 2e-3;
+  Material m = Material::preset("acrylic");
+  m.friction = mu;
+  const double big = 200 * kR, mass = m.bead_mass(kD);
+  const auto pp = contact::pair_properties(m, kR, big, mass, 0.0, contact::DampingOptions{});
+  const double xi = std::pow(mass * g * std::cos(th) / pp.kn, 2.0 / 3.0);
+  const double expected = g * (std::sin(th) - mu * std::cos(th));
+  for (const auto dashpot : {contact::TangentialDashpot::OffWhileSliding, contact::TangentialDashpot::InsideCap}) {
+    IntegratorOptions o;
+    o.gravity = g * Vec3(std::sin(th), 0, -std::cos(th));
+    o.rotations = RotationMode::Frozen;
+    o.radii = RadiusPolicy::Measured;
+    o.skin = 0.2;
+    o.law.tangential_dashpot = dashpot;
+    DemSystem s(make_packing({Vec3(0, 0, kR + big - xi), Vec3(0, 0, 0)}, {false, true}, {kR, big}), m, o);
+    const auto n = static_cast<std::int64_t>(T / s.dt());
+    s.step(n / 2);
+    const double v1 = s.velocity(0).x(), t1 = s.time();
+    s.step(n - n / 2);
+    const double a = (s.velocity(0).x() - v1) / (s.time() - t1);
+    EXPECT_NEAR(a / expected, 1.0, 0.02) << contact::to_string(dashpot);
+    // far beyond the paper law's terminal speed m g (sin θ − μ cos θ) / γ_t
+    EXPECT_GT(s.velocity(0).x(), 10 * mass * expected / pp.gamma_t) << contact::to_string(dashpot);
+  }
+}

@@ -212,8 +212,18 @@ nlohmann::json ExplicitSummary::to_json() const {
                   {"kn", pair.kn},
                   {"kt", pair.kt},
                   {"definition",
-                   "zeta_n = gamma_n xi^(1/4) / (2 sqrt(1.5 m* k_n)) = beta_n at xi_ref = (F_ref/k_n)^(2/3), "
-                   "F_ref = L m g0; zeta_t = gamma_t / (2 sqrt(m* k_t xi_ref^(1/2))) = beta_t"}};
+                   law.damping_model == contact::DampingModel::Restitution
+                       ? "restitution model (law.restitution = e): normal dashpot gamma_n xi^(1/4), tangential "
+                         "gamma_t xi^(1/4), gamma = 2 sqrt(5/6) |ln e| / sqrt(ln^2 e + pi^2) sqrt(s E sqrt(R*) m*); "
+                         "beta_n, beta_t and L unused"
+                       : "zeta_n = gamma_n xi^(1/4) / (2 sqrt(1.5 m* k_n)) = beta_n at xi_ref = (F_ref/k_n)^(2/3), "
+                         "F_ref = L m g0; zeta_t = gamma_t / (2 sqrt(m* k_t xi_ref^(1/2))) = beta_t"}};
+  j["law"] = {{"tangential_dashpot", contact::to_string(law.tangential_dashpot)},
+              {"cap_normal_force", contact::to_string(law.cap_normal_force)},
+              {"damping_model", contact::to_string(law.damping_model)},
+              {"limit_normal_force", law.limit_normal_force},
+              {"restitution", law.damping_model == contact::DampingModel::Restitution ? nlohmann::json(law.restitution)
+                                                                                   : nlohmann::json(nullptr)}};
   j["events"] = {{"contacts_made", events.contacts_made},     {"contacts_lost", events.contacts_lost},
                  {"stick_to_slip", events.stick_to_slip},     {"slip_to_stick", events.slip_to_stick},
                  {"equilibrium_reached", events.equilibrium_reached}, {"diverged", events.diverged},
@@ -578,6 +588,7 @@ ExplicitResult ExplicitRun::finish(double wall) {
       res_.n_contacts > 0 ? static_cast<double>(res_.n_sliding) / static_cast<double>(res_.n_contacts) : 0.0;
   s.material = sys_.material();
   s.damping = opt_.integrator.damping;
+  s.law = opt_.integrator.law;
   s.dashpot_stability = opt_.integrator.dashpot_stability;
   s.pair = sys_.mobile_pair_properties();
   s.events = ds_.events;

@@ -161,6 +161,7 @@ struct ExplicitSummary {
   double z_mean = 0, sliding_fraction = 0;
   Material material;
   contact::DampingOptions damping;
+  contact::LawOptions law;
   double dashpot_stability = 0;      // κ of the integrator's dashpot limiter (0 = none)
   contact::PairProperties pair;      // mobile–mobile pair properties used (k_n, k_t, γ_n, γ_t, ξ_ref)
   EventCounts events;
