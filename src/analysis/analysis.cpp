@@ -69,7 +69,7 @@ void AnalysisOptions::validate() const {
 
 std::vector<const Table*> AnalysisResult::tables() const {
   std::vector<const Table*> out;
-  for (const Table* t : {&gr_table, &zr, &gz.curve, &dzdr_table, &erf_curve, &pz_table, &z_vs_phi, &lstar_curve,
+  for (const Table* t : {&gr_table, &zr, &gz.curve, &dzdr_table, &erf_curve, &pz_table, &z_vs_phi, &q_scan_table, &lstar_curve,
                          &force_distribution, &depth_profile, &force_vs_z, &force_vs_phi, &pressure_vs_volume})
     if (!t->empty()) out.push_back(t);
   return out;
@@ -273,6 +273,17 @@ void contact_numbers(const Scene& S, AnalysisResult& R) {
 }
 
 // --- q, z_iso, l* ----------------------------------------------------------------------------
+// Fraction of the contacts in scope with F_n > 0 that the route flagged `sliding`.
+double sliding_flag_fraction(const Scene& S) {
+  std::size_t flagged = 0, total = 0;
+  for (std::size_t c = 0; c < S.state.contacts.size(); ++c)
+    if (S.contact_in_scope[c] && S.state.contacts[c].normal_force > 0) {
+      ++total;
+      flagged += S.state.contacts[c].sliding;
+    }
+  return total ? double(flagged) / double(total) : std::numeric_limits<double>::quiet_NaN();
+}
+
 void isostaticity(Scene& S, AnalysisResult& R) {
   const StaticState& state = S.state;
   const AnalysisOptions& options = S.options;
@@ -281,15 +292,13 @@ void isostaticity(Scene& S, AnalysisResult& R) {
   if (S.forces) {
     const double mu = state.material.friction;
     R.q = slip_fraction(state.contacts, S.contact_in_scope, mu, options.q_epsilon).q;
-    for (double e : options.q_epsilon_scan)
-      R.q_scan.emplace_back(e, slip_fraction(state.contacts, S.contact_in_scope, mu, e).q);
-    std::size_t flagged = 0, total = 0;
-    for (std::size_t c = 0; c < state.contacts.size(); ++c)
-      if (S.contact_in_scope[c] && state.contacts[c].normal_force > 0) {
-        ++total;
-        flagged += state.contacts[c].sliding;
-      }
-    R.q_sliding_flag = total ? double(flagged) / double(total) : nan;
+    R.q_scan_table = slip_fraction_scan(state.contacts, S.contact_in_scope, mu, options.q_epsilon_scan);
+    for (const auto& row : R.q_scan_table.rows) R.q_scan.emplace_back(row[0], row[1]);
+    R.q_sliding_flag = sliding_flag_fraction(S);
+    if (options.q_epsilon == kSlipThresholdEpsilon && R.q_sliding_flag != R.q)
+      R.warnings.push_back("the route's sliding flags give q = " + std::to_string(R.q_sliding_flag) + ", the forces " +
+                           std::to_string(R.q) +
+                           ": the state's flags follow another definition (q is computed from the forces)");
     R.z_iso = isostatic_z(R.q);
   } else {
     R.q = R.q_sliding_flag = R.z_iso = nan;
@@ -321,21 +330,69 @@ void radial_distribution(const Scene& S, AnalysisResult& R) {
     R.gr_table.rows.push_back({0.5 * (R.gr.r_lo[b] + R.gr.r_hi[b]), R.gr.r_lo[b], R.gr.r_hi[b], R.gr.g[b], R.gr.n_ref[b]});
 }
 
-// z(r) below contact with its error-function (deconvolution) fit: z_DE.
-void erf_fit(const NeighbourDistances& nd, const AnalysisOptions& options, AnalysisResult& R) {
+// The centres z_DE is fitted on, in d: the input geometry of the state (initial_positions, the
+// centres before relaxation), never relaxed positions — a relaxed state has almost no centre pair
+// closer than d, and z_DE measures how the input's contacts are smeared by its errors. Empty, with
+// the reason in `why`, when the state does not carry its input geometry.
+std::vector<Vec3> input_geometry(const StaticState& state, std::string& why) {
+  const std::size_t n = state.size();
+  if (state.initial_positions.size() != n) {
+    why = state.has_forces ? "the relaxed state does not carry its input geometry (initial positions); z_DE is a "
+                             "property of the input and is never fitted on relaxed positions"
+                           : "the state has no initial positions";
+    return {};
+  }
+  std::vector<Vec3> x0(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!state.initial_positions[i].allFinite()) {
+      why = "initial position " + std::to_string(i) + " is not finite";
+      return {};
+    }
+    x0[i] = state.initial_positions[i] / state.diameter;
+  }
+  return x0;
+}
+
+// z(r) below contact of the input geometry with its error-function (deconvolution) fit: z_DE.
+// `state_nd` are the neighbour distances of the state's positions, reused when they are the input's.
+void erf_fit(const Scene& S, const NeighbourDistances& state_nd, AnalysisResult& R) {
+  const AnalysisOptions& options = S.options;
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::string why;
+  const std::vector<Vec3> x0 = input_geometry(S.state, why);
+  if (x0.empty()) {
+    R.erf = ErfFit{};
+    R.erf.message = why;
+    R.unavailable.push_back({"z_de", why});
+    return;
+  }
+  NeighbourDistances nd;
+  if (x0 == S.x) {
+    nd = state_nd;
+  } else {
+    const HullPlanes hull = convex_hull_planes(x0);
+    std::vector<double> depth0(x0.size());
+    for (std::size_t i = 0; i < x0.size(); ++i) depth0[i] = hull.depth(x0[i]);
+    nd = neighbour_distances(x0, S.is_an, depth0, options.zr_r_max);
+  }
+  R.z_de_references = nd.n_ref;
   std::vector<double> er, ez;
   for (double r = options.erf_r_min; r < 1.0 - 1e-12; r += options.erf_step) {
     er.push_back(r);
-    ez.push_back(nd.z_at(r));
+    ez.push_back(nd.n_ref > 0 ? nd.z_at(r) : nan);
   }
-  R.erf = fit_erf_step(er, ez, options.erf_centre);
+  if (nd.n_ref > 0) {
+    R.erf = fit_erf_step(er, ez, options.erf_centre);
+  } else {
+    R.erf = ErfFit{};
+    R.erf.message = "no analysed sphere is zr_r_max inside the hull of the input geometry";
+  }
   if (R.erf.status != FitStatus::Converged)
-    R.warnings.push_back(std::string("z_DE unavailable: the error-function fit of z(r < d) did not converge (") +
-                         to_string(R.erf.status) +
-                         "); a relaxed state has almost no centre pairs closer than d, so there is nothing to fit");
+    R.warnings.push_back(std::string("z_DE unavailable: the error-function fit of the input geometry's z(r < d) did "
+                                     "not converge (") +
+                         to_string(R.erf.status) + ")");
   R.erf_curve.name = "zr_erf";
-  R.erf_curve.description = "z(r) below contact with the error-function (deconvolution) fit";
+  R.erf_curve.description = "z(r) below contact of the input geometry with the error-function (deconvolution) fit";
   R.erf_curve.columns = {"r", "z", "erf_model"};
   for (std::size_t k = 0; k < er.size(); ++k) {
     const double model = R.erf.status == FitStatus::Converged || R.erf.status == FitStatus::NotConverged
@@ -346,18 +403,19 @@ void erf_fit(const NeighbourDistances& nd, const AnalysisOptions& options, Analy
   }
 }
 
-// z(r), g_z, the power law of dz/dr near contact, z_DE.
-void neighbour_distance_fits(const Scene& S, AnalysisResult& R) {
+// z(r), g_z, the power law of dz/dr near contact, of the state's positions; returns their
+// neighbour distances.
+NeighbourDistances neighbour_distance_fits(const Scene& S, AnalysisResult& R) {
   const AnalysisOptions& options = S.options;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const NeighbourDistances nd = neighbour_distances(S.x, S.is_an, R.depth, options.zr_r_max);
+  NeighbourDistances nd = neighbour_distances(S.x, S.is_an, R.depth, options.zr_r_max);
   R.zr_n_ref = nd.n_ref;
   if (nd.n_ref < R.n)
     R.warnings.push_back(std::to_string(std::size_t(R.n - nd.n_ref)) + " analysed spheres are closer than zr_r_max = " +
                          std::to_string(options.zr_r_max) + " d to the hull and are left out of z(r)");
   if (nd.n_ref == 0) {
-    R.warnings.push_back("no analysed sphere is zr_r_max inside the hull: z(r), g_z, alpha and z_DE unavailable");
-    return;
+    R.warnings.push_back("no analysed sphere is zr_r_max inside the hull: z(r), g_z and alpha unavailable");
+    return nd;
   }
   R.zr.name = "zr";
   R.zr.description = "z(r): mean number of centres within distance r (r in d)";
@@ -365,7 +423,10 @@ void neighbour_distance_fits(const Scene& S, AnalysisResult& R) {
   const int m = static_cast<int>(std::floor(options.zr_r_max / options.zr_step + 1e-9));
   for (int k = 0; k <= m; ++k) R.zr.rows.push_back({k * options.zr_step, nd.z_at(k * options.zr_step)});
   R.gz = gz_analysis(nd, options.gz_x_probe, options.gz_x_window, options.gz_curve_x_max, options.gz_curve_step);
-  if (R.gz.x_at_max > 0.95 * options.gz_x_window)
+  // Raw data: centre errors smear the contacts over r − d = ±(a few 0.1 % d), so z(r) keeps rising
+  // faster than r² through the window. A relaxed state has its contacts at the overlaps of the
+  // static law (≈ 1e-3 d for acrylic beads), and the max of g_z is what the state gives.
+  if (!S.state.has_forces && R.gz.x_at_max > 0.95 * options.gz_x_window)
     R.warnings.push_back("max g_z sits at the edge of its search window (r - d/2 = " + std::to_string(R.gz.x_at_max) +
                          " d): z(r) keeps rising faster than r^2 there (typical of raw, unrelaxed data)");
   R.alpha = fit_dzdr_power_law(nd.sorted, nd.n_ref, options.power_law);
@@ -378,7 +439,7 @@ void neighbour_distance_fits(const Scene& S, AnalysisResult& R) {
                            : nan;
     R.dzdr_table.rows.push_back({R.alpha.x[b], R.alpha.dzdr[b], fit});
   }
-  erf_fit(nd, options, R);
+  return nd;
 }
 
 // --- ⟨z⟩ against local φ ---------------------------------------------------------------------
@@ -452,8 +513,10 @@ AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options)
   sw.lap("isostaticity_lstar");
   radial_distribution(S, R);
   sw.lap("gr");
-  neighbour_distance_fits(S, R);
+  const NeighbourDistances nd = neighbour_distance_fits(S, R);
   sw.lap("zr_fits");
+  erf_fit(S, nd, R);
+  sw.lap("z_de");
   z_against_phi(S, R);
   sw.lap("z_vs_phi");
   force_statistics(S, R);

@@ -22,7 +22,9 @@
 // fixed, mobile or not analysed (z_c "includes contacts with fixed spheres").
 //
 // Quantities that need forces (q, z_iso, l*, all force curves) are NaN/empty without has_forces and
-// are listed in AnalysisResult::unavailable with the reason.
+// are listed in AnalysisResult::unavailable with the reason. z_DE is a property of the input
+// geometry: it is fitted on the state's initial positions (the centres before relaxation; for a raw
+// packing its positions), and is unavailable when a relaxed state does not carry them.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -34,6 +36,7 @@
 #include "analysis/structure.hpp"
 #include "analysis/table.hpp"
 #include "analysis/voronoi.hpp"
+#include "model/slip_threshold.hpp"
 #include "model/static_state.hpp"
 
 namespace packrelax::analysis {
@@ -53,8 +56,10 @@ struct AnalysisOptions {
   ContactSource contact_source = ContactSource::Auto;
   double geometric_contact_tolerance = 0.0;  // [d]
   // --- q / isostaticity --------------------------------------------------------------------------
-  double q_epsilon = 1e-6;  // relative tolerance of |F_t| ≥ μF_n(1 − ε); see contacts.hpp
-  std::vector<double> q_epsilon_scan = {0.0, 1e-12, 1e-9, 1e-6, 1e-3, 1e-2, 5e-2};  // also reported
+  // Relative tolerance of |F_t| ≥ μF_n(1 − ε): the definition of model/slip_threshold.hpp, which
+  // the routes' `sliding` flag uses too. Another value gives another q than the flag.
+  double q_epsilon = kSlipThresholdEpsilon;
+  std::vector<double> q_epsilon_scan = default_q_epsilon_scan();  // q(ε) written as q_scan.csv
   // --- critical cluster size ---------------------------------------------------------------------
   ClusterOptions cluster;  // l ∈ [2, 20] d step 0.5 d, 8 grid offsets
   // --- radial structure --------------------------------------------------------------------------
@@ -117,8 +122,9 @@ struct AnalysisResult {
 
   // --- isostaticity (forces) ---------------------------------------------------------------------
   double q = 0;                  // at options.q_epsilon; NaN without forces
-  double q_sliding_flag = 0;     // fraction flagged `sliding` by the route
-  std::vector<std::pair<double, double>> q_scan;  // (ε, q(ε))
+  double q_sliding_flag = 0;     // fraction flagged `sliding` by the route (a cross-check of q)
+  std::vector<std::pair<double, double>> q_scan;  // (ε, q(ε)) over options.q_epsilon_scan
+  Table q_scan_table;            // the same with the counts: q_scan.csv
   double z_iso = 0;
   Table lstar_curve;
   LStar l_star;
@@ -131,8 +137,9 @@ struct AnalysisResult {
   GzResult gz;
   PowerLawFit alpha;
   Table dzdr_table;              // x = r − d, dz/dr, fit
-  ErfFit erf;                    // z_DE = erf.amplitude
-  Table erf_curve;               // r, z(r), model
+  ErfFit erf;                    // z_DE = erf.amplitude, fitted on the input geometry
+  double z_de_references = 0;    // analysed spheres whose input z(r) enters the fit
+  Table erf_curve;               // r, z(r) of the input geometry, model
   Table z_vs_phi;
 
   // --- forces ------------------------------------------------------------------------------------
@@ -145,8 +152,8 @@ struct AnalysisResult {
   std::vector<StageTime> timings;
   AnalysisOptions options;
 
-  // z_DE only when its fit converged: an unconverged erf fit (e.g. a relaxed state, where no
-  // centre pair is closer than d and z(r < d) is empty) is no estimate at all.
+  // z_DE only when its fit converged: an unconverged erf fit is no estimate at all. The fit uses
+  // the input geometry of the state (its initial positions), never relaxed positions.
   double z_de() const {
     return erf.status == FitStatus::Converged ? erf.amplitude : std::numeric_limits<double>::quiet_NaN();
   }

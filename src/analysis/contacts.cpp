@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "model/slip_threshold.hpp"
+
 namespace packrelax::analysis {
 
 double isostatic_z(double q) { return 12.0 / (3.0 - q); }
@@ -21,10 +23,31 @@ SlipFraction slip_fraction(const std::vector<ContactRecord>& contacts, const std
       continue;
     }
     ++s.contacts;
-    if (k.tangential_force.norm() >= mu * k.normal_force * (1.0 - epsilon)) ++s.at_threshold;
+    s.at_threshold += at_slip_threshold(k, mu, epsilon);
   }
   s.q = s.contacts ? double(s.at_threshold) / double(s.contacts) : std::nan("");
   return s;
+}
+
+Table slip_fraction_scan(const std::vector<ContactRecord>& contacts, const std::vector<char>& in_scope, double mu,
+                         const std::vector<double>& epsilons) {
+  Table t;
+  t.name = "q_scan";
+  t.description = "q(eps): fraction of contacts in scope with |F_t| >= mu F_n (1 - eps), F_n > 0";
+  t.columns = {"epsilon", "q", "at_threshold", "contacts"};
+  for (double e : epsilons) {
+    const SlipFraction s = slip_fraction(contacts, in_scope, mu, e);
+    t.rows.push_back({e, s.q, double(s.at_threshold), double(s.contacts)});
+  }
+  return t;
+}
+
+std::vector<double> default_q_epsilon_scan() {
+  std::vector<double> e{0.0};
+  for (int k = -64; k <= -4; ++k) e.push_back(std::pow(10.0, k / 4.0));
+  e.push_back(0.2);
+  e.push_back(0.5);
+  return e;
 }
 
 void ClusterOptions::validate() const {

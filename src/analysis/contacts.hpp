@@ -15,16 +15,23 @@ namespace packrelax::analysis {
 double isostatic_z(double q);
 
 // q = fraction of the contacts in scope (in_scope[c] != 0, F_n > 0) at the slipping threshold,
-//   |F_t| ≥ μ F_n (1 − ε).
-// ε is relative: a contact whose mobilisation |F_t|/(μF_n) is within ε of 1 counts (the Coulomb cap
-// is enforced in floating point, so a sliding contact sits at 1 − O(1e-15) rather than exactly 1).
-// Contacts with F_n ≤ 0 carry no cone and are left out (counted in `skipped`).
+//   |F_t| ≥ μ F_n (1 − ε)   (model/slip_threshold.hpp: the definition the routes' `sliding` flag uses).
+// ε is relative to the cap μ F_n. The route's own `sliding` flag is not read: q depends on the
+// forces only. Contacts with F_n ≤ 0 carry no cone and are left out (counted in `skipped`).
 struct SlipFraction {
   double q = 0;
   std::size_t contacts = 0, at_threshold = 0, skipped = 0;
 };
 SlipFraction slip_fraction(const std::vector<ContactRecord>& contacts, const std::vector<char>& in_scope,
                            double mu, double epsilon);
+
+// q(ε) over `epsilons` (table "q_scan": epsilon, q, at_threshold, contacts), so that the reader
+// sees how sharp the threshold is.
+Table slip_fraction_scan(const std::vector<ContactRecord>& contacts, const std::vector<char>& in_scope, double mu,
+                         const std::vector<double>& epsilons);
+
+// The default ε grid of the scan: 0, then 10^(k/4) for 10⁻¹⁶ ≤ ε ≤ 10⁻¹, then 0.2 and 0.5.
+std::vector<double> default_q_epsilon_scan();
 
 // Critical cluster size. The analysed region (convex hull of the analysed centres) is covered by
 // cubic grids of edge l; only cells lying entirely inside the region count (a cell cut by the

@@ -72,7 +72,10 @@ json to_json(const AnalysisResult& r) {
   j["rattler_fraction"] = num(r.rattler_fraction);
   j["q"] = num(r.q);
   j["q_epsilon"] = o.q_epsilon;
-  j["q_definition"] = "fraction of contacts touching analysed spheres with |F_t| >= mu F_n (1 - eps), F_n > 0";
+  j["q_definition"] =
+      "fraction of contacts touching analysed spheres with |F_t| >= mu F_n (1 - eps), F_n > 0 (from the forces; "
+      "the routes' sliding flag uses the same definition at the default eps)";
+  j["q_epsilon_default"] = kSlipThresholdEpsilon;
   json scan = json::array();
   for (const auto& [e, q] : r.q_scan) scan.push_back({{"epsilon", e}, {"q", num(q)}});
   j["q_scan"] = scan;
@@ -95,7 +98,10 @@ json to_json(const AnalysisResult& r) {
                    {"width_d", num(r.erf.width)},
                    {"centre_mode", o.erf_centre == ErfCentre::Free ? "free" : "at_contact"},
                    {"fit_range_d", {o.erf_r_min, 1.0}},
+                   {"geometry", "input (the state's initial positions)"},
+                   {"references", r.z_de_references},
                    {"status", to_string(r.erf.status)}};
+  if (!r.erf.message.empty()) j["z_de_fit"]["message"] = r.erf.message;
   j["gz_at_0004"] = num(r.gz.at_probe);
   j["gz_probe_x_d"] = o.gz_x_probe;
   j["gz_max"] = num(r.gz.max);

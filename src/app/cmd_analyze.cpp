@@ -18,7 +18,7 @@ struct AnalyzeArgs {
   RegionCliOptions region;
   double margin = 4.0;
   double mobile_margin = 0.0;
-  double q_epsilon = 1e-6;
+  double q_epsilon = kSlipThresholdEpsilon;  // the routes' `sliding` flag uses the same
   std::string out;
 };
 
@@ -66,7 +66,9 @@ Command add_analyze_command(CLI::App& app) {
   cmd->add_option("--mobile-margin", args->mobile_margin,
                   "Shrink the analysed mobile region by this distance from the fixed spheres [d]")
       ->capture_default_str();
-  cmd->add_option("--q-epsilon", args->q_epsilon, "q counts contacts with |Ft| >= mu Fn (1 - eps)")
+  cmd->add_option("--q-epsilon", args->q_epsilon,
+                  "q counts contacts with |Ft| >= mu Fn (1 - eps); the default is the definition of the routes' "
+                  "sliding flag")
       ->capture_default_str();
   cmd->add_option("-o,--out", args->out, "Output directory")->required();
   return [args] { return run_analyze(*args); };

@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "geometry/neighbors.hpp"
+#include "model/slip_threshold.hpp"
 #include "util/step_barrier.hpp"
 
 namespace packrelax::dem {
@@ -562,6 +563,7 @@ DemSystem::StaticForces DemSystem::static_forces() const {
   sf.force.assign(n_, Vec3::Zero());
   sf.torque.assign(n_, Vec3::Zero());
   sf.pair_force.assign(pairs_.size(), 0.0);
+  sf.at_threshold.assign(pairs_.size(), 0);
   for (std::size_t k = 0; k < nm_; ++k) sf.force[k] = mass_phys_[k] * opt_.gravity;
   const Vec3 zero = Vec3::Zero();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
@@ -573,6 +575,7 @@ DemSystem::StaticForces DemSystem::static_forces() const {
         contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
     if (!c.in_contact) continue;
     sf.pair_force[p] = c.force_on_i.norm();
+    sf.at_threshold[p] = at_slip_threshold(c.tangential_force.norm(), c.normal_force, params_[pairs_[p].param()].mu);
     sf.force[a] += c.force_on_i;
     sf.torque[a] += c.torque_on_i;
     sf.force[b] -= c.force_on_i;
@@ -603,7 +606,7 @@ Residuals DemSystem::residuals(ResidualForces which) const {
     if (st == PairState::Open) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
-    r.n_sliding += st == PairState::Slip;
+    r.n_sliding += stat ? sf.at_threshold[p] : st == PairState::Slip;
     sum_fc += stat ? sf.pair_force[p] : out_[p].f.norm();
   }
   const std::size_t nw = opt_.walls.size();
@@ -705,7 +708,7 @@ std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
     rec.tangential_force = sign * c.tangential_force;
     const double cap = pr.mu * c.normal_force_elastic;
     rec.mobilisation = cap > 0 ? std::min(1.0, c.spring_force.norm() / cap) : (c.spring_force.norm() > 0 ? 1.0 : 0.0);
-    rec.sliding = st == PairState::Slip;
+    rec.sliding = at_slip_threshold(rec, pr.mu);  // from the forces, not the integrator's slip state
     rec.with_fixed = a >= nm_ || b >= nm_;
     out.push_back(rec);
   }

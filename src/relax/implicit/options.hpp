@@ -154,7 +154,9 @@ struct ImplicitOptions {
   double max_rotation = 0.05;         // [rad] largest rotation of a sphere per Newton step
   double step_damping = 1.0;          // per-sphere Levenberg–Marquardt damping λ_b = c |g_b| / max_step
                                       // (and |τ_b| / max_rotation) on the diagonal; 0 = pure Newton
-  double sliding_tolerance = 1e-6;    // sliding flag of a contact: |F_t| ≥ μ F_n (1 − tol)
+  double sliding_tolerance = 1e-6;    // the solver's stick/slip view of a pair, |F_t| ≥ μ F_n (1 − tol),
+                                      // for its mechanism checks; the state's `sliding` flag is
+                                      // model/slip_threshold.hpp's
   TransientOptions transient;
   LaggedNewtonOptions lagged;
   PolishOptions polish;

@@ -4,6 +4,8 @@
 #include <functional>
 #include <stdexcept>
 
+#include "model/slip_threshold.hpp"
+
 namespace packrelax::implicit::detail {
 
 namespace {
@@ -75,12 +77,12 @@ void build_stage1_result(const BedState& bed, const ForceEvaluation& last, Impli
     rec.tangential_force = c.force.tangential_force;
     const double cap = bed.scales.pp.mu * c.force.normal_force_elastic;
     rec.mobilisation = cap > 0 ? std::min(1.0, c.force.tangential_force.norm() / cap) : 0.0;
-    rec.sliding = c.sliding;
+    rec.sliding = at_slip_threshold(rec, bed.scales.pp.mu);  // from the forces (model/slip_threshold.hpp)
     rec.with_fixed = bed.fixed[rec.i] || bed.fixed[rec.j];
     out.contacts.push_back(rec);
     ++ncont[rec.i];
     ++ncont[rec.j];
-    S.n_sliding += c.sliding;
+    S.n_sliding += rec.sliding;
   }
   S.n_contacts = out.contacts.size();
   S.sliding_fraction = S.n_contacts ? static_cast<double>(S.n_sliding) / static_cast<double>(S.n_contacts) : 0.0;
