@@ -9,12 +9,13 @@
 //   |F_t| ≥ μ F_n (1 − ε),   i.e. its mobilisation |F_t| / (μ F_n) ≥ 1 − ε,
 //
 // with ε = kSlipThresholdEpsilon unless stated otherwise. ε is relative to the cap μ F_n and is set
-// by the accuracy of the static states, not by round-off (docs/analysis.md, "q" gives the measured
-// q(ε) curves behind the value): a contact that slid during the relaxation sits at the cap when it
-// last slipped, and the final small motions that balance the bed (force residual 1e-4 ⟨F_c⟩ for
-// the explicit route) leave it inside the cone by up to a few 1e-7 of its cap; the contacts that
-// never reached the cap lie a continuum away, from 1e-5 of the cap upwards. A contact within ε of
-// the cap cannot hold an extra tangential load larger than the resolution of the state.
+// by the accuracy of the static states, not by round-off (docs/analysis.md, "q", gives the measured
+// q(ε) curves behind the value): a contact that slips in the explicit route sits on the cap to
+// round-off, the implicit route's within 1e-9 of it, and balancing a DEM state further (the hybrid
+// route) moves a contact that was on the cap up to a few 1e-7 inside it. A contact within ε of the
+// cap can take at most ε μ F_n more, the size of the force changes that remove a state's residual:
+// it cannot hold extra load within the accuracy of the state. The sticking contacts form a
+// continuum above, with no second gap.
 //
 // The classification uses only the forces, never the route's own stick/slip state, so one state is
 // classified the same whichever route produced it. Contacts with F_n ≤ 0 carry no cone and are
