@@ -599,14 +599,14 @@ Residuals DemSystem::residuals(ResidualForces which) const {
   Residuals r;
   double sum_fc = 0;
   const bool stat = which == ResidualForces::Static;
-  StaticForces sf;
-  if (stat) sf = static_forces();
+  // The static law's forces give the sliding count in both modes (the flag of contacts()).
+  const StaticForces sf = static_forces();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const PairState st = pairs_[p].state();
     if (st == PairState::Open) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
-    r.n_sliding += stat ? sf.at_threshold[p] : st == PairState::Slip;
+    r.n_sliding += sf.at_threshold[p];
     sum_fc += stat ? sf.pair_force[p] : out_[p].f.norm();
   }
   const std::size_t nw = opt_.walls.size();

@@ -138,9 +138,8 @@ struct Residuals {
   double mean_contact_force = 0;  // ⟨|F_c|⟩ over contacts touching a mobile sphere [N]
   std::int64_t n_contacts = 0;  // contacts with at least one mobile partner
   std::int64_t n_with_fixed = 0;  // of which with a fixed partner
-  // With ResidualForces::Static: contacts at the slipping threshold of the static law's forces
-  // (model/slip_threshold.hpp, the `sliding` flag of contacts()); with Dynamic: pairs in the
-  // integrator's slip state.
+  // Contacts at the slipping threshold of the static law's forces (model/slip_threshold.hpp, the
+  // `sliding` flag of contacts()), whichever forces the ratios use.
   std::int64_t n_sliding = 0;
   std::int64_t n_wall_contacts = 0;  // (sphere, wall) contacts; not in n_contacts, z_mean or the mean force
   // Mean contacts per mobile sphere (contacts with fixed spheres included): (2 n_mm + n_mf) / n_mobile.

@@ -22,7 +22,7 @@ struct ContactRecord {
   double normal_force = 0.0;           // F_n [N]
   Vec3 tangential_force = Vec3::Zero();  // F_t [N]
   double mobilisation = 0.0;           // |F_t| / (μ F_n) ∈ [0, 1]
-  bool sliding = false;                // at the slipping threshold of its forces (model/slip_threshold.hpp)
+  bool sliding = false;                // at the Coulomb threshold, as the route decided it
   bool with_fixed = false;             // one partner is a fixed sphere
 };
 
