@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "geometry/neighbors.hpp"
+#include "model/slip_threshold.hpp"
 #include "util/step_barrier.hpp"
 
 namespace packrelax::dem {
@@ -567,6 +568,7 @@ DemSystem::StaticForces DemSystem::static_forces() const {
   sf.force.assign(n_, Vec3::Zero());
   sf.torque.assign(n_, Vec3::Zero());
   sf.pair_force.assign(pairs_.size(), 0.0);
+  sf.at_threshold.assign(pairs_.size(), 0);
   for (std::size_t k = 0; k < nm_; ++k) sf.force[k] = mass_phys_[k] * opt_.gravity;
   const Vec3 zero = Vec3::Zero();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
@@ -578,6 +580,7 @@ DemSystem::StaticForces DemSystem::static_forces() const {
         contact::hertz_mindlin_step(params_[pairs_[p].param()], x_[a], x_[b], zero, zero, zero, zero, 0.0, h);
     if (!c.in_contact) continue;
     sf.pair_force[p] = c.force_on_i.norm();
+    sf.at_threshold[p] = at_slip_threshold(c.tangential_force.norm(), c.normal_force, params_[pairs_[p].param()].mu);
     sf.force[a] += c.force_on_i;
     sf.torque[a] += c.torque_on_i;
     sf.force[b] -= c.force_on_i;
@@ -601,14 +604,14 @@ Residuals DemSystem::residuals(ResidualForces which) const {
   Residuals r;
   double sum_fc = 0;
   const bool stat = which == ResidualForces::Static;
-  StaticForces sf;
-  if (stat) sf = static_forces();
+  // The static law's forces give the sliding count in both modes (the flag of contacts()).
+  const StaticForces sf = static_forces();
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const PairState st = pairs_[p].state();
     if (st == PairState::Open) continue;
     ++r.n_contacts;
     r.n_with_fixed += pairs_[p].j >= nm_;
-    r.n_sliding += st == PairState::Slip;
+    r.n_sliding += sf.at_threshold[p];
     sum_fc += stat ? sf.pair_force[p] : out_[p].f.norm();
   }
   const std::size_t nw = opt_.walls.size();
@@ -710,7 +713,7 @@ std::vector<ContactRecord> DemSystem::contacts(ResidualForces which) const {
     rec.tangential_force = sign * c.tangential_force;
     const double cap = pr.mu * c.normal_force_elastic;
     rec.mobilisation = cap > 0 ? std::min(1.0, c.spring_force.norm() / cap) : (c.spring_force.norm() > 0 ? 1.0 : 0.0);
-    rec.sliding = st == PairState::Slip;
+    rec.sliding = at_slip_threshold(rec, pr.mu);  // from the forces, not the integrator's slip state
     rec.with_fixed = a >= nm_ || b >= nm_;
     out.push_back(rec);
   }
