@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "io/state_io.hpp"
 #include "output_dir.hpp"
+#include "relax/run_dir.hpp"
 
 namespace packrelax::cli {
 namespace {
@@ -26,6 +27,7 @@ int run_analyze(const AnalyzeArgs& a) {
   prepare_output_directory(a.out);
   StaticState state;
   if (std::filesystem::is_directory(a.input.path)) {
+    relax::require_complete_run_directory(a.input.path);
     state = read_state(a.input.path);
     std::cerr << "analyze: run directory " << a.input.path << " (route " << state.route << ", "
               << state.size() << " spheres, " << state.contacts.size() << " contacts)\n";

@@ -9,6 +9,7 @@
 #include "generate/pour.hpp"
 #include "io/json_io.hpp"
 #include "io/packing_writer.hpp"
+#include "output_dir.hpp"
 
 namespace packrelax::cli {
 namespace {
@@ -19,12 +20,15 @@ struct GenerateArgs {
   std::optional<double> bead_diameter;
   std::string unit = "d";
   std::string out;
+  bool overwrite = false;
 };
 
 int run_generate(GenerateArgs& a) {
   a.pour.material = make_material(a.material);
   if (a.bead_diameter) a.pour.material.bead_diameter = *a.bead_diameter;
   a.pour.validate();
+  // The output location is checked (and with --overwrite cleared) before the pour, which can take minutes.
+  prepare_output_files({a.out, a.out + ".json"}, a.overwrite);
   const double d = a.pour.material.bead_diameter;
   std::fprintf(stderr,
                "generate: pouring %zu spheres (d = %.4g m, polydispersity %.3g, %s, pour friction %.3g) into a "
@@ -98,6 +102,7 @@ Command add_generate_command(CLI::App& app) {
       ->check(CLI::IsMember({"d", "m"}))
       ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output CSV (id,x,y,z,r); a JSON sidecar OUT.json records the parameters")->required();
+  add_overwrite_option(*cmd, a->overwrite);
   return [a] { return run_generate(*a); };
 }
 

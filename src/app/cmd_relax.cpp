@@ -18,10 +18,11 @@ struct RelaxArgs {
   RegionCliOptions region;
   RouteCliOptions route;
   std::string out;
+  bool overwrite = false;
 };
 
 int run_relax(const RelaxArgs& a) {
-  parse_route(a.route.mode);
+  const relax::RouteOptions options = route_options(a.route, a.out);
   const Material material = make_material(a.material);
   prepare_output_directory(a.out);
   LoadedPacking lp = load_packing(a.input, material, 2);
@@ -31,9 +32,12 @@ int run_relax(const RelaxArgs& a) {
   std::cerr << "relax: " << p.size() << " spheres, d = " << p.nominal_diameter << " m (" << lp.diameter_source
             << ")\n"
             << region.describe() << "\n";
-  const RelaxOutcome r = relax_to_directory(p, material, a.route, a.out);
+  prepare_run_directory(a.out, a.overwrite, options.dem.resume_from);
+  relax::ProgressSink sink;
+  const relax::Outcome r = relax::relax(p, material, options, &sink);
+  relax::write_outcome(a.out, r);
   std::cerr << "relax: " << r.message << "\nrelax: wrote " << a.out << "\n";
-  return r.converged ? 0 : 3;
+  return exit_code(r.status);
 }
 
 }  // namespace
@@ -46,6 +50,7 @@ Command add_relax_command(CLI::App& app) {
   add_region_options(*cmd, args->region);
   add_route_options(*cmd, args->route);
   cmd->add_option("-o,--out", args->out, "Run directory")->required();
+  add_overwrite_option(*cmd, args->overwrite);
   return [args] { return run_relax(*args); };
 }
 

@@ -34,7 +34,7 @@
 #include "io/json_io.hpp"
 #include "io/vtk.hpp"
 #include "output_dir.hpp"
-#include "relax/explicit/explicit_relax.hpp"
+#include "relax/run_dir.hpp"
 #include "route_runner.hpp"
 
 namespace packrelax::cli {
@@ -49,6 +49,7 @@ struct RunArgs {
   double q_epsilon = 1e-6;
   std::string figures = "auto";  // auto | on | off
   std::string out;
+  bool overwrite = false;
 };
 
 struct SampleRow {
@@ -84,7 +85,7 @@ double barycentre_height(const std::vector<Vec3>& x, const StaticState& s) {
 }
 
 void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
-                  const RelaxOutcome& r) {
+                  const relax::Outcome& r) {
   write_file_atomically(path, [&](std::ostream& os) {
     os << "# " << row.name << ": input geometry vs relaxed virtual packing\n\n"
        << "Route: " << st.route << "; " << (row.converged ? "converged" : "NOT converged") << " (" << r.message
@@ -269,9 +270,14 @@ nlohmann::json run_sample(const RunArgs& a, const PreparedSample& ps, const Mate
 
   std::cerr << "run: relaxing (" << a.route.mode << ")\n";
   t0 = clock::now();
-  const RelaxOutcome r = relax_to_directory(ps.loaded.packing, material, a.route, dir / "relaxed");
+  const std::filesystem::path run_dir = dir / "relaxed";
+  const relax::RouteOptions options = route_options(a.route, run_dir);
+  prepare_run_directory(run_dir, true, options.dem.resume_from, "--out");
+  relax::ProgressSink sink;
+  const relax::Outcome r = relax::relax(ps.loaded.packing, material, options, &sink);
+  relax::write_outcome(run_dir, r);
   timing["relax_s"] = seconds_since(t0);
-  row.converged = r.converged;
+  row.converged = r.converged();
   std::cerr << "run: " << r.message << "\nrun: analysing the relaxed state\n";
   t0 = clock::now();
   row.relaxed = analysis::analyze(r.state, aopt);
@@ -287,12 +293,14 @@ nlohmann::json run_sample(const RunArgs& a, const PreparedSample& ps, const Mate
             << " s\n";
   fill_displacements(row, r.state);
   write_report(dir / "report.md", row, r.state, r);
-  return {{"name", ps.name},       {"file", ps.file},         {"converged", r.converged}, {"message", r.message},
-          {"n_mobile", ps.region.mobile}, {"n_fixed", ps.region.fixed}, {"seconds", timing}};
+  return {{"name", ps.name},         {"file", ps.file},
+          {"converged", r.converged()}, {"status", relax::to_string(r.status)},
+          {"message", r.message},       {"n_mobile", ps.region.mobile},
+          {"n_fixed", ps.region.fixed}, {"seconds", timing}};
 }
 
 int run_run(RunArgs& a, const std::string& config_text, const std::string& command_line) {
-  parse_route(a.route.mode);
+  relax::parse_route(a.route.mode);
   const Material material = make_material(a.material);
   const std::filesystem::path out = a.out;
   prepare_output_directory(out, "--out");
@@ -300,6 +308,7 @@ int run_run(RunArgs& a, const std::string& config_text, const std::string& comma
   aopt.q_epsilon = a.q_epsilon;
   aopt.validate();
   const std::vector<PreparedSample> prepared = prepare_samples(a, material);
+  prepare_batch_directory(out, a.overwrite, "--out");
 
   std::vector<SampleRow> rows;
   std::vector<std::string> names;
@@ -367,6 +376,7 @@ Command add_report_command(CLI::App& app) {
     std::vector<std::string> names;
     for (const auto& s : info.at("samples"))
       if (!s.value("failed", false)) names.push_back(s.at("name").get<std::string>());
+    for (const auto& name : names) relax::require_complete_run_directory(std::filesystem::path(*dir) / name / "relaxed");
     draw_figures("on", *dir, names);
     return 0;
   };
@@ -397,6 +407,7 @@ Command add_run_command(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
   cmd->add_option("-o,--out", args->out, "Output directory")->required();
+  add_overwrite_option(*cmd, args->overwrite);
   return [args, cmd] {
     // The effective configuration, re-readable by the global --config: CLI11 files options of a
     // subcommand under its section, and an unset optional value (written as "") would not parse

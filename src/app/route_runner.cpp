@@ -1,36 +1,8 @@
 #include "route_runner.hpp"
 
 #include <iostream>
-#include <sstream>
-
-#include "io/atomic_file.hpp"
-#include "io/csv.hpp"
-#include "relax/implicit/implicit.hpp"
-#include "relax/explicit/explicit_relax.hpp"
-#include "relax/hybrid/hybrid.hpp"
-#include "relax/run_dir.hpp"
 
 namespace packrelax::cli {
-namespace {
-
-void write_residual_history(const std::filesystem::path& path, const implicit::ImplicitSummary& s) {
-  write_file_atomically(path, [&](std::ostream& os) {
-    CsvWriter w(os, {"outer_iteration", "max_force_or_torque_ratio"});
-    for (std::size_t k = 0; k < s.residual_history.size(); ++k) {
-      w << static_cast<std::int64_t>(k) << s.residual_history[k].ratio;
-      w.end_row();
-    }
-  });
-}
-
-}  // namespace
-
-Route parse_route(const std::string& name) {
-  if (name == "explicit") return Route::Explicit;
-  if (name == "implicit") return Route::Implicit;
-  if (name == "hybrid") return Route::Hybrid;
-  throw InputError("unknown mode '" + name + "' (explicit, implicit, hybrid)");
-}
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--mode", o.mode, "Relaxation route")->check(CLI::IsMember({"explicit", "implicit", "hybrid"}))
@@ -137,106 +109,21 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
 
 }  // namespace
 
-namespace {
-
-// A stage 2 ended by a signal: the run did not finish what it was asked to (exit 3), even though
-// stage 1 converged.
-bool stage2_interrupted(const std::optional<friction::FrictionResult>& f) {
-  return f && f->summary.status == friction::FrictionStatus::Interrupted;
-}
-
-// One line on stage 2 for the terminal (summary.json has the full report).
-std::string friction_stage_line(const std::optional<friction::FrictionResult>& f) {
-  if (!f) return "";
-  const auto& s = f->summary;
-  double fn = 0;
-  for (const auto& c : f->forces) fn += c.normal;
-  std::ostringstream os;
-  os << "\nfriction stage (Ipopt): " << friction::to_string(s.status) << ": " << s.message;
-  // Forces of a network Ipopt did not certify (a failed or capped solve) are not a result: no numbers.
-  if (f->ok())
-    os << "; " << s.n_sliding << " of " << s.n_contacts << " contacts sliding; mean normal force "
-       << (f->forces.empty() ? 0.0 : fn / static_cast<double>(f->forces.size()))
-       << " N (the history-free network: no trapped stress)";
-  return os.str();
-}
-
-}  // namespace
-
-RelaxOutcome relax_to_directory(const Packing& p, const Material& material, const RouteCliOptions& a,
-                                const std::filesystem::path& out) {
-  const Route route = parse_route(a.mode);
+relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesystem::path& out) {
+  relax::RouteOptions o;
+  o.route = relax::parse_route(a.mode);
   const Vec3 gravity(a.gravity.at(0), a.gravity.at(1), a.gravity.at(2));
-  std::filesystem::create_directories(out);
-  RelaxOutcome outcome;
-  relax::ProgressSink sink;
-
-  if (route == Route::Explicit) {
-    relax::ExplicitOptions o = explicit_options(a, gravity, out);
-    o.validate();
-    relax::ExplicitResult result = relax::relax_explicit(p, material, o, &sink);
-    relax::write_explicit_run(out, result);
-    outcome.converged = result.summary.converged;
-    outcome.message = result.summary.message;
-    outcome.summary = result.summary.to_json();
-    for (const auto& row : result.traces) {
-      outcome.barycentre_trace_time.push_back(row.time);
-      outcome.barycentre_trace_height.push_back(row.barycentre_height);
-    }
-    outcome.state = std::move(result.state);
-    return outcome;
-  }
-
-  implicit::ImplicitOptions io = implicit_options(a, gravity);
-  io.validate();
-  // SIGINT/SIGTERM end the implicit stages where they are, as the wall-time limit does, and the
-  // state reached is written (not converged, exit 3) instead of the process dying mid-solve.
-  relax::StopSignals signals(true);
-  io.stop_requested = [] { return relax::interrupt_flag().load() != 0; };
-  if (route == Route::Implicit) {
-    // Measured (README, Known limitations): with friction, the implicit route from the input
-    // converges on the 155- and 334-mobile beds of the tests and not on the 2 836- and 6 980-mobile
-    // samples (above 1e-2 after 180 s). Say so before a user waits for it.
-    constexpr std::size_t kLargeBed = 1000;
-    std::size_t n_mobile = 0;
-    for (const Mobility m : p.mobility) n_mobile += m == Mobility::Mobile;
-    if (material.friction > 0 && n_mobile > kLargeBed)
-      std::cerr << "implicit: note: " << n_mobile
-                << " mobile spheres with friction. The implicit route from the input has converged on beds of up to"
-                   " 334 mobile spheres, not on the 2 836-mobile sample (still above a force ratio of 1e-2 after"
-                   " 180 s); --mode hybrid is the route for large beds (README, Known limitations).\n";
-    implicit::ImplicitResult result = implicit::relax_implicit(p, material, io);
-    const nlohmann::json summary = result.summary_json();
-    relax::write_run_directory(out, result.state, summary);
-    write_residual_history(out / "traces.csv", result.summary);
-    outcome.converged = result.summary.converged && !stage2_interrupted(result.friction);
-    outcome.message = std::string(implicit::to_string(result.summary.stop_reason)) + ": " + result.summary.message +
-                      friction_stage_line(result.friction);
-    outcome.summary = summary;
-    outcome.state = std::move(result.state);
-    return outcome;
-  }
-
-  relax::HybridOptions ho;
-  ho.dem = explicit_options(a, gravity, out);
-  ho.implicit = io;
-  ho.switch_ratio = a.hybrid_switch_ratio;
-  ho.switch_hold_checks = a.hybrid_switch_hold;
-  ho.patch_fraction = a.hybrid_patch_fraction;
-  ho.validate();
-  relax::HybridResult result = relax::relax_hybrid(p, material, ho, &sink);
-  outcome.converged = result.converged && !stage2_interrupted(result.implicit.friction);
-  outcome.message = result.message + friction_stage_line(result.implicit.friction);
-  outcome.summary = result.summary_json();
-  if (result.dem_failed) {
-    relax::write_explicit_run(out, result.dem);
-    outcome.state = std::move(result.dem.state);
-    return outcome;
-  }
-  relax::write_run_directory(out, result.implicit.state, outcome.summary);
-  relax::write_traces_csv(out / "traces.csv", result.dem.traces);
-  outcome.state = std::move(result.implicit.state);
-  return outcome;
+  o.dem = explicit_options(a, gravity, out);
+  o.implicit = implicit_options(a, gravity);
+  o.hybrid.dem = o.dem;
+  o.hybrid.dem.checkpoint_route = "hybrid";  // a hybrid's DEM checkpoint resumes only a hybrid run
+  o.hybrid.implicit = o.implicit;
+  o.hybrid.switch_ratio = a.hybrid_switch_ratio;
+  o.hybrid.switch_hold_checks = a.hybrid_switch_hold;
+  o.hybrid.patch_fraction = a.hybrid_patch_fraction;
+  return o;
 }
+
+int exit_code(relax::Status status) { return status == relax::Status::Converged ? 0 : 3; }
 
 }  // namespace packrelax::cli

@@ -1,6 +1,6 @@
 #pragma once
-// The relaxation step shared by `relax` and `run`: route options on the command line, and one
-// function that relaxes a packing (mobility selected) by the chosen route into a run directory.
+// The route options of `relax` and `run` on the command line, and their mapping to the route
+// layer's relax::RouteOptions (relax/route.hpp).
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -8,14 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "model/material.hpp"
-#include "model/packing.hpp"
-#include "model/static_state.hpp"
+#include "relax/route.hpp"
 
 namespace packrelax::cli {
-
-enum class Route { Explicit, Implicit, Hybrid };
-Route parse_route(const std::string& name);
 
 struct RouteCliOptions {
   std::string mode = "explicit";
@@ -43,16 +38,11 @@ struct RouteCliOptions {
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);
 
-struct RelaxOutcome {
-  bool converged = false;
-  std::string message;
-  StaticState state;
-  nlohmann::json summary;
-  std::vector<double> barycentre_trace_time, barycentre_trace_height;  // explicit traces (height in d)
-};
+// The route layer's options for `o`, with the explicit driver's checkpoint at out/checkpoint.bin.
+// Throws InputError for an unknown --mode.
+relax::RouteOptions route_options(const RouteCliOptions& o, const std::filesystem::path& out);
 
-// Relaxes `packing` and writes the run directory `out` (relax/run_dir.hpp; plus traces.csv).
-RelaxOutcome relax_to_directory(const Packing& packing, const Material& material, const RouteCliOptions& o,
-                                const std::filesystem::path& out);
+// The exit code of a relaxation: 0 converged, 3 otherwise (a state was reached and written).
+int exit_code(relax::Status status);
 
 }  // namespace packrelax::cli

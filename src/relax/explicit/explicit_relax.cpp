@@ -287,7 +287,7 @@ class ExplicitRun {
 // a resumed one reads them from the checkpoint.
 void ExplicitRun::start() {
   if (!opt_.resume_from.empty()) {
-    load_checkpoint(opt_.resume_from, sys_, ds_);
+    load_checkpoint(opt_.resume_from, sys_, ds_, opt_.checkpoint_route);
     resumed_ = sys_.steps();
     if (sink_) sink_->message("resumed from '" + opt_.resume_from.string() + "' at step " + std::to_string(resumed_));
   } else {
@@ -489,7 +489,7 @@ bool ExplicitRun::interrupted() {
 void ExplicitRun::checkpoint() {
   if (opt_.checkpoint_path.empty()) return;
   ds_.events.rebuilds += sys_.rebuilds() - rebuilds0_;  // counted into the file, then undone below
-  save_checkpoint(opt_.checkpoint_path, sys_, ds_);
+  save_checkpoint(opt_.checkpoint_path, sys_, ds_, opt_.checkpoint_route);
   ds_.events.rebuilds -= sys_.rebuilds() - rebuilds0_;
   ++ds_.events.checkpoints;
   last_checkpoint_ = Clock::now();

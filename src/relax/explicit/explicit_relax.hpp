@@ -36,7 +36,7 @@
 // written atomically every `checkpoint_every_steps` steps, every `checkpoint_every_seconds` of wall
 // time, on SIGINT/SIGTERM (relax/stop_signal.hpp; the run then stops with stop_reason "interrupted"),
 // and at the end. `resume_from` continues a run bit-for-bit: same packing, material and options are
-// required (checked: sizes, dt, radii).
+// required (checked: the route and input fingerprint the checkpoint records, then sizes, dt, radii).
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -110,6 +110,9 @@ struct ExplicitOptions {
   double checkpoint_every_seconds = 600.0;     // wall clock; ≤ 0 = off
   bool handle_signals = true;                  // SIGINT/SIGTERM ⇒ checkpoint and stop
   std::filesystem::path resume_from;           // a checkpoint written by a previous run; empty = fresh
+  // The route recorded in the checkpoints, which a resume must match (relax/explicit/checkpoint.hpp):
+  // "explicit", or "hybrid" for the hybrid route's DEM stage.
+  std::string checkpoint_route = "explicit";
   // Throws InputError naming the bad field (integrator options included).
   void validate() const;
 };
