@@ -11,14 +11,7 @@
 
 namespace packrelax::suite {
 
-std::string route_name(Route r) {
-  switch (r) {
-    case Route::Explicit: return "explicit";
-    case Route::Implicit: return "implicit";
-    case Route::Hybrid: return "hybrid";
-  }
-  return "unknown";
-}
+std::string route_name(Route r) { return relax::to_string(r); }
 
 SuiteCase perturbed_cylinder_case(Friction friction) {
   SuiteCase c;

@@ -1,6 +1,6 @@
 #pragma once
 // Static-equilibrium regression suite, shared by every relaxation route (one suite, several back
-// ends). A route plugs in by adding an enumerator to `Route`, a case to `relax_with` (in
+// ends). A route plugs in by adding an enumerator to relax::Route, a case to `relax_with` (in
 // static_equilibrium_suite.cpp) and its value to the INSTANTIATE_TEST_SUITE_P list in
 // test_static_equilibrium.cpp; the assertions in `expect_static_equilibrium` are the same for all.
 //
@@ -16,13 +16,13 @@
 #include "model/material.hpp"
 #include "model/packing.hpp"
 #include "model/static_state.hpp"
+#include "relax/route.hpp"
 
 namespace packrelax::suite {
 
-enum class Route { Explicit, Implicit, Hybrid };
+// The route layer's enum (GoogleTest prints it by name, through its operator<<).
+using Route = relax::Route;
 std::string route_name(Route r);
-// GoogleTest prints the route by name in test listings.
-inline void PrintTo(Route r, std::ostream* os) { *os << route_name(r); }
 
 struct SuiteCase {
   Packing packing;
