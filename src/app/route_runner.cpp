@@ -4,6 +4,54 @@
 
 namespace packrelax::cli {
 
+namespace {
+
+// The contact law's variants (contact::LawOptions; docs/routes.md, "Variants of the law").
+void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
+  cmd.add_option("--law", o.law,
+                 "Explicit: contact law preset (paper: the paper's law; liggghts: LIGGGHTS 3.8 hertz + tangential "
+                 "history; lammps: pair granular hertz/material + mindlin). The four switches below override it")
+      ->check(CLI::IsMember({"paper", "liggghts", "lammps"}))
+      ->capture_default_str();
+  cmd.add_option("--tangential-dashpot", o.tangential_dashpot,
+                 "Explicit: the tangential dashpot with the Coulomb cap (outside-cap: paper; off-while-sliding: "
+                 "LIGGGHTS; inside-cap: LAMMPS)")
+      ->check(CLI::IsMember({"outside-cap", "off-while-sliding", "inside-cap"}));
+  cmd.add_option("--cap-normal-force", o.cap_normal_force,
+                 "Explicit: the normal force of the Coulomb cap (elastic: k_n xi^1.5, paper; total: with the dashpot)")
+      ->check(CLI::IsMember({"elastic", "total"}));
+  cmd.add_option("--damping-model", o.damping_model,
+                 "Explicit: dashpots relative to critical damping (critical-ratio, paper) or from a restitution "
+                 "coefficient as LIGGGHTS's Hertz model (restitution)")
+      ->check(CLI::IsMember({"critical-ratio", "restitution"}));
+  cmd.add_option("--restitution", o.restitution, "Explicit: restitution coefficient e of --damping-model restitution")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--limit-normal-force", o.limit_normal_force,
+                 "Explicit: clamp the normal force at F_n >= 0 (true: paper; false: the dashpot may pull, as the peers' "
+                 "defaults)");
+}
+
+contact::LawOptions law_options(const RouteCliOptions& a) {
+  contact::LawOptions law = contact::LawOptions::preset(a.law, a.restitution.value_or(0.5));
+  if (a.tangential_dashpot)
+    law.tangential_dashpot = *a.tangential_dashpot == "inside-cap"          ? contact::TangentialDashpot::InsideCap
+                             : *a.tangential_dashpot == "off-while-sliding" ? contact::TangentialDashpot::OffWhileSliding
+                                                                            : contact::TangentialDashpot::OutsideCap;
+  if (a.cap_normal_force)
+    law.cap_normal_force = *a.cap_normal_force == "total" ? contact::CapNormalForce::Total : contact::CapNormalForce::Elastic;
+  if (a.damping_model)
+    law.damping_model =
+        *a.damping_model == "restitution" ? contact::DampingModel::Restitution : contact::DampingModel::CriticalRatio;
+  if (a.limit_normal_force) law.limit_normal_force = *a.limit_normal_force;
+  if (a.restitution && law.damping_model != contact::DampingModel::Restitution)
+    throw InputError("--restitution is used by the restitution damping model only (--damping-model restitution or "
+                     "--law liggghts|lammps)");
+  law.validate();
+  return law;
+}
+
+}  // namespace
+
 void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--mode", o.mode, "Relaxation route")->check(CLI::IsMember({"explicit", "implicit", "hybrid"}))
       ->capture_default_str();
@@ -27,6 +75,12 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
       ->capture_default_str();
   cmd.add_option("--progress-every", o.progress_every, "Seconds between progress lines on stderr (<= 0: none)")
       ->capture_default_str();
+  cmd.add_option("--progress-every-checks", o.progress_every_checks,
+                 "A progress line every N DEM residual checks and every N Ipopt iterations, instead of "
+                 "--progress-every seconds (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  add_law_options(cmd, o);
   cmd.add_option("--resume", o.resume, "Explicit: continue from a run directory's checkpoint");
   cmd.add_option("--friction-stage", o.friction_stage,
                  "Implicit/hybrid: Ipopt friction-constrained force stage (on: after a converged stage 1)")
@@ -78,6 +132,8 @@ relax::ExplicitOptions explicit_options(const RouteCliOptions& a, const Vec3& gr
   o.checkpoint_path = out / "checkpoint.bin";
   o.checkpoint_every_steps = a.checkpoint_every;
   o.progress_every_seconds = a.progress_every;
+  o.progress_every_checks = a.progress_every_checks;
+  o.integrator.law = law_options(a);
   if (!a.resume.empty()) {
     const std::filesystem::path r = a.resume;
     o.resume_from = std::filesystem::is_directory(r) ? r / "checkpoint.bin" : r;
@@ -89,10 +145,11 @@ implicit::ImplicitOptions implicit_options(const RouteCliOptions& a, const Vec3&
   implicit::ImplicitOptions o;
   o.gravity = gravity;
   if (a.max_force_ratio > 0) o.target_force_ratio = a.max_force_ratio;
-  if (a.progress_every > 0) {
+  if (a.progress_every > 0 || a.progress_every_checks > 0) {
     o.progress = &std::cerr;
     o.friction.progress = &std::cerr;  // stage 2 can take minutes on large beds
     o.friction.progress_every_seconds = a.progress_every;
+    o.friction.progress_every_iterations = a.progress_every_checks;
   }
   o.friction_stage = a.friction_stage == "always" ? implicit::FrictionStage::Always
                      : a.friction_stage == "on"   ? implicit::FrictionStage::On

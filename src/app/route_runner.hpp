@@ -24,6 +24,13 @@ struct RouteCliOptions {
   std::int64_t checkpoint_every = 0;
   double mass_scaling = 1.0;
   double progress_every = 2.0;
+  int progress_every_checks = 0;  // > 0: a progress line every N DEM checks / Ipopt iterations instead
+  // Explicit (and the hybrid's DEM): the contact law's variants (contact::LawOptions). `law` is a
+  // preset; the switches below, when given, override it one by one.
+  std::string law = "paper";
+  std::optional<std::string> tangential_dashpot, cap_normal_force, damping_model;
+  std::optional<double> restitution;
+  std::optional<bool> limit_normal_force;
   std::vector<double> gravity = {0, 0, -9.81};
   // Ipopt stage 2 (friction-constrained force network), run after a converged stage 1 ("on").
   std::string friction_stage = "on";

@@ -37,7 +37,7 @@ std::string perturbed_cylinder() {
 
 TEST(CliRelax, ExplicitRunReachesEquilibriumAndWritesTheRunDirectory) {
   const auto out = scratch_dir("relax_explicit");
-  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode explicit --progress-every 0.05 -o " +
+  auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode explicit --progress-every-checks 20 -o " +
                    out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"summary.json", "spheres.csv", "contacts.csv", "traces.csv", "state.vtp", "contacts.vtp"})

@@ -1,0 +1,62 @@
+// `relax --law` and the law's switches on the command line: recorded in summary.json, bad values
+// refused with exit 2.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "io/json_io.hpp"
+#include "run_cli.hpp"
+#include "testing.hpp"
+
+using packrelax::read_json;
+using packrelax::testing::run_cli;
+using packrelax::testing::scratch_dir;
+using packrelax::testing::source_dir;
+
+namespace {
+
+std::string relax_args(const std::string& extra, const std::filesystem::path& out) {
+  return "relax " + (source_dir() / "data/voropp_cylinder_tomo.csv").string() +
+         " --length-unit d --max-steps 300 --progress-every 0 " + extra + " -o " + out.string();
+}
+
+}  // namespace
+
+TEST(CliLaw, PresetAndSwitchesAreRecordedInTheSummary) {
+  struct Case {
+    std::string args, dashpot, cap, damping;
+    bool limit;
+  };
+  for (const Case& c : {Case{"", "outside-cap", "elastic", "critical-ratio", true},
+                        Case{"--law liggghts --restitution 0.4", "off-while-sliding", "total", "restitution", false},
+                        Case{"--law lammps", "inside-cap", "total", "restitution", false},
+                        Case{"--law liggghts --tangential-dashpot outside-cap --limit-normal-force true", "outside-cap",
+                             "total", "restitution", true},
+                        Case{"--cap-normal-force total", "outside-cap", "total", "critical-ratio", true}}) {
+    const auto out = scratch_dir("law_cli");
+    const auto r = run_cli(relax_args(c.args, out));
+    ASSERT_EQ(r.exit_code, 3) << c.args << "\n" << r.err;  // 300 steps: a state, not converged
+    const auto law = read_json(out / "summary.json")["law"];
+    EXPECT_EQ(law["tangential_dashpot"], c.dashpot) << c.args;
+    EXPECT_EQ(law["cap_normal_force"], c.cap) << c.args;
+    EXPECT_EQ(law["damping_model"], c.damping) << c.args;
+    EXPECT_EQ(law["limit_normal_force"], c.limit) << c.args;
+    if (c.damping == "restitution")
+      EXPECT_DOUBLE_EQ(law["restitution"].get<double>(), c.args.find("0.4") != std::string::npos ? 0.4 : 0.5);
+    else
+      EXPECT_TRUE(law["restitution"].is_null());
+  }
+}
+
+TEST(CliLaw, BadLawValuesAreInputErrors) {
+  for (const std::string bad : {"--law hooke", "--restitution 0.3", "--law liggghts --restitution 0",
+                                "--law liggghts --restitution 1.5", "--tangential-dashpot sideways",
+                                "--limit-normal-force maybe"}) {
+    const auto out = scratch_dir("law_cli_bad");
+    const auto r = run_cli(relax_args(bad, out));
+    EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << bad;
+  }
+}
