@@ -31,6 +31,7 @@ void IntegratorOptions::validate() const {
   if (!(std::isfinite(dashpot_stability) && dashpot_stability >= 0 && dashpot_stability <= 1))
     bad("dashpot_stability must lie in [0, 1] (0 = no limiter)");
   if (!(std::isfinite(drag_time) && drag_time >= 0)) bad("drag_time must be >= 0 s (0 = off)");
+  if (!(std::isfinite(spin_drag_time) && spin_drag_time >= 0)) bad("spin_drag_time must be >= 0 s (0 = off)");
   damping.validate();
   law.validate();
   for (const contact::Wall& w : walls) w.validate();
@@ -142,6 +143,13 @@ void DemSystem::set_spin(std::size_t i, const Vec3& w) {
   if (k >= nm_) throw InputError("explicit route: cannot set the spin of a fixed sphere");
   if (opt_.rotations == RotationMode::Frozen) return;
   w_[k] = w;
+}
+
+void DemSystem::set_spin_drag_time(double tau) {
+  if (!(std::isfinite(tau) && tau >= 0)) throw InputError("explicit integrator: spin_drag_time must be >= 0 s (0 = off)");
+  if (tau > 0 && !(0.5 * dt_ < tau))
+    throw InputError("explicit integrator: spin_drag_time must exceed dt/2 (explicit drag is unstable)");
+  opt_.spin_drag_time = tau;
 }
 
 void DemSystem::set_drag_time(double tau) {
@@ -449,9 +457,10 @@ void DemSystem::step(std::int64_t nsteps) {
     // Half-kick of sphere k with its stored force and torque, minus the background drag when on
     // (evaluated with the velocity before the kick: explicit, stable for dt/2 < τ).
     const double drag = opt_.drag_time > 0 ? h / opt_.drag_time : 0.0;
+    const double spin_drag = drag + (opt_.spin_drag_time > 0 ? h / opt_.spin_drag_time : 0.0);
     auto kick = [&](std::size_t k) {
       v[k] += (h * im[k]) * f[k] - drag * v[k];
-      if (rotate) w[k] += (h * ii[k]) * t[k] - drag * w[k];
+      if (rotate) w[k] += (h * ii[k]) * t[k] - spin_drag * w[k];
     };
     // First half-kick and drift with the stored forces.
     double maxd2 = 0;

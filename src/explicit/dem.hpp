@@ -91,6 +91,9 @@ struct IntegratorOptions {
   // avalanches (local damping of the Cundall type, ∝ |F|, does not: a rolling sphere has F = 0).
   // Used by `generate` once the poured bed has formed; residuals always report the net force without it.
   double drag_time = 0.0;
+  // The same drag on the rotations only (T − I ω/τ_spin, τ_spin = spin_drag_time [s], 0 = off); with
+  // drag_time also on, both act on ω.
+  double spin_drag_time = 0.0;
   std::vector<contact::Wall> walls;  // container walls acting on the mobile spheres (none by default)
   int threads = 1;                // OpenMP threads for the force loop; 0 = OpenMP default (omp_get_max_threads)
   std::size_t min_parallel_pairs = 4096;  // below this many listed pairs the loops run serially
@@ -178,6 +181,7 @@ class DemSystem {
   void set_spin(std::size_t i, const Vec3& w);
   // Switch the background drag on (τ > 0) or off (0) between steps (IntegratorOptions::drag_time).
   void set_drag_time(double tau);
+  void set_spin_drag_time(double tau);  // IntegratorOptions::spin_drag_time
 
   std::int64_t steps() const { return steps_; }
   double time() const { return time_; }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "balance_oracle.hpp"
+#include "relax/explicit/checkpoint.hpp"
 #include "relax/explicit/explicit_relax.hpp"
 #include "fcc_block.hpp"
 #include "testing.hpp"
@@ -412,4 +413,55 @@ TEST(ExplicitDriver, RunDirectoryHasTheRequiredFiles) {
   std::size_t rows = 0;
   for (std::string l; std::getline(tr, l);) ++rows;
   EXPECT_EQ(rows, r.traces.size());
+}
+
+// A sphere squeezed between two fixed spheres along x, without gravity, spinning about x: the axis
+// passes through both contact points, so no contact slides or dissipates (the law has no twisting
+// resistance) while every force criterion holds. The law alone keeps the spin for ever; the
+// settling drag (StopCriteria::settle_drag_steps) removes it and the run ends in equilibrium, with
+// the forces of the squeeze unchanged.
+TEST(ExplicitDriver, SettlingDragStopsASpinTheContactsCannotDissipate) {
+  const Material m = Material::preset("acrylic");
+  Packing p;
+  const double a = kD * (1 - 1e-4);  // overlap 1e-4 d on each side
+  p.ids = {1, 2, 3};
+  p.centres = {Vec3(-a, 0, 0), Vec3(0, 0, 0), Vec3(a, 0, 0)};
+  p.mobility = {Mobility::Fixed, Mobility::Mobile, Mobility::Fixed};
+  p.nominal_diameter = kD;
+  const double spin = 100.0;  // rad/s about x
+  const auto start = packrelax::testing::scratch_dir("settling") / "spinning.bin";
+  {
+    dem::IntegratorOptions io;
+    io.gravity = Vec3::Zero();
+    dem::DemSystem sys(p, m, io);
+    sys.set_spin(1, Vec3(spin, 0, 0));
+    DriverState ds;
+    ds.e_avail = sys.elastic_energy() + sys.kinetic_energy();
+    save_checkpoint(start, sys, ds);
+  }
+  for (const double settle : {0.0, 500.0}) {
+    ExplicitOptions o = quiet();
+    o.integrator.gravity = Vec3::Zero();
+    o.stop.max_steps = 100'000;
+    o.stop.settle_drag_steps = settle;
+    o.resume_from = start;
+    const ExplicitResult r = relax_explicit(p, m, o);
+    if (settle == 0) {
+      EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit) << r.summary.message;
+      EXPECT_GT(r.summary.kinetic_energy_ratio, 1e6 * o.stop.kinetic_energy_ratio);  // the spin is all there
+      EXPECT_EQ(r.summary.events.settling_on, 0);
+    } else {
+      EXPECT_EQ(r.summary.stop_reason, StopReason::Equilibrium) << r.summary.message;
+      EXPECT_EQ(r.summary.events.settling_on, 1);
+      EXPECT_EQ(r.summary.events.first_settling_step, 0);  // balanced from the start: on at once
+      EXPECT_LT(r.summary.steps, 20'000);  // E_kin falls as exp(-2 steps / 500)
+    }
+    const auto balance = packrelax::testing::expect_balanced(r.state, 1e-4);
+    EXPECT_EQ(r.summary.n_contacts, 2);
+  }
+  ExplicitOptions bad = quiet();
+  for (const double v : {-1.0, 0.25, std::nan("")}) {
+    bad.stop.settle_drag_steps = v;
+    EXPECT_THROW(bad.validate(), InputError) << v;
+  }
 }

@@ -133,6 +133,8 @@ void ExplicitOptions::validate() const {
   if (!(stop.max_simulated_time >= 0 && std::isfinite(stop.max_simulated_time))) bad("stop.max_simulated_time must be >= 0");
   if (stop.check_every <= 0) bad("stop.check_every must be > 0 steps");
   if (stop.consecutive_checks < 1) bad("stop.consecutive_checks must be >= 1");
+  if (!(std::isfinite(stop.settle_drag_steps) && (stop.settle_drag_steps == 0 || stop.settle_drag_steps > 0.5)))
+    bad("stop.settle_drag_steps must be 0 (off) or > 0.5 steps");
   if (stop.stall_steps < 0) bad("stop.stall_steps must be >= 0 (0 = off)");
   if (!(stop.stall_improvement > 0 && stop.stall_improvement < 1)) bad("stop.stall_improvement must lie in (0, 1)");
   if (!(divergence.max_overlap > 0 && divergence.max_overlap < 1)) bad("divergence.max_overlap must lie in (0, 1) diameters");
@@ -219,6 +221,11 @@ nlohmann::json ExplicitSummary::to_json() const {
                          "beta_n, beta_t and L unused"
                        : "zeta_n = gamma_n xi^(1/4) / (2 sqrt(1.5 m* k_n)) = beta_n at xi_ref = (F_ref/k_n)^(2/3), "
                          "F_ref = L m g0; zeta_t = gamma_t / (2 sqrt(m* k_t xi_ref^(1/2))) = beta_t"}};
+  j["settling"] = {{"drag_steps", settle_drag_steps},
+                   {"switched_on", events.settling_on},
+                   {"first_step", events.first_settling_step},
+                   {"definition", "background drag tau = drag_steps * dt while the force criteria hold and "
+                                  "E_kin/E_el does not (0: off)"}};
   j["law"] = {{"tangential_dashpot", contact::to_string(law.tangential_dashpot)},
               {"cap_normal_force", contact::to_string(law.cap_normal_force)},
               {"damping_model", contact::to_string(law.damping_model)},
@@ -229,7 +236,8 @@ nlohmann::json ExplicitSummary::to_json() const {
                  {"stick_to_slip", events.stick_to_slip},     {"slip_to_stick", events.slip_to_stick},
                  {"equilibrium_reached", events.equilibrium_reached}, {"diverged", events.diverged},
                  {"checkpoints", events.checkpoints},         {"interrupts", events.interrupts},
-                 {"verlet_rebuilds", events.rebuilds}};
+                 {"verlet_rebuilds", events.rebuilds},        {"settling_on", events.settling_on},
+                 {"first_settling_step", events.first_settling_step}};
   j["performance"] = {{"wall_seconds", wall_seconds},
                       {"mobile_sphere_steps_per_second", mobile_sphere_steps_per_second},
                       {"threads", threads}};
@@ -261,6 +269,8 @@ class ExplicitRun {
   std::string divergence_reason(double ke, double ee) const;
   bool diverged(double ke, double ee);
   bool reached_equilibrium();
+  bool force_criteria_met() const;
+  void update_settling();
   bool stalled(double criteria_ratio);
   bool limit_reached();
   bool interrupted();
@@ -292,6 +302,7 @@ class ExplicitRun {
   dem::Residuals res_;
   double ke_ratio_ = 0;
   int checks_held_ = 0;  // successive checks meeting the criteria
+  bool settling_ = false;  // the settling drag is on
   std::int64_t checks_ = 0;  // residual checks of this run (progress_every_checks counts them)
   StopReason reason_ = StopReason::StepLimit;
   std::string message_;
@@ -333,6 +344,11 @@ ExplicitResult ExplicitRun::run() {
   next_ckpt_ =
       opt_.checkpoint_every_steps > 0 ? (sys_.steps() / opt_.checkpoint_every_steps + 1) * opt_.checkpoint_every_steps : -1;
   rebuilds0_ = sys_.rebuilds();
+  if (resumed_ >= 0) {  // the drag is the integrator's, not checkpointed: decided again from the state
+    const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
+    ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+    update_settling();
+  }
   while (true) {
     // Chunk: up to the next check, never past the step limit.
     const std::int64_t chunk = std::min(opt_.stop.check_every, opt_.stop.max_steps - sys_.steps());
@@ -345,6 +361,7 @@ ExplicitResult ExplicitRun::run() {
     const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
     ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
     if (diverged(ke, ee) || reached_equilibrium()) break;
+    update_settling();
     const auto now = Clock::now();
     // The distance to equilibrium: the worst of the criteria, each relative to its tolerance (≤ 1: met).
     const double criteria_ratio =
@@ -435,6 +452,28 @@ bool ExplicitRun::diverged(double ke, double ee) {
   if (sink_) sink_->event("diverged: " + why, sys_.steps());
   stop(StopReason::Diverged, "diverged at step " + std::to_string(sys_.steps()) + ": " + why);
   return true;
+}
+
+bool ExplicitRun::force_criteria_met() const {
+  return res_.n_contacts > 0 && res_.max_force_ratio <= opt_.stop.max_force_ratio &&
+         res_.mean_force_ratio <= opt_.stop.mean_force_ratio && res_.max_torque_ratio <= opt_.stop.max_force_ratio;
+}
+
+// --- settling (StopCriteria::settle_drag_steps): the drag is on while the force criteria hold and
+// E_kin/E_el is above its tolerance, and back to the run's own drag when a force criterion fails.
+void ExplicitRun::update_settling() {
+  if (!(opt_.stop.settle_drag_steps > 0)) return;
+  const bool want = settling_ || (force_criteria_met() && ke_ratio_ > opt_.stop.kinetic_energy_ratio);
+  if (want == settling_) return;
+  settling_ = want;
+  sys_.set_spin_drag_time(want ? opt_.stop.settle_drag_steps * sys_.dt() : opt_.integrator.spin_drag_time);
+  if (!want) return;
+  ++ds_.events.settling_on;
+  if (ds_.events.first_settling_step < 0) ds_.events.first_settling_step = sys_.steps();
+  if (sink_)
+    sink_->event("settling: the force criteria hold, E_kin/E_el " + fmt("%.2e", ke_ratio_) +
+                     " does not; background drag on (tau = " + fmt("%g", opt_.stop.settle_drag_steps) + " dt)",
+                 sys_.steps());
 }
 
 // --- equilibrium: every criterion met at stop.consecutive_checks successive checks. Takes the trace
@@ -600,6 +639,7 @@ ExplicitResult ExplicitRun::finish(double wall) {
   s.material = sys_.material();
   s.damping = opt_.integrator.damping;
   s.law = opt_.integrator.law;
+  s.settle_drag_steps = opt_.stop.settle_drag_steps;
   s.dashpot_stability = opt_.integrator.dashpot_stability;
   s.pair = sys_.mobile_pair_properties();
   s.events = ds_.events;

@@ -84,6 +84,17 @@ struct StopCriteria {
   // steps (up to 1.6 times the step of the best value) — so no window is safe for every bed.
   std::int64_t stall_steps = 0;
   double stall_improvement = 0.1;
+  // Settling. A frictional bed can keep kinetic energy in motions its contacts do not dissipate: the
+  // law has no rolling or twisting resistance, so a sphere held by two contacts spins about the axis
+  // through them without loss (on a 586-mobile crop of the polydisperse sample, `--shell 7`, one
+  // sphere spinning at 585 rad/s holds E_kin/E_el at 1.5e-5 for millions of steps with every force
+  // criterion met). Once the force, mean and torque criteria hold and E_kin/E_el alone is above its
+  // tolerance, the driver switches on the integrator's background drag (IntegratorOptions::
+  // drag_time) with τ = settle_drag_steps · dt, and back to the run's own drag when a force criterion
+  // fails again. The drag vanishes at rest and is not a contact force: it never changes what is
+  // balanced, it removes the motion left in a bed that is balanced. 0 = off: the law's own dynamics
+  // until E_kin/E_el falls below its tolerance by itself.
+  double settle_drag_steps = 500;
 };
 
 struct DivergenceCriteria {
@@ -144,6 +155,8 @@ struct TraceRow {
 struct EventCounts {
   std::int64_t contacts_made = 0, contacts_lost = 0, stick_to_slip = 0, slip_to_stick = 0;
   std::int64_t equilibrium_reached = 0, diverged = 0, checkpoints = 0, interrupts = 0, rebuilds = 0;
+  std::int64_t settling_on = 0;       // settling drag switched on (StopCriteria::settle_drag_steps)
+  std::int64_t first_settling_step = -1;
 };
 
 struct ExplicitSummary {
@@ -168,6 +181,7 @@ struct ExplicitSummary {
   Material material;
   contact::DampingOptions damping;
   contact::LawOptions law;
+  double settle_drag_steps = 0;      // StopCriteria::settle_drag_steps of the run
   double dashpot_stability = 0;      // κ of the integrator's dashpot limiter (0 = none)
   contact::PairProperties pair;      // mobile–mobile pair properties used (k_n, k_t, γ_n, γ_t, ξ_ref)
   EventCounts events;
