@@ -14,6 +14,8 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 option(PACKRELAX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PACKRELAX_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# -DPACKRELAX_SANITIZE=address,undefined: the sanitizer test build (scripts/sanitize.sh).
+include(Sanitize)
 
 # --- the whole dependency stack, found once, here -------------------------------------------------
 find_package(Eigen3 3.4 REQUIRED CONFIG)
