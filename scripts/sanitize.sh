@@ -57,18 +57,18 @@ export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
 export OPENBLAS_NUM_THREADS=1
 
 rm -rf "$LOGS" "$WORK"
-mkdir -p "$LOGS" "$WORK"
+mkdir -p "$BUILD" "$LOGS" "$WORK"
 
 # --- configure + build --------------------------------------------------------------------------
 if [[ $DO_BUILD -eq 1 ]]; then
   launcher=()
   if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPACKRELAX_SANITIZE="$SANITIZERS" \
-    -DPACKRELAX_BUILD_BENCHMARKS=OFF "${launcher[@]}" >"$BUILD.configure.log" 2>&1 ||
-    { tail -30 "$BUILD.configure.log"; die "configure failed (log: $BUILD.configure.log)"; }
+    -DPACKRELAX_BUILD_BENCHMARKS=OFF "${launcher[@]}" >"$BUILD/sanitize-configure.log" 2>&1 ||
+    { tail -30 "$BUILD/sanitize-configure.log"; die "configure failed (log: $BUILD/sanitize-configure.log)"; }
   echo "sanitize.sh: building $BUILD (-fsanitize=$SANITIZERS, -j$JOBS)"
-  ninja -C "$BUILD" -j"$JOBS" >"$BUILD.build.log" 2>&1 ||
-    { tail -40 "$BUILD.build.log"; die "build failed (log: $BUILD.build.log)"; }
+  ninja -C "$BUILD" -j"$JOBS" >"$BUILD/sanitize-build.log" 2>&1 ||
+    { tail -40 "$BUILD/sanitize-build.log"; die "build failed (log: $BUILD/sanitize-build.log)"; }
 fi
 [[ -x "$CLI" ]] || die "no packrelax binary at $CLI (build first, without --no-build)"
 grep -q "PACKRELAX_SANITIZE:STRING=$SANITIZERS" "$BUILD/CMakeCache.txt" ||
