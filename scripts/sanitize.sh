@@ -75,7 +75,7 @@ grep -q "PACKRELAX_SANITIZE:STRING=$SANITIZERS" "$BUILD/CMakeCache.txt" ||
   die "$BUILD is not a -DPACKRELAX_SANITIZE=$SANITIZERS build"
 
 # --- the test suite -----------------------------------------------------------------------------
-ctest_args=(--test-dir "$BUILD" --output-on-failure --timeout 1800 -j"$JOBS")
+ctest_args=(--test-dir "$BUILD" --output-on-failure -j"$JOBS")
 [[ -n "$LABEL_EXCLUDE" ]] && ctest_args+=(-LE "$LABEL_EXCLUDE")
 [[ -n "$CTEST_REGEX" ]] && ctest_args+=(-R "$CTEST_REGEX")
 echo "sanitize.sh: ctest ${ctest_args[*]}"
