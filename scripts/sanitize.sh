@@ -7,7 +7,9 @@
 # every test and CLI run passed and no sanitizer reported anything.
 #
 # Usage: scripts/sanitize.sh [--sanitizers LIST] [--build-dir DIR] [--jobs N] [--no-build]
-#                            [--with-long] [--ctest-regex RE]
+#                            [--targets "T1 T2"] [--with-long] [--ctest-regex RE]
+# --targets builds only those ninja targets (e.g. "packrelax test_app"); pair it with a
+# --ctest-regex that selects only their tests (ctest reports the tests of unbuilt binaries as failed).
 #
 # Sanitizer reports go to DIR/sanitize-logs/<sanitizer>.<pid> (not to the programs' stderr, which
 # the tests read); the suppression files in scripts/sanitize/ hold the known reports of the
@@ -21,6 +23,7 @@ JOBS=2
 DO_BUILD=1
 LABEL_EXCLUDE="long"
 CTEST_REGEX=""
+TARGETS=""
 
 die() { echo "sanitize.sh: $*" >&2; exit 2; }
 while [[ $# -gt 0 ]]; do
@@ -31,7 +34,8 @@ while [[ $# -gt 0 ]]; do
     --no-build) DO_BUILD=0; shift ;;
     --with-long) LABEL_EXCLUDE=""; shift ;;
     --ctest-regex) [[ $# -ge 2 ]] || die "--ctest-regex needs a value"; CTEST_REGEX="$2"; shift 2 ;;
-    -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --targets) [[ $# -ge 2 ]] || die "--targets needs a value"; TARGETS="$2"; shift 2 ;;
+    -h|--help) sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (--help)" ;;
   esac
 done
@@ -66,8 +70,9 @@ if [[ $DO_BUILD -eq 1 ]]; then
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPACKRELAX_SANITIZE="$SANITIZERS" \
     -DPACKRELAX_BUILD_BENCHMARKS=OFF "${launcher[@]}" >"$BUILD/sanitize-configure.log" 2>&1 ||
     { tail -30 "$BUILD/sanitize-configure.log"; die "configure failed (log: $BUILD/sanitize-configure.log)"; }
-  echo "sanitize.sh: building $BUILD (-fsanitize=$SANITIZERS, -j$JOBS)"
-  ninja -C "$BUILD" -j"$JOBS" >"$BUILD/sanitize-build.log" 2>&1 ||
+  echo "sanitize.sh: building $BUILD (-fsanitize=$SANITIZERS, -j$JOBS${TARGETS:+, targets $TARGETS})"
+  # shellcheck disable=SC2086 # TARGETS is a list of words
+  ninja -C "$BUILD" -j"$JOBS" $TARGETS >"$BUILD/sanitize-build.log" 2>&1 ||
     { tail -40 "$BUILD/sanitize-build.log"; die "build failed (log: $BUILD/sanitize-build.log)"; }
 fi
 [[ -x "$CLI" ]] || die "no packrelax binary at $CLI (build first, without --no-build)"
@@ -151,6 +156,7 @@ suppressed="$(cat "$LOGS"/* 2>/dev/null |
 
 echo
 echo "=== sanitize.sh summary (-fsanitize=$SANITIZERS, $BUILD) ==="
+[[ -n "$TARGETS" || -n "$CTEST_REGEX" ]] && echo "part of the suite: targets '${TARGETS:-all}', ctest -R '${CTEST_REGEX:-.}'"
 echo "tests: $ctest_line${LABEL_EXCLUDE:+ (label '$LABEL_EXCLUDE' excluded)}"
 [[ -n "$failed_tests" ]] && echo "$failed_tests"
 echo "CLI runs: $((cli_total - cli_failed)) of $cli_total as expected"

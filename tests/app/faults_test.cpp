@@ -128,7 +128,8 @@ TEST(CliFaults, KillDuringACheckpointWriteLeavesNoTemporaryFile) {
 // checkpoint: the explicit route and the hybrid's DEM stage (the hybrid resumes its DEM from the
 // checkpoint, then runs its implicit stages on the same DEM state). The implicit route has no
 // checkpoint: its Newton stages keep no resumable state (a SIGINT there writes the state reached,
-// exit 3: tests/app/relax_test.cpp), and --resume is an explicit-route option.
+// exit 3: tests/app/relax_test.cpp), and --resume continues only a DEM (the explicit route, the
+// hybrid's first stage).
 // The hybrid's switch ratio is out of reach, so that its DEM runs to --max-steps and the signal
 // lands in the DEM stage; its friction stage is off: it reads only the stage-1 state, and Ipopt's CPU
 // cap would make its bytes depend on the machine's speed. The interrupted run writes its checkpoint
