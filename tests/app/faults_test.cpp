@@ -110,17 +110,24 @@ TEST(CliFaults, KillDuringExplicitRunLeavesOnlyACheckpointThatResumes) {
   EXPECT_GT(s["resumed_from_step"].get<std::int64_t>(), 0);
 }
 
-// SIGKILL while a checkpoint is being written leaves no temporary file in the run directory. A
-// checkpoint at every check (100 steps) makes the checkpoint writes most of the run's wall time, so
-// the kill, sent at the first progress line, lands inside a write on most runs.
+// SIGKILL while a checkpoint is being written leaves no temporary file in the run directory. The
+// kill is sent as soon as a temporary file shows in the directory (polled every 10 ms: a checkpoint
+// write in progress, for a writer that names its temporaries), or else at the 20th progress line (a
+// checkpoint is written at every check, before that check's progress line).
 TEST(CliFaults, KillDuringACheckpointWriteLeavesNoTemporaryFile) {
   const auto out = scratch_dir("faults_kill9_temporary") / "run";
-  const CliResult killed = run_cli_interrupted(relax_sample() + "--mode explicit --checkpoint-every 100 --progress-every 0.01 -o " +
-                                                   out.string(),
-                                               kProgressMarker, SIGKILL);
+  const auto writing = [&](const std::string& err) {
+    std::error_code ec;
+    for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec))
+      if (is_temporary(it->path().filename().string())) return true;
+    std::size_t lines = 0;
+    for (auto at = err.find(kProgressMarker); at != std::string::npos; at = err.find(kProgressMarker, at + 1)) ++lines;
+    return lines >= 20;
+  };
+  const CliResult killed = packrelax::testing::run_cli_interrupted_when(
+      relax_sample() + "--mode explicit --checkpoint-every 100 --progress-every 0.01 -o " + out.string(), writing, SIGKILL);
   ASSERT_TRUE(killed.marker_seen) << killed.err;
   ASSERT_EQ(killed.exit_code, 128 + SIGKILL) << killed.err;
-  ASSERT_TRUE(fs::exists(out / "checkpoint.bin")) << listing(out);
   expect_no_temporary_files(out);
 }
 

@@ -60,6 +60,13 @@ CliResult run_cli(const std::string& args, const std::string& launcher) {
 
 CliResult run_cli_interrupted(const std::string& args, const std::string& marker, int signal, double marker_wait_seconds,
                               double exit_wait_seconds) {
+  return run_cli_interrupted_when(
+      args, [&](const std::string& err) { return err.find(marker) != std::string::npos; }, signal, marker_wait_seconds,
+      exit_wait_seconds);
+}
+
+CliResult run_cli_interrupted_when(const std::string& args, const std::function<bool(const std::string& err)>& ready,
+                                   int signal, double marker_wait_seconds, double exit_wait_seconds) {
   const Paths p = next_paths();
   const std::string cmd = "exec " + command(args, "", p);  // the shell becomes the CLI: the signal reaches it
   const pid_t pid = ::fork();
@@ -79,7 +86,7 @@ CliResult run_cli_interrupted(const std::string& args, const std::string& marker
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   };
-  const auto seen = [&] { return slurp(p.err).find(marker) != std::string::npos; };
+  const auto seen = [&] { return ready(slurp(p.err)); };
   std::optional<int> status =
       wait_until(clock::now() + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(marker_wait_seconds)), seen);
   if (!status) {

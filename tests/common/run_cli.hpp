@@ -1,6 +1,7 @@
 #pragma once
 // Runs the packrelax CLI as a user would, capturing exit code and output.
 #include <csignal>
+#include <functional>
 #include <string>
 
 namespace packrelax::testing {
@@ -23,5 +24,10 @@ CliResult run_cli(const std::string& args, const std::string& launcher = "");
 // code 137). A process that exits before the marker is reported as it exited, marker_seen false.
 CliResult run_cli_interrupted(const std::string& args, const std::string& marker, int signal = SIGINT,
                               double marker_wait_seconds = 300, double exit_wait_seconds = 60);
+
+// Like run_cli_interrupted, with the point of the run given by `ready` (called every 10 ms with the
+// stderr so far; it may also look at files the run writes): `signal` is sent when it returns true.
+CliResult run_cli_interrupted_when(const std::string& args, const std::function<bool(const std::string& err)>& ready,
+                                   int signal = SIGINT, double ready_wait_seconds = 300, double exit_wait_seconds = 60);
 
 }  // namespace packrelax::testing
