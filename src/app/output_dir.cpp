@@ -2,7 +2,10 @@
 
 #include <fstream>
 #include <system_error>
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include "io/json_io.hpp"
 #include "model/types.hpp"
@@ -11,6 +14,32 @@
 namespace packrelax::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Writes a few bytes into the directory: permissions alone do not tell (read-only mounts, ACLs,
+// root). The probe is an anonymous file (O_TMPFILE), so that a process killed here leaves nothing;
+// a named probe, removed at once, where the file system has no O_TMPFILE.
+bool directory_is_writable(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0600);
+  if (fd >= 0) {
+    const bool ok = ::write(fd, "probe", 5) == 5;
+    ::close(fd);
+    return ok;
+  }
+  if (errno != EOPNOTSUPP && errno != EISDIR && errno != EINVAL) return false;
+  const fs::path probe = dir / (".packrelax-write-test-" + std::to_string(::getpid()));
+  bool ok = false;
+  {
+    std::ofstream os(probe);
+    ok = os && (os << "probe") && os.flush();
+  }
+  std::error_code ec;
+  fs::remove(probe, ec);
+  return ok;
+}
+
+}  // namespace
 
 void prepare_output_directory(const fs::path& dir, const std::string& option) {
   const std::string where = option + " " + dir.string();
@@ -22,14 +51,7 @@ void prepare_output_directory(const fs::path& dir, const std::string& option) {
     fs::create_directories(dir, ec);
     if (ec) throw InputError(where + ": cannot create the directory (" + ec.message() + ")");
   }
-  // A probe file, removed at once: permissions alone do not tell (read-only mounts, ACLs, root).
-  const fs::path probe = dir / (".packrelax-write-test-" + std::to_string(::getpid()));
-  {
-    std::ofstream os(probe);
-    if (!os || !(os << "probe") || !os.flush())
-      throw InputError(where + ": the directory is not writable");
-  }
-  fs::remove(probe, ec);
+  if (!directory_is_writable(dir)) throw InputError(where + ": the directory is not writable");
 }
 
 void add_overwrite_option(CLI::App& cmd, bool& overwrite) {

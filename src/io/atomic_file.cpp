@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "model/types.hpp"
@@ -48,10 +49,54 @@ void fsync_path(const std::filesystem::path& p, const std::filesystem::path& tar
   if (rc != 0 && !(flags & O_DIRECTORY && err == EINVAL)) fail(target, "fsync failed", err);
 }
 
-}  // namespace
+// Writes the bytes to an anonymous file in the destination's directory (O_TMPFILE: it has no name
+// until it is complete), gives it a temporary name and renames that over `path`. A process killed
+// while writing leaves nothing behind; only between the link and the rename, a few system calls,
+// does a temporary name exist. Returns false when the file system has no O_TMPFILE.
+bool write_anonymous_then_rename(const std::filesystem::path& path, const std::string& bytes) {
+  const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    if (errno == EOPNOTSUPP || errno == EISDIR || errno == EINVAL) return false;
+    fail(path, "cannot create a file in '" + dir.string() + "'", errno);
+  }
+  auto close_and_fail = [&](const std::string& what) {
+    const int err = errno;
+    ::close(fd);
+    fail(path, what, err);
+  };
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) close_and_fail("write failed");
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) close_and_fail("fsync failed");
+  std::filesystem::path tmp;
+  static std::atomic<unsigned> counter{0};
+  for (int attempt = 0; attempt < 100 && tmp.empty(); ++attempt) {
+    std::string leaf = path.filename().string();
+    leaf.insert(0, 1, '.');
+    leaf += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    const auto name = dir / leaf;
+    const std::string proc = "/proc/self/fd/" + std::to_string(fd);
+    if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) tmp = name;
+    else if (errno != EEXIST) close_and_fail("cannot link the written file into '" + dir.string() + "'");
+  }
+  ::close(fd);
+  if (tmp.empty()) fail(path, "cannot create a unique temporary name", EEXIST);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    fail(path, "rename failed", err);
+  }
+  return true;
+}
 
-void write_file_atomically(const std::filesystem::path& path,
-                           const std::function<void(std::ostream&)>& write) {
+// The named-temporary path, for file systems without O_TMPFILE: a temporary file beside `path`,
+// written, synced and renamed over it (removed again when the write fails).
+void write_named_temporary(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
   const auto tmp = create_temporary(path);
   try {
     {
@@ -78,6 +123,22 @@ void write_file_atomically(const std::filesystem::path& path,
   }
   // Make the rename itself durable.
   fsync_path(path.has_parent_path() ? path.parent_path() : ".", path, O_RDONLY | O_DIRECTORY);
+}
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(std::ostream&)>& write) {
+  {
+    std::ostringstream buffer;
+    buffer.exceptions(std::ios::badbit);
+    write(buffer);
+    if (write_anonymous_then_rename(path, buffer.str())) {
+      fsync_path(path.has_parent_path() ? path.parent_path() : ".", path, O_RDONLY | O_DIRECTORY);
+      return;
+    }
+  }
+  write_named_temporary(path, write);
 }
 
 }  // namespace packrelax

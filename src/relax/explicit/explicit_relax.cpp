@@ -224,8 +224,8 @@ nlohmann::json ExplicitSummary::to_json() const {
   j["settling"] = {{"drag_steps", settle_drag_steps},
                    {"switched_on", events.settling_on},
                    {"first_step", events.first_settling_step},
-                   {"definition", "background drag tau = drag_steps * dt while the force criteria hold and "
-                                  "E_kin/E_el does not (0: off)"}};
+                   {"definition", "drag on the rotations, tau = drag_steps * dt, while the force criteria hold "
+                                  "and E_kin/E_el does not (0: off)"}};
   j["law"] = {{"tangential_dashpot", contact::to_string(law.tangential_dashpot)},
               {"cap_normal_force", contact::to_string(law.cap_normal_force)},
               {"damping_model", contact::to_string(law.damping_model)},
@@ -463,7 +463,7 @@ bool ExplicitRun::force_criteria_met() const {
 // E_kin/E_el is above its tolerance, and back to the run's own drag when a force criterion fails.
 void ExplicitRun::update_settling() {
   if (!(opt_.stop.settle_drag_steps > 0)) return;
-  const bool want = settling_ || (force_criteria_met() && ke_ratio_ > opt_.stop.kinetic_energy_ratio);
+  const bool want = force_criteria_met() && (settling_ || ke_ratio_ > opt_.stop.kinetic_energy_ratio);
   if (want == settling_) return;
   settling_ = want;
   sys_.set_spin_drag_time(want ? opt_.stop.settle_drag_steps * sys_.dt() : opt_.integrator.spin_drag_time);
@@ -472,7 +472,7 @@ void ExplicitRun::update_settling() {
   if (ds_.events.first_settling_step < 0) ds_.events.first_settling_step = sys_.steps();
   if (sink_)
     sink_->event("settling: the force criteria hold, E_kin/E_el " + fmt("%.2e", ke_ratio_) +
-                     " does not; background drag on (tau = " + fmt("%g", opt_.stop.settle_drag_steps) + " dt)",
+                     " does not; drag on the rotations (tau = " + fmt("%g", opt_.stop.settle_drag_steps) + " dt)",
                  sys_.steps());
 }
 

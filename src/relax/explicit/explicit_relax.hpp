@@ -89,11 +89,13 @@ struct StopCriteria {
   // through them without loss (on a 586-mobile crop of the polydisperse sample, `--shell 7`, one
   // sphere spinning at 585 rad/s holds E_kin/E_el at 1.5e-5 for millions of steps with every force
   // criterion met). Once the force, mean and torque criteria hold and E_kin/E_el alone is above its
-  // tolerance, the driver switches on the integrator's background drag (IntegratorOptions::
-  // drag_time) with τ = settle_drag_steps · dt, and back to the run's own drag when a force criterion
-  // fails again. The drag vanishes at rest and is not a contact force: it never changes what is
-  // balanced, it removes the motion left in a bed that is balanced. 0 = off: the law's own dynamics
-  // until E_kin/E_el falls below its tolerance by itself.
+  // tolerance, the driver switches on a drag on the rotations (IntegratorOptions::spin_drag_time)
+  // with τ = settle_drag_steps · dt, and back to the run's own when a force criterion fails again.
+  // The drag vanishes at rest and is not a contact force: it never changes what is balanced, it
+  // removes the spin left in a bed that is balanced. It acts on the rotations only, and only while
+  // the bed is balanced, because the slow sliding and rolling by which a bed comes to rest must not be
+  // slowed: a translational drag, or a drag left on, takes the 2 843-mobile polydisperse bed to twice
+  // the steps. 0 = off: the law's own dynamics until E_kin/E_el falls below its tolerance by itself.
   double settle_drag_steps = 500;
 };
 
