@@ -64,6 +64,15 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Explicit: end the run, not converged (stop_reason stalled), when its worst criterion has not "
                  "fallen by 10 % in this many steps (0: off; converging runs have plateaus of up to ~1e6 steps)")
       ->capture_default_str();
+  cmd.add_option("--settle-drag-steps", o.settle_drag_steps,
+                 "Explicit: once the force criteria hold and only E_kin/E_el does not, a drag on the rotations "
+                 "with this time constant in steps removes the spin the contacts cannot dissipate (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--settle-after-steps", o.settle_after_steps,
+                 "Explicit: the settling drag waits until the force criteria have held this many steps")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--max-force-ratio", o.max_force_ratio,
                  "Stop criterion max|F_i + m_i g| / <|F_c|> (default: explicit 1e-4, implicit 1e-10)")
       ->check(CLI::PositiveNumber);
@@ -128,6 +137,8 @@ relax::ExplicitOptions explicit_options(const RouteCliOptions& a, const Vec3& gr
   o.integrator.gravity = gravity;
   o.stop.max_steps = a.max_steps;
   o.stop.stall_steps = a.stall_steps;
+  o.stop.settle_drag_steps = a.settle_drag_steps;
+  o.stop.settle_after_steps = a.settle_after_steps;
   if (a.max_force_ratio > 0) o.stop.max_force_ratio = a.max_force_ratio;
   o.checkpoint_path = out / "checkpoint.bin";
   o.checkpoint_every_steps = a.checkpoint_every;

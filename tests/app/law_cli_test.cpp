@@ -53,10 +53,19 @@ TEST(CliLaw, PresetAndSwitchesAreRecordedInTheSummary) {
 TEST(CliLaw, BadLawValuesAreInputErrors) {
   for (const std::string bad : {"--law hooke", "--restitution 0.3", "--law liggghts --restitution 0",
                                 "--law liggghts --restitution 1.5", "--tangential-dashpot sideways",
-                                "--limit-normal-force maybe"}) {
+                                "--limit-normal-force maybe", "--settle-drag-steps -1", "--settle-drag-steps 0.25"}) {
     const auto out = scratch_dir("law_cli_bad");
     const auto r = run_cli(relax_args(bad, out));
     EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.err;
     EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << bad;
+  }
+}
+
+TEST(CliSettling, TheSettlingDragIsAnOptionRecordedInTheSummary) {
+  for (const std::string v : {"0", "500", "2000"}) {
+    const auto out = scratch_dir("settle_cli");
+    const auto r = run_cli(relax_args("--settle-drag-steps " + v, out));
+    ASSERT_EQ(r.exit_code, 3) << v << "\n" << r.err;
+    EXPECT_DOUBLE_EQ(read_json(out / "summary.json")["settling"]["drag_steps"].get<double>(), std::stod(v)) << v;
   }
 }

@@ -444,6 +444,7 @@ TEST(ExplicitDriver, SettlingDragStopsASpinTheContactsCannotDissipate) {
     o.integrator.gravity = Vec3::Zero();
     o.stop.max_steps = 100'000;
     o.stop.settle_drag_steps = settle;
+    o.stop.settle_after_steps = 0;
     o.resume_from = start;
     const ExplicitResult r = relax_explicit(p, m, o);
     if (settle == 0) {
@@ -459,7 +460,18 @@ TEST(ExplicitDriver, SettlingDragStopsASpinTheContactsCannotDissipate) {
     const auto balance = packrelax::testing::expect_balanced(r.state, 1e-4);
     EXPECT_EQ(r.summary.n_contacts, 2);
   }
+  // With the default patience the drag waits until the bed has been balanced for settle_after_steps.
+  ExplicitOptions patient = quiet();
+  patient.integrator.gravity = Vec3::Zero();
+  patient.stop.max_steps = 100'000;
+  patient.resume_from = start;
+  const ExplicitResult late = relax_explicit(p, m, patient);
+  EXPECT_EQ(late.summary.stop_reason, StopReason::Equilibrium) << late.summary.message;
+  EXPECT_EQ(late.summary.events.first_settling_step, patient.stop.settle_after_steps);
   ExplicitOptions bad = quiet();
+  bad.stop.settle_after_steps = -1;
+  EXPECT_THROW(bad.validate(), InputError);
+  bad.stop.settle_after_steps = 0;
   for (const double v : {-1.0, 0.25, std::nan("")}) {
     bad.stop.settle_drag_steps = v;
     EXPECT_THROW(bad.validate(), InputError) << v;

@@ -98,6 +98,7 @@ void save_checkpoint(const std::filesystem::path& path, const dem::DemSystem& sy
     put(o, d.e_avail);
     put(o, d.best_criteria_ratio);
     put(o, d.best_step);
+    put(o, d.balanced_since);
     put(o, static_cast<std::uint64_t>(d.traces.size()));
     o.write(reinterpret_cast<const char*>(d.traces.data()), static_cast<std::streamsize>(d.traces.size() * sizeof(TraceRow)));
     sys.save(o);
@@ -123,6 +124,7 @@ void load_checkpoint(const std::filesystem::path& path, dem::DemSystem& sys, Dri
   get(in, d.e_avail);
   get(in, d.best_criteria_ratio);
   get(in, d.best_step);
+  get(in, d.balanced_since);
   std::uint64_t nt = 0;
   get(in, nt);
   if (nt > (std::uint64_t(1) << 32)) throw InputError("checkpoint: corrupt trace count");

@@ -26,6 +26,9 @@ struct DriverState {
   // Stall window (StopCriteria::stall_steps): the best worst-criterion ratio so far, and its step.
   double best_criteria_ratio = std::numeric_limits<double>::infinity();
   std::int64_t best_step = 0;
+  // Settling (StopCriteria::settle_after_steps): the step since which the force criteria have held
+  // at every check (-1: they do not hold at the last check).
+  std::int64_t balanced_since = -1;
 };
 
 // Which run a checkpoint belongs to: the route that wrote it and a fingerprint of its input, taken

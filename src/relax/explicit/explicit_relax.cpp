@@ -135,6 +135,7 @@ void ExplicitOptions::validate() const {
   if (stop.consecutive_checks < 1) bad("stop.consecutive_checks must be >= 1");
   if (!(std::isfinite(stop.settle_drag_steps) && (stop.settle_drag_steps == 0 || stop.settle_drag_steps > 0.5)))
     bad("stop.settle_drag_steps must be 0 (off) or > 0.5 steps");
+  if (stop.settle_after_steps < 0) bad("stop.settle_after_steps must be >= 0");
   if (stop.stall_steps < 0) bad("stop.stall_steps must be >= 0 (0 = off)");
   if (!(stop.stall_improvement > 0 && stop.stall_improvement < 1)) bad("stop.stall_improvement must lie in (0, 1)");
   if (!(divergence.max_overlap > 0 && divergence.max_overlap < 1)) bad("divergence.max_overlap must lie in (0, 1) diameters");
@@ -222,10 +223,11 @@ nlohmann::json ExplicitSummary::to_json() const {
                        : "zeta_n = gamma_n xi^(1/4) / (2 sqrt(1.5 m* k_n)) = beta_n at xi_ref = (F_ref/k_n)^(2/3), "
                          "F_ref = L m g0; zeta_t = gamma_t / (2 sqrt(m* k_t xi_ref^(1/2))) = beta_t"}};
   j["settling"] = {{"drag_steps", settle_drag_steps},
+                   {"after_steps", settle_after_steps},
                    {"switched_on", events.settling_on},
                    {"first_step", events.first_settling_step},
-                   {"definition", "drag on the rotations, tau = drag_steps * dt, while the force criteria hold "
-                                  "and E_kin/E_el does not (0: off)"}};
+                   {"definition", "drag on the rotations, tau = drag_steps * dt, once the force criteria have "
+                                  "held after_steps steps and while E_kin/E_el does not (0: off)"}};
   j["law"] = {{"tangential_dashpot", contact::to_string(law.tangential_dashpot)},
               {"cap_normal_force", contact::to_string(law.cap_normal_force)},
               {"damping_model", contact::to_string(law.damping_model)},
@@ -463,7 +465,11 @@ bool ExplicitRun::force_criteria_met() const {
 // E_kin/E_el is above its tolerance, and back to the run's own drag when a force criterion fails.
 void ExplicitRun::update_settling() {
   if (!(opt_.stop.settle_drag_steps > 0)) return;
-  const bool want = force_criteria_met() && (settling_ || ke_ratio_ > opt_.stop.kinetic_energy_ratio);
+  const bool balanced = force_criteria_met();
+  if (!balanced) ds_.balanced_since = -1;
+  else if (ds_.balanced_since < 0) ds_.balanced_since = sys_.steps();
+  const bool patient = balanced && sys_.steps() - ds_.balanced_since >= opt_.stop.settle_after_steps;
+  const bool want = balanced && (settling_ || (patient && ke_ratio_ > opt_.stop.kinetic_energy_ratio));
   if (want == settling_) return;
   settling_ = want;
   sys_.set_spin_drag_time(want ? opt_.stop.settle_drag_steps * sys_.dt() : opt_.integrator.spin_drag_time);
@@ -640,6 +646,7 @@ ExplicitResult ExplicitRun::finish(double wall) {
   s.damping = opt_.integrator.damping;
   s.law = opt_.integrator.law;
   s.settle_drag_steps = opt_.stop.settle_drag_steps;
+  s.settle_after_steps = opt_.stop.settle_after_steps;
   s.dashpot_stability = opt_.integrator.dashpot_stability;
   s.pair = sys_.mobile_pair_properties();
   s.events = ds_.events;

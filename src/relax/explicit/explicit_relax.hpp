@@ -88,8 +88,10 @@ struct StopCriteria {
   // law has no rolling or twisting resistance, so a sphere held by two contacts spins about the axis
   // through them without loss (on a 586-mobile crop of the polydisperse sample, `--shell 7`, one
   // sphere spinning at 585 rad/s holds E_kin/E_el at 1.5e-5 for millions of steps with every force
-  // criterion met). Once the force, mean and torque criteria hold and E_kin/E_el alone is above its
-  // tolerance, the driver switches on a drag on the rotations (IntegratorOptions::spin_drag_time)
+  // criterion met). Once the force, mean and torque criteria have held and E_kin/E_el alone is above
+  // its tolerance at every check for settle_after_steps steps (a bed that keeps its kinetic energy that
+  // long while balanced holds it in a mode its contacts do not dissipate; most beds lose it sooner
+  // by themselves), the driver switches on a drag on the rotations (IntegratorOptions::spin_drag_time)
   // with τ = settle_drag_steps · dt, and back to the run's own when a force criterion fails again.
   // The drag vanishes at rest and is not a contact force: it never changes what is balanced, it
   // removes the spin left in a bed that is balanced. It acts on the rotations only, and only while
@@ -97,6 +99,7 @@ struct StopCriteria {
   // slowed: a translational drag, or a drag left on, takes the 2 843-mobile polydisperse bed to twice
   // the steps. 0 = off: the law's own dynamics until E_kin/E_el falls below its tolerance by itself.
   double settle_drag_steps = 500;
+  std::int64_t settle_after_steps = 50'000;
 };
 
 struct DivergenceCriteria {
@@ -184,6 +187,7 @@ struct ExplicitSummary {
   contact::DampingOptions damping;
   contact::LawOptions law;
   double settle_drag_steps = 0;      // StopCriteria::settle_drag_steps of the run
+  std::int64_t settle_after_steps = 0;
   double dashpot_stability = 0;      // κ of the integrator's dashpot limiter (0 = none)
   contact::PairProperties pair;      // mobile–mobile pair properties used (k_n, k_t, γ_n, γ_t, ξ_ref)
   EventCounts events;
