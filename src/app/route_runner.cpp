@@ -10,7 +10,7 @@ namespace {
 void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--law", o.law,
                  "Explicit: contact law preset (paper: the paper's law; liggghts: LIGGGHTS 3.8 hertz + tangential "
-                 "history; lammps: pair granular hertz/material + mindlin). The four switches below override it")
+                 "history; lammps: pair granular hertz/material + mindlin). The switches below override it one by one")
       ->check(CLI::IsMember({"paper", "liggghts", "lammps"}))
       ->capture_default_str();
   cmd.add_option("--tangential-dashpot", o.tangential_dashpot,
