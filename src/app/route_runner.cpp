@@ -6,6 +6,28 @@ namespace packrelax::cli {
 
 namespace {
 
+// The law's switches, named on the command line as contact::to_string names them.
+constexpr contact::TangentialDashpot kDashpots[] = {contact::TangentialDashpot::OutsideCap,
+                                                    contact::TangentialDashpot::OffWhileSliding,
+                                                    contact::TangentialDashpot::InsideCap};
+constexpr contact::CapNormalForce kCaps[] = {contact::CapNormalForce::Elastic, contact::CapNormalForce::Total};
+constexpr contact::DampingModel kDampings[] = {contact::DampingModel::CriticalRatio, contact::DampingModel::Restitution};
+
+template <class E, std::size_t N>
+std::vector<std::string> names_of(const E (&values)[N]) {
+  std::vector<std::string> names;
+  for (const E v : values) names.emplace_back(contact::to_string(v));
+  return names;
+}
+
+// The value named `name` (the option's check has accepted the name).
+template <class E, std::size_t N>
+E by_name(const std::string& name, const E (&values)[N]) {
+  for (const E v : values)
+    if (name == contact::to_string(v)) return v;
+  throw InputError("unknown contact-law value '" + name + "'");
+}
+
 // The contact law's variants (contact::LawOptions; docs/routes.md, "Variants of the law").
 void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--law", o.law,
@@ -16,14 +38,14 @@ void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--tangential-dashpot", o.tangential_dashpot,
                  "Explicit: the tangential dashpot with the Coulomb cap (outside-cap: paper; off-while-sliding: "
                  "LIGGGHTS; inside-cap: LAMMPS)")
-      ->check(CLI::IsMember({"outside-cap", "off-while-sliding", "inside-cap"}));
+      ->check(CLI::IsMember(names_of(kDashpots)));
   cmd.add_option("--cap-normal-force", o.cap_normal_force,
                  "Explicit: the normal force of the Coulomb cap (elastic: k_n xi^1.5, paper; total: with the dashpot)")
-      ->check(CLI::IsMember({"elastic", "total"}));
+      ->check(CLI::IsMember(names_of(kCaps)));
   cmd.add_option("--damping-model", o.damping_model,
                  "Explicit: dashpots relative to critical damping (critical-ratio, paper) or from a restitution "
                  "coefficient as LIGGGHTS's Hertz model (restitution)")
-      ->check(CLI::IsMember({"critical-ratio", "restitution"}));
+      ->check(CLI::IsMember(names_of(kDampings)));
   cmd.add_option("--restitution", o.restitution, "Explicit: restitution coefficient e of --damping-model restitution")
       ->check(CLI::Range(0.0, 1.0));
   cmd.add_option("--limit-normal-force", o.limit_normal_force,
@@ -33,15 +55,9 @@ void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
 
 contact::LawOptions law_options(const RouteCliOptions& a) {
   contact::LawOptions law = contact::LawOptions::preset(a.law, a.restitution.value_or(0.5));
-  if (a.tangential_dashpot)
-    law.tangential_dashpot = *a.tangential_dashpot == "inside-cap"          ? contact::TangentialDashpot::InsideCap
-                             : *a.tangential_dashpot == "off-while-sliding" ? contact::TangentialDashpot::OffWhileSliding
-                                                                            : contact::TangentialDashpot::OutsideCap;
-  if (a.cap_normal_force)
-    law.cap_normal_force = *a.cap_normal_force == "total" ? contact::CapNormalForce::Total : contact::CapNormalForce::Elastic;
-  if (a.damping_model)
-    law.damping_model =
-        *a.damping_model == "restitution" ? contact::DampingModel::Restitution : contact::DampingModel::CriticalRatio;
+  if (a.tangential_dashpot) law.tangential_dashpot = by_name(*a.tangential_dashpot, kDashpots);
+  if (a.cap_normal_force) law.cap_normal_force = by_name(*a.cap_normal_force, kCaps);
+  if (a.damping_model) law.damping_model = by_name(*a.damping_model, kDampings);
   if (a.limit_normal_force) law.limit_normal_force = *a.limit_normal_force;
   if (a.restitution && law.damping_model != contact::DampingModel::Restitution)
     throw InputError("--restitution is used by the restitution damping model only (--damping-model restitution or "

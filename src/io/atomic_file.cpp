@@ -19,16 +19,21 @@ namespace {
   throw InputError("cannot write '" + path.string() + "': " + what + ": " + std::strerror(err));
 }
 
+// The next temporary name beside `path`: ".NAME.tmp.PID.N", N counting per process.
+std::filesystem::path next_temporary_name(const std::filesystem::path& dir, const std::filesystem::path& path) {
+  static std::atomic<unsigned> counter{0};
+  std::string name = path.filename().string();
+  name.insert(0, 1, '.');
+  name += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  return dir / name;
+}
+
 // Creates a fresh temporary file beside `path` (O_EXCL, so concurrent writers never share one)
 // and returns its name. Mode 0666 filtered by the umask, like an ordinary ofstream would create.
 std::filesystem::path create_temporary(const std::filesystem::path& path) {
-  static std::atomic<unsigned> counter{0};
   const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   for (int attempt = 0; attempt < 100; ++attempt) {
-    std::string name = path.filename().string();
-    name.insert(0, 1, '.');
-    name += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-    const auto tmp = dir / name;
+    const auto tmp = next_temporary_name(dir, path);
     int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) {
       ::close(fd);
@@ -73,12 +78,8 @@ bool write_anonymous_then_rename(const std::filesystem::path& path, const std::s
   }
   if (::fsync(fd) != 0) close_and_fail("fsync failed");
   std::filesystem::path tmp;
-  static std::atomic<unsigned> counter{0};
   for (int attempt = 0; attempt < 100 && tmp.empty(); ++attempt) {
-    std::string leaf = path.filename().string();
-    leaf.insert(0, 1, '.');
-    leaf += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-    const auto name = dir / leaf;
+    const auto name = next_temporary_name(dir, path);
     const std::string proc = "/proc/self/fd/" + std::to_string(fd);
     if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) tmp = name;
     else if (errno != EEXIST) close_and_fail("cannot link the written file into '" + dir.string() + "'");

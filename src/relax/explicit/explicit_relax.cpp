@@ -249,6 +249,11 @@ nlohmann::json ExplicitSummary::to_json() const {
 
 namespace {
 
+// E_kin / E_el, infinite for a moving bed without elastic energy and 0 for one at rest.
+double energy_ratio(double ke, double ee) {
+  return ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+}
+
 // One run of the explicit route: the DEM system, the driver state that a checkpoint carries, and
 // the loop's own bookkeeping (times, check counters, the progress-rate fit). run() advances the DEM
 // a check at a time and asks, in this order, whether the run diverged, reached equilibrium, stalled,
@@ -347,8 +352,7 @@ ExplicitResult ExplicitRun::run() {
       opt_.checkpoint_every_steps > 0 ? (sys_.steps() / opt_.checkpoint_every_steps + 1) * opt_.checkpoint_every_steps : -1;
   rebuilds0_ = sys_.rebuilds();
   if (resumed_ >= 0) {  // the drag is the integrator's, not checkpointed: decided again from the state
-    const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
-    ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+    ke_ratio_ = energy_ratio(sys_.kinetic_energy(), sys_.elastic_energy());
     update_settling();
   }
   while (true) {
@@ -361,7 +365,7 @@ ExplicitResult ExplicitRun::run() {
     advance(chunk);
     ++checks_;
     const double ke = sys_.kinetic_energy(), ee = sys_.elastic_energy();
-    ke_ratio_ = ee > 0 ? ke / ee : (ke > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+    ke_ratio_ = energy_ratio(ke, ee);
     if (diverged(ke, ee) || reached_equilibrium()) break;
     update_settling();
     const auto now = Clock::now();

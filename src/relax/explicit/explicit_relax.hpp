@@ -95,9 +95,8 @@ struct StopCriteria {
   // with τ = settle_drag_steps · dt, and back to the run's own when a force criterion fails again.
   // The drag vanishes at rest and is not a contact force: it never changes what is balanced, it
   // removes the spin left in a bed that is balanced. It acts on the rotations only, and only while
-  // the bed is balanced, because the slow sliding and rolling by which a bed comes to rest must not be
-  // slowed: a translational drag, or a drag left on, takes the 2 843-mobile polydisperse bed to twice
-  // the steps. 0 = off: the law's own dynamics until E_kin/E_el falls below its tolerance by itself.
+  // the bed is balanced, because it must not slow the sliding and rolling by which a bed comes to
+  // rest. 0 = off: the law's own dynamics until E_kin/E_el falls below its tolerance by itself.
   double settle_drag_steps = 500;
   std::int64_t settle_after_steps = 50'000;
 };
