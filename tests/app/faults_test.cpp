@@ -110,11 +110,13 @@ TEST(CliFaults, KillDuringExplicitRunLeavesOnlyACheckpointThatResumes) {
   EXPECT_GT(s["resumed_from_step"].get<std::int64_t>(), 0);
 }
 
-// SIGKILL while a checkpoint is being written leaves no temporary file in the run directory. The
-// kill is sent as soon as a temporary file shows in the directory (polled every 10 ms: a checkpoint
-// write in progress, for a writer that names its temporaries), or else at the 20th progress line (a
-// checkpoint is written at every check, before that check's progress line).
-TEST(CliFaults, KillDuringACheckpointWriteLeavesNoTemporaryFile) {
+// SIGKILL while a checkpoint is being written leaves no partial file: the directory holds the last
+// complete checkpoint.bin and nothing under a result name. The writer fills an anonymous file and
+// names it only to rename it, so at most a hidden ".checkpoint.bin.tmp.PID.N" survives a kill that
+// lands between the link and the rename. The kill is sent as soon as a temporary file shows in the
+// directory (polled every 10 ms), or else at the 20th progress line (a checkpoint is written at
+// every check, before that check's progress line).
+TEST(CliFaults, KillDuringACheckpointWriteLeavesNoPartialFile) {
   const auto out = scratch_dir("faults_kill9_temporary") / "run";
   const auto writing = [&](const std::string& err) {
     std::error_code ec;
@@ -128,7 +130,10 @@ TEST(CliFaults, KillDuringACheckpointWriteLeavesNoTemporaryFile) {
       relax_sample() + "--mode explicit --checkpoint-every 100 --progress-every 0.01 -o " + out.string(), writing, SIGKILL);
   ASSERT_TRUE(killed.marker_seen) << killed.err;
   ASSERT_EQ(killed.exit_code, 128 + SIGKILL) << killed.err;
-  expect_no_temporary_files(out);
+  for (const auto& n : names_in(out)) {
+    if (is_temporary(n)) EXPECT_EQ(n.rfind(".checkpoint.bin.tmp.", 0), 0u) << n << " in " << listing(out);
+    else EXPECT_EQ(n, "checkpoint.bin") << "a result file after a kill: " << listing(out);
+  }
 }
 
 // Ctrl-C and --resume give the same bytes as one uninterrupted run, on every route with a
