@@ -542,6 +542,12 @@ double DemSystem::kinetic_energy() const {
   return e;
 }
 
+std::pair<double, double> DemSystem::kinetic_energy_of(std::size_t i) const {
+  const std::size_t k = internal_of_[i];
+  if (k >= nm_) return {0.0, 0.0};
+  return {0.5 * v_[k].squaredNorm() / inv_m_[k], inv_i_[k] > 0 ? 0.5 * w_[k].squaredNorm() / inv_i_[k] : 0.0};
+}
+
 double DemSystem::elastic_energy() const {
   double e = 0;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {

@@ -204,6 +204,8 @@ class DemSystem {
 
   // ---- measures -----------------------------------------------------------------------------------------
   double kinetic_energy() const;        // Σ ½ m v² + ½ I ω² over mobile spheres (scaled masses) [J]
+  // Sphere i's share of it: {½ m v², ½ I ω²} (scaled masses) [J]; zero for a fixed sphere.
+  std::pair<double, double> kinetic_energy_of(std::size_t i) const;
   double elastic_energy() const;        // Σ (2/5) k_n ξ^{5/2} + ½ k_t ξ^{1/2} |ξ_t|² over listed pairs [J]
   double gravitational_energy() const;  // −Σ m g·x over mobile spheres (unscaled mass) [J]
   // Dynamic: the net forces the integrator moves the spheres with (dashpots included). Static: those

@@ -446,11 +446,25 @@ TEST(ExplicitDriver, SettlingDragStopsASpinTheContactsCannotDissipate) {
     o.stop.settle_drag_steps = settle;
     o.stop.settle_after_steps = 0;
     o.resume_from = start;
-    const ExplicitResult r = relax_explicit(p, m, o);
+    o.progress_every_checks = 100;
+    LineRecorder rec;
+    const ExplicitResult r = relax_explicit(p, m, o, &rec);
     if (settle == 0) {
       EXPECT_EQ(r.summary.stop_reason, StopReason::StepLimit) << r.summary.message;
       EXPECT_GT(r.summary.kinetic_energy_ratio, 1e6 * o.stop.kinetic_energy_ratio);  // the spin is all there
       EXPECT_EQ(r.summary.events.settling_on, 0);
+      // Only E_kin/E_el is unmet, and the progress lines name the sphere that holds it: the spinner,
+      // on its two contacts, with all of the kinetic energy, all of it rotational.
+      ASSERT_FALSE(rec.lines.empty());
+      for (const ProgressLine& l : rec.lines) {
+        EXPECT_EQ(l.unmet, "E_kin");
+        ASSERT_TRUE(l.has_kinetic) << "step " << l.step;
+        EXPECT_FALSE(l.has_worst);
+        EXPECT_EQ(l.kinetic_id, 2);
+        EXPECT_EQ(l.kinetic_contacts, 2);
+        EXPECT_DOUBLE_EQ(l.kinetic_share, 1.0);
+        EXPECT_GT(l.kinetic_rotational, 1 - 1e-9);
+      }
     } else {
       EXPECT_EQ(r.summary.stop_reason, StopReason::Equilibrium) << r.summary.message;
       EXPECT_EQ(r.summary.events.settling_on, 1);

@@ -158,6 +158,10 @@ void ProgressSink::progress(const ProgressLine& l) {
   if (l.has_worst)
     std::snprintf(worst, sizeof worst, "  worst id %lld: contacts %d, sliding %d, %.1e d/s", static_cast<long long>(l.worst.id),
                   l.worst.contacts, l.worst.sliding, l.worst_speed_d_per_s);
+  else if (l.has_kinetic)
+    std::snprintf(worst, sizeof worst, "  most kinetic id %lld: contacts %d, %.0f %% of E_kin (%.0f %% rotational)",
+                  static_cast<long long>(l.kinetic_id), l.kinetic_contacts, 100 * l.kinetic_share,
+                  100 * l.kinetic_rotational);
   std::fprintf(stderr,
                "[explicit] step %lld  t = %.4e s  max|F|/<Fc> = %.3e (target %.1e)  torque %.3e  E_kin/E_el %.1e  "
                "unmet: %s%s  %.0f steps/s  ETA %s\n",
@@ -291,6 +295,7 @@ class ExplicitRun {
   }
   ExplicitResult finish(double wall);
   void explain_worst_sphere(ExplicitSummary& s) const;
+  void most_kinetic(ProgressLine& pl) const;  // fills ProgressLine's has_kinetic fields
 
   const ExplicitOptions& opt_;
   ProgressSink* sink_;
@@ -605,12 +610,30 @@ void ExplicitRun::maybe_progress(Clock::time_point now) {
       pl.worst_speed_d_per_s = w.front().speed / sys_.nominal_diameter();
     }
   }
+  if (!pl.has_worst && pl.unmet == "E_kin") most_kinetic(pl);
   const ProgressEstimate est = progress_rate_.estimate(1.0);
   pl.steps_per_second = est.rate_per_second;
   pl.eta_seconds = est.eta_seconds;
   pl.at_target = est.at_target;
   sink_->progress(pl);
   last_progress_ = now;
+}
+
+void ExplicitRun::most_kinetic(ProgressLine& pl) const {
+  double total = 0, best = -1;
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < sys_.size(); ++i) {
+    const auto [et, er] = sys_.kinetic_energy_of(i);
+    total += et + er;
+    if (et + er > best) best = et + er, at = i;
+  }
+  if (!(total > 0)) return;
+  const auto [et, er] = sys_.kinetic_energy_of(at);
+  pl.has_kinetic = true;
+  pl.kinetic_id = sys_.id(at);
+  pl.kinetic_contacts = sys_.contact_count(at);
+  pl.kinetic_share = best / total;
+  pl.kinetic_rotational = er / (et + er);
 }
 
 // --- the end: final checkpoint, end-of-run trace row, summary, state.

@@ -229,6 +229,13 @@ struct ProgressLine {
   bool has_worst = false;
   dem::SphereResidual worst;
   double worst_speed_d_per_s = 0;  // its speed in diameters per second
+  // With only E_kin/E_el unmet: the mobile sphere holding the most kinetic energy, so that what keeps
+  // a balanced bed moving (a sphere spinning or rolling on two contacts, a rattler in its cage) is seen.
+  bool has_kinetic = false;
+  std::int64_t kinetic_id = 0;
+  int kinetic_contacts = 0;
+  double kinetic_share = 0;           // its fraction of E_kin
+  double kinetic_rotational = 0;      // the rotational fraction of its own kinetic energy
 };
 class ProgressSink {
  public:
