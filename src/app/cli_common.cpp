@@ -83,10 +83,6 @@ UnitOptions unit_options(const PackingInputOptions& o) {
 
 constexpr const char* kFromNearestNeighbours = "median nearest-neighbour distance";
 
-void warn(LoadedPacking& lp, std::string message) {
-  std::cerr << "packrelax: warning: " << message << "\n";
-  lp.warnings.push_back(std::move(message));
-}
 
 std::string metres(double v) {
   char buf[64];
@@ -133,6 +129,11 @@ void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o,
 }
 
 }  // namespace
+
+void warn(LoadedPacking& lp, std::string message) {
+  std::cerr << "packrelax: warning: " << message << "\n";
+  lp.warnings.push_back(std::move(message));
+}
 
 LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres) {
   ReadOptions ro;

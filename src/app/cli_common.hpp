@@ -70,6 +70,9 @@ LoadedPacking load_packing(const PackingInputOptions& o, const Material& materia
 // print each warning of the reader (an ignored header column) to stderr.
 LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres = 1);
 
+// Prints "packrelax: warning: MESSAGE" to stderr and keeps it in lp.warnings (info --json lists them).
+void warn(LoadedPacking& lp, std::string message);
+
 ContainerOptions make_container_options(const RegionCliOptions& o);
 RegionOptions make_region_options(const RegionCliOptions& o);
 

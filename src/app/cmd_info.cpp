@@ -53,6 +53,34 @@ std::string line(const char* label, const Stats& s) {
   return buf;
 }
 
+// How the overlaps at the nominal diameter compare with tomography data. Beads of polydispersity S
+// (sd/mean of the diameter) whose measured centres touch at their own diameters overlap at the mean
+// diameter by S/sqrt(pi) on average and by up to ~3 S: 0.6-1.7 % d for the 1-3 % of real beads (paper
+// Sec. II), ~5 % d at most. Far below (mean < 0.3 % d): centres of equal, ideal spheres, which leave
+// the relaxation little trapped stress to release. Far above (mean > 3 % d or max > 10 % d): more
+// than any bead spread explains; the nominal diameter is likely too large.
+struct OverlapAssessment {
+  std::string verdict;  // "below_tomography", "like_tomography", "above_tomography", "none"
+  std::string text;
+};
+
+OverlapAssessment assess_overlaps(std::size_t pairs, const Stats& ov) {
+  const std::string mean = fmt("%.2f", 100 * ov.mean), max = fmt("%.2f", 100 * ov.max);
+  if (pairs == 0)
+    return {"none", "no pair overlaps at the nominal diameter: the relaxation starts without trapped stress "
+                    "(tomography of 1-3 % polydisperse beads gives mean overlaps of 0.6-1.7 % d)"};
+  if (ov.mean > 0.03 || ov.max > 0.10)
+    return {"above_tomography", "the overlaps at the nominal diameter (mean " + mean + " % d, max " + max +
+                                    " % d) are far above what tomography of 1-3 % polydisperse beads gives (mean "
+                                    "0.6-1.7 % d, max ~5 % d): is the nominal diameter (--diameter) too large?"};
+  if (ov.mean < 0.003)
+    return {"below_tomography", "mean overlap " + mean + " % d at the nominal diameter, far below the 0.6-1.7 % d "
+                                    "of tomography of 1-3 % polydisperse beads: the centres look like those of "
+                                    "equal spheres, and the relaxation releases little trapped stress"};
+  return {"like_tomography", "mean overlap " + mean + " % d, max " + max +
+                                 " % d at the nominal diameter, as tomography of 1-3 % polydisperse beads gives"};
+}
+
 struct InfoArgs {
   PackingInputOptions input;
   MaterialCliOptions material;
@@ -92,6 +120,9 @@ int run_info(const InfoArgs& a) {
   const Stats ov = stats_of(overlaps);
   const double touched_fraction =
       static_cast<double>(std::count(touched.begin(), touched.end(), 1)) / static_cast<double>(n);
+
+  const OverlapAssessment assessment = assess_overlaps(overlapping_pairs, ov);
+  if (assessment.verdict == "above_tomography") warn(lp, a.input.path + ": " + assessment.text);
 
   Stats diam;
   if (p.has_radii()) {
@@ -134,7 +165,9 @@ int run_info(const InfoArgs& a) {
                                         {"pairs_per_sphere", 2.0 * static_cast<double>(overlapping_pairs) /
                                                                  static_cast<double>(n)},
                                         {"spheres_overlapping_fraction", touched_fraction},
-                                        {"overlap_over_d", to_json(ov)}};
+                                        {"overlap_over_d", to_json(ov)},
+                                        {"assessment", assessment.verdict},
+                                        {"assessment_text", assessment.text}};
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -162,6 +195,7 @@ int run_info(const InfoArgs& a) {
                 100.0 * touched_fraction);
   std::cout << buf;
   if (overlapping_pairs) std::cout << line("overlap / d", ov);
+  std::cout << "overlaps against tomography    " << assessment.text << "\n";
   return 0;
 }
 

@@ -48,6 +48,34 @@ TEST(CliInfo, HumanReadableOutputNamesTheContainer) {
   EXPECT_NE(r.out.find("overlaps at nominal d"), std::string::npos);
 }
 
+// info compares the overlaps at the nominal diameter with tomography of 1-3 % polydisperse beads
+// (mean 0.6-1.7 % d): the polydisperse pour read at its mean diameter is like it; the monodisperse
+// Voro++ sample is far below (a note, no warning); the polydisperse pour read 4 % too large is far
+// above, and that is a warning naming --diameter.
+TEST(CliInfo, OverlapsAreComparedWithTomography) {
+  const std::string poly = (source_dir() / "data/poured_cylinder_10k_poly2.csv").string();
+  const std::string mono = (source_dir() / "data/voropp_cylinder_tomo.csv").string();
+  struct Case {
+    std::string args, verdict;
+    bool warns;
+  };
+  for (const Case& c : {Case{poly + " --length-unit d", "like_tomography", false},
+                        Case{mono + " --length-unit d --diameter 1", "below_tomography", false},
+                        Case{poly + " --length-unit d --diameter 1.04", "above_tomography", true}}) {
+    const auto r = run_cli("info " + c.args + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    const auto& ov = j["overlap_at_nominal_diameter"];
+    EXPECT_EQ(ov["assessment"], c.verdict) << c.args;
+    const double mean = ov["overlap_over_d"]["mean"].get<double>();
+    if (c.verdict == "like_tomography") EXPECT_GT(mean, 0.006) << c.args;
+    if (c.verdict == "below_tomography") EXPECT_LT(mean, 0.003) << c.args;
+    if (c.verdict == "above_tomography") EXPECT_GT(mean, 0.03) << c.args;
+    EXPECT_EQ(j["warnings"].size(), c.warns ? 1u : 0u) << c.args << "\n" << r.err;
+    EXPECT_EQ(r.err.find("--diameter) too large") != std::string::npos, c.warns) << c.args << "\n" << r.err;
+  }
+}
+
 TEST(CliInfo, MobileCountRegion) {
   auto r = run_cli("info " + cylinder() + " --length-unit d --region mobile-count --mobile-count 300 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
