@@ -84,10 +84,29 @@ double barycentre_height(const std::vector<Vec3>& x, const StaticState& s) {
   return n ? sum / static_cast<double>(n) / s.diameter : 0.0;
 }
 
+// The nominal diameter every bead is given, where it comes from, and the measured diameters it
+// replaces (paper Sec. IV: ideal monodisperse spheres at the measured centres).
+std::string nominal_diameter_sentence(const LoadedPacking& lp) {
+  const Packing& p = lp.packing;
+  const double d = p.nominal_diameter;
+  std::string s = "Nominal diameter d = " + f(d * 1e3, "%.5g") + " mm (" + lp.diameter_source + ")";
+  if (p.has_radii() && !p.radii.empty()) {
+    double sum = 0, ss = 0;
+    for (double r : p.radii) sum += 2 * r;
+    const double mean = sum / static_cast<double>(p.radii.size());
+    for (double r : p.radii) ss += (2 * r - mean) * (2 * r - mean);
+    const double sd = p.radii.size() > 1 ? std::sqrt(ss / static_cast<double>(p.radii.size() - 1)) : 0.0;
+    s += "; the file's measured diameters: mean " + f(mean / d, "%.5f") + " d, sd/mean " + f(sd / mean, "%.4f") +
+         " (every bead is relaxed as an ideal sphere of diameter d)";
+  }
+  return s + ".\n\n";
+}
+
 void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
-                  const relax::Outcome& r) {
+                  const relax::Outcome& r, const LoadedPacking& lp) {
   write_file_atomically(path, [&](std::ostream& os) {
     os << "# " << row.name << ": input geometry vs relaxed virtual packing\n\n"
+       << nominal_diameter_sentence(lp)
        << "Route: " << st.route << "; " << (row.converged ? "converged" : "NOT converged") << " (" << r.message
        << ").\n\n"
        << "| quantity | input | relaxed |\n|---|---|---|\n"
@@ -292,7 +311,7 @@ nlohmann::json run_sample(const RunArgs& a, const PreparedSample& ps, const Mate
             << timing["relax_s"].get<double>() << " s, relaxed analysis " << timing["analysis_relaxed_s"].get<double>()
             << " s\n";
   fill_displacements(row, r.state);
-  write_report(dir / "report.md", row, r.state, r);
+  write_report(dir / "report.md", row, r.state, r, ps.loaded);
   return {{"name", ps.name},         {"file", ps.file},
           {"converged", r.converged()}, {"status", relax::to_string(r.status)},
           {"message", r.message},       {"n_mobile", ps.region.mobile},

@@ -316,6 +316,10 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
   std::ifstream report(sample / "report.md");
   std::string text((std::istreambuf_iterator<char>(report)), {});
   EXPECT_NE(text.find("Route: " + mode + "; converged"), std::string::npos) << text.substr(0, 300);
+  // The nominal diameter and where it comes from, with the measured diameters it replaces.
+  EXPECT_NE(text.find("Nominal diameter d = 1.59 mm (option --diameter); the file's measured diameters: mean "),
+            std::string::npos)
+      << text.substr(0, 400);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));
