@@ -25,6 +25,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <numbers>
 #include <sstream>
 
 #include "analysis/analysis.hpp"
@@ -102,6 +103,29 @@ std::string nominal_diameter_sentence(const LoadedPacking& lp) {
   return s + ".\n\n";
 }
 
+// The balance of the relaxed state in bead weights: the route's tolerance is relative to the mean
+// contact force, which trapped stress can make 10^4 bead weights, so a sphere that passes it can
+// still carry a net force of the order of its own weight. Empty without forces or gravity.
+std::string balance_sentence(const StaticState& st) {
+  const double g = st.gravity.norm();
+  if (!st.has_forces || st.net_force.size() != st.size() || !(g > 0)) return {};
+  double worst = -1;
+  std::size_t at = 0, above = 0, mobile = 0;
+  for (std::size_t i = 0; i < st.size(); ++i) {
+    if (st.mobility[i] != Mobility::Mobile) continue;
+    const double r = st.radii[i];
+    const double weight = st.material.density * (4.0 / 3.0) * std::numbers::pi * r * r * r * g;
+    const double w = st.net_force[i].norm() / weight;
+    ++mobile;
+    above += w > 0.1;
+    if (w > worst) worst = w, at = i;
+  }
+  if (mobile == 0) return {};
+  return "Largest net force on a mobile sphere: " + f(worst, "%.3g") + " bead weights (id " +
+         std::to_string(st.ids[at]) + "); " + std::to_string(above) + " of " + std::to_string(mobile) +
+         " mobile spheres above 0.1 bead weight (a tighter --max-force-ratio lowers it).\n";
+}
+
 void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
                   const relax::Outcome& r, const LoadedPacking& lp) {
   write_file_atomically(path, [&](std::ostream& os) {
@@ -127,7 +151,8 @@ void write_report(const std::filesystem::path& path, const SampleRow& row, const
        << "Displacement of the mobile centres during the relaxation: mean " << f(row.mean_disp, "%.4f")
        << " d, max " << f(row.max_disp, "%.4f") << " d (paper: mean < 0.05 d).\n"
        << "Barycentre height of the mobile spheres: change " << f(row.height_change_percent, "%+.4f")
-       << " % (paper: within 0.1–0.2 %).\n\n"
+       << " % (paper: within 0.1–0.2 %).\n"
+       << balance_sentence(st) << "\n"
        << "Curves: analysis_input/ and analysis_relaxed/ (gr.csv, zr.csv, gz.csv, ...); relaxation trace: "
           "relaxed/traces.csv.\n";
   });

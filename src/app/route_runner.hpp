@@ -19,7 +19,7 @@ struct RouteCliOptions {
   std::int64_t max_steps = 20'000'000;
   std::int64_t stall_steps = 0;  // explicit: relax::StopCriteria::stall_steps (0 = off, the default)
   double settle_drag_steps = 500;  // explicit: relax::StopCriteria::settle_drag_steps (0 = off)
-  std::int64_t settle_after_steps = 50'000;  // explicit: relax::StopCriteria::settle_after_steps
+  std::int64_t settle_after_steps = relax::StopCriteria{}.settle_after_steps;  // explicit: its StopCriteria field
   double max_force_ratio = -1;  // < 0: the route's default (explicit 1e-4, implicit 1e-10)
   int threads = 1;
   std::string resume;

@@ -320,6 +320,14 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
   EXPECT_NE(text.find("Nominal diameter d = 1.59 mm (option --diameter); the file's measured diameters: mean "),
             std::string::npos)
       << text.substr(0, 400);
+  // The balance in bead weights, from the state's net forces: at the implicit target (1e-10 of the
+  // mean contact force) far below one bead weight.
+  const auto at = text.find("Largest net force on a mobile sphere: ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const double weights = std::stod(text.substr(at + std::string("Largest net force on a mobile sphere: ").size()));
+  EXPECT_LT(weights, 1e-4) << text.substr(at, 200);
+  EXPECT_GE(weights, 0.0);
+  EXPECT_NE(text.find(" bead weights (id "), std::string::npos);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));

@@ -89,16 +89,19 @@ struct StopCriteria {
   // through them without loss (on a 586-mobile crop of the polydisperse sample, `--shell 7`, one
   // sphere spinning at 585 rad/s holds E_kin/E_el at 1.5e-5 for millions of steps with every force
   // criterion met). Once the force, mean and torque criteria have held and E_kin/E_el alone is above
-  // its tolerance at every check for settle_after_steps steps (a bed that keeps its kinetic energy that
-  // long while balanced holds it in a mode its contacts do not dissipate; most beds lose it sooner
-  // by themselves), the driver switches on a drag on the rotations (IntegratorOptions::spin_drag_time)
-  // with τ = settle_drag_steps · dt, and back to the run's own when a force criterion fails again.
+  // its tolerance at every check for settle_after_steps steps, the driver switches on a drag on the
+  // rotations (IntegratorOptions::spin_drag_time) with τ = settle_drag_steps · dt, and back to the
+  // run's own when a force criterion fails again. The wait is short because near balance a spinning
+  // sphere's contacts slip now and then and lift the max force ratio above its tolerance for a check
+  // or two, which restarts it: on the 2 843-mobile polydisperse sample a quiet window of 50 000
+  // steps came only after 283 400 (--diameter 1) and 393 100 steps (median diameter), and the runs
+  // ended 3 700 and 1 300 steps later; with 5 000 they end after 204 500 and 168 800 steps.
   // The drag vanishes at rest and is not a contact force: it never changes what is balanced, it
   // removes the spin left in a bed that is balanced. It acts on the rotations only, and only while
   // the bed is balanced, because it must not slow the sliding and rolling by which a bed comes to
   // rest. 0 = off: the law's own dynamics until E_kin/E_el falls below its tolerance by itself.
   double settle_drag_steps = 500;
-  std::int64_t settle_after_steps = 50'000;
+  std::int64_t settle_after_steps = 5'000;
 };
 
 struct DivergenceCriteria {
