@@ -140,6 +140,10 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Hybrid: relax the spheres above this fraction of the max force ratio, with their neighbours, "
                  "before and between polish passes (0: off)")
       ->capture_default_str();
+  cmd.add_option("--hybrid-max-growth", o.hybrid_max_growth,
+                 "Hybrid: no implicit stage may take the max force ratio above this factor times the DEM's (a "
+                 "stage that does is undone); 0: off")
+      ->capture_default_str();
 }
 
 namespace {
@@ -205,6 +209,7 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.switch_ratio = a.hybrid_switch_ratio;
   o.hybrid.switch_hold_checks = a.hybrid_switch_hold;
   o.hybrid.patch_fraction = a.hybrid_patch_fraction;
+  o.hybrid.max_ratio_growth = a.hybrid_max_growth;
   return o;
 }
 

@@ -43,6 +43,7 @@ struct RouteCliOptions {
   double hybrid_switch_ratio = 1e-4;  // hybrid: DEM until this max force ratio, then the implicit stages
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks
   double hybrid_patch_fraction = 0.01;  // hybrid: local patches (relax::HybridOptions::patch_fraction)
+  double hybrid_max_growth = relax::HybridOptions{}.max_ratio_growth;  // hybrid: its max_ratio_growth
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

@@ -1,6 +1,7 @@
 // End-to-end `packrelax relax` as a user runs it: perturb the shipped cylinder, relax, read back.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -361,4 +362,41 @@ TEST(CliRun, BadInputIsAClearError) {
   auto r = run_cli("run " + bad.string() + " --length-unit d -o " + (out / "o").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(bad.string() + ":2:"), std::string::npos) << r.err;
+}
+
+// The hybrid's implicit stage polishes the DEM's state and may not replace it: no stage takes the
+// bed above --hybrid-max-growth (default 100) × the DEM's ratio. On a 270-mobile crop of the
+// polydisperse sample the unguarded stages climb to ~390× before they converge in another static
+// state; guarded, the trace stays below the ceiling, the stage that crossed it is undone, and the
+// route returns the DEM's state, not converged (exit 3). The unguarded run is part of the test: it
+// shows the crop still exercises the ceiling.
+TEST(CliHybrid, ImplicitStageStaysBelowTheRatioCeiling) {
+  const std::string bed = (source_dir() / "data/poured_cylinder_10k_poly2.csv").string();
+  const auto trace_growth = [](const nlohmann::json& s) {
+    const nlohmann::json& src = s.contains("implicit_attempt") ? s["implicit_attempt"] : s;
+    const auto& h = src["residual_history"];
+    EXPECT_FALSE(h.empty());
+    double first = h.front().get<double>(), top = first;
+    for (const auto& row : h) top = std::max(top, row.get<double>());
+    return top / first;
+  };
+  for (const double growth : {100.0, 0.0}) {
+    const auto out = scratch_dir(growth > 0 ? "hybrid_ceiling" : "hybrid_no_ceiling");
+    char opt[64];
+    std::snprintf(opt, sizeof opt, " --hybrid-max-growth %g", growth);
+    const auto r = run_cli("relax " + bed + " --length-unit d --diameter 1 --shell 8 --mode hybrid --threads 2 " +
+                           "--friction-stage off --progress-every 0 --overwrite" + opt + " -o " + out.string(),
+                           "timeout 300");
+    const auto s = read_json(out / "summary.json");
+    const nlohmann::json& src = s.contains("implicit_attempt") ? s["implicit_attempt"] : s;
+    EXPECT_EQ(src["ratio_ceiling"]["max_ratio_growth"].get<double>(), growth);
+    if (growth > 0) {
+      EXPECT_LE(trace_growth(s), growth) << s["message"];
+      EXPECT_GE(src["ratio_ceiling"]["reverted_stages"].get<int>(), 1);
+      EXPECT_EQ(r.exit_code, 3) << r.err;
+      EXPECT_EQ(s["final_state"], "dem_transient") << s["message"];
+    } else {
+      EXPECT_GT(trace_growth(s), 100.0) << s["message"];
+    }
+  }
 }

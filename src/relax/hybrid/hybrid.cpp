@@ -13,6 +13,8 @@ void HybridOptions::validate() const {
   if (!(std::isfinite(max_wall_seconds) && max_wall_seconds >= 0)) throw InputError("hybrid: max_wall_seconds must be >= 0");
   if (!(patch_fraction >= 0 && patch_fraction < 1)) throw InputError("hybrid: patch_fraction must lie in [0, 1)");
   if (polish_krylov_iterations < 0) throw InputError("hybrid: polish_krylov_iterations must be >= 0");
+  if (!(std::isfinite(max_ratio_growth) && (max_ratio_growth == 0 || max_ratio_growth > 1)))
+    throw InputError("hybrid: max_ratio_growth must be 0 (off) or > 1");
   dem.validate();
   implicit.validate();
 }
@@ -67,6 +69,7 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   implicit::ImplicitOptions io = options.implicit;
   io.patches.fraction = options.patch_fraction;
   io.polish.krylov_iterations = options.polish_krylov_iterations;
+  io.max_ratio_growth = options.max_ratio_growth;
   if (options.max_wall_seconds > 0) {
     const double left = options.max_wall_seconds -
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

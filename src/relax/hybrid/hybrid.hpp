@@ -33,6 +33,13 @@ struct HybridOptions {
                                        // (implicit.polish.krylov_iterations, which this replaces; 0 = an LU
                                        // every step): on large beds a few Krylov iterations replace most
                                        // factorisations of the polish
+  // The implicit stage's ImplicitOptions::max_ratio_growth: no stage of it may take the bed above
+  // this × the DEM's ratio (a stage that does is undone), so that it polishes the DEM's state and
+  // does not replace it. The pseudo-transient path of a bed it converges on climbs too: to 149× on
+  // the perturbed Voro++ cylinder of the tests (converged within 100× as well); the stages that
+  // replace the state go far higher (390× on a 270-mobile crop of the polydisperse sample, 1.2e3×
+  // and 1e4× on the whole sample). 0 = off.
+  double max_ratio_growth = 100;
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError

@@ -59,6 +59,12 @@ struct ActiveDofs {
   std::size_t blocks() const { return sphere_of.size(); }
 };
 
+// The bed's mutable geometry and history, to undo a stage (ImplicitOptions::max_ratio_growth).
+struct BedSnapshot {
+  std::vector<Vec3> centres, step_start, rotations;
+  std::map<Key, Vec3> history;
+};
+
 class BedState {
  public:
   BedState(const Packing& packing, const Material& material, const ImplicitOptions& options,
@@ -98,6 +104,13 @@ class BedState {
   void restart_step_here();
   // Back to the load-step start (a discarded step).
   void return_to_step_start();
+  BedSnapshot snapshot() const { return {centres, step_start, rotations, history}; }
+  void restore(const BedSnapshot& s) {
+    centres = s.centres;
+    step_start = s.step_start;
+    rotations = s.rotations;
+    history = s.history;
+  }
   ActiveDofs active_dofs() const;
 
   // Scaled residual norms: ‖(F/F0, τ/(F0 R))‖₂ over the active spheres, and of one sphere.

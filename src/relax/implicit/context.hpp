@@ -1,6 +1,7 @@
 #pragma once
 // Internal to the implicit route: what the stages of one solve share — the options, the summary they
 // report into, the bed, the wall clock and the stop request.
+#include <limits>
 #include <optional>
 
 #include "relax/implicit/bed.hpp"
@@ -20,6 +21,10 @@ class SolveContext {
   const Clock::time_point t_start;
   // Why the solve must stop, once it must (sticky: a stop request is not withdrawn by the next poll).
   std::optional<StopReason> stop;
+  // ImplicitOptions::max_ratio_growth × the true ratio at the start (infinite when off): no stage
+  // may leave the bed above it.
+  double ceiling = std::numeric_limits<double>::infinity();
+  bool above_ceiling(double ratio) const { return !(ratio <= ceiling); }
 
   // Polls the stop request and the wall-time limit (in that order; neither once a stop is due).
   bool out_of_time() {

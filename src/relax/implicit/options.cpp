@@ -104,6 +104,8 @@ void validate_rattlers(const RattlerOptions& r) {
 
 void ImplicitOptions::validate() const {
   positive(target_force_ratio, "target_force_ratio");
+  if (!(std::isfinite(max_ratio_growth) && (max_ratio_growth == 0 || max_ratio_growth > 1)))
+    fail("max_ratio_growth must be 0 (off) or > 1");
   positive(skin, "skin");
   positive(max_step, "max_step");
   positive(max_rotation, "max_rotation");
@@ -126,6 +128,7 @@ void ImplicitOptions::validate() const {
 nlohmann::json ImplicitOptions::to_json() const {
   nlohmann::json j;
   j["target_force_ratio"] = target_force_ratio;
+  j["max_ratio_growth"] = max_ratio_growth;
   j["load_steps"] = load_steps;
   j["max_outer_iterations"] = max_outer_iterations;
   j["max_wall_seconds"] = max_wall_seconds;

@@ -67,6 +67,7 @@ PatchStage::Outcome PatchStage::relax(const Selection& sel) {
   if (opt.max_wall_seconds > 0) so.max_wall_seconds = std::max(1e-3, opt.max_wall_seconds - ctx_.elapsed());
   TangentialHistory h;
   h.springs = bed.history;
+  const BedSnapshot before = bed.snapshot();
   const ImplicitResult pr = relax_implicit(sub, material_, so, &h);
   // Adopt the patch: its spheres' positions, and the springs of every pair touching them (a pair
   // that the patch opened has none); the rest of the history is unchanged.
@@ -79,9 +80,17 @@ PatchStage::Outcome PatchStage::relax(const Selection& sel) {
     if (selected[key.first] || selected[key.second]) bed.history[key] = sp;
   bed.restart_step_here();
   bed.rebuild_pairs();
+  Outcome out;
+  const double r_after = bed.forces(1.0).ratio();
+  if (ctx_.above_ceiling(r_after)) {  // the patch left the bed above the ceiling: undone, and no more rounds
+    bed.restore(before);
+    bed.rebuild_pairs();
+    rounds_left_ = 0;
+    out.reverted = true;
+    ++S.reverted_stages;
+  }
   ++S.patch_rounds;
   S.patch_spheres += static_cast<int>(sel.mobile);
-  Outcome out;
   out.nested_stop = pr.summary.stop_reason;
   out.nested_ratio = pr.summary.max_force_ratio;
   out.nested_outer_iterations = pr.summary.outer_iterations;
@@ -90,9 +99,9 @@ PatchStage::Outcome PatchStage::relax(const Selection& sel) {
   if (opt.progress) {
     char line[256];
     std::snprintf(line, sizeof line,
-                  "implicit: patch %d: %zu spheres above %.1e, %zu mobile in the patch: %s at %.3e; whole bed %.3e -> %.3e | %.2f s\n",
+                  "implicit: patch %d: %zu spheres above %.1e, %zu mobile in the patch: %s at %.3e; whole bed %.3e -> %.3e%s | %.2f s\n",
                   S.patch_rounds, sel.seeds, sel.threshold, sel.mobile, to_string(pr.summary.stop_reason), pr.summary.max_force_ratio,
-                  sel.r_before, bed.forces(1.0).ratio(), ctx_.elapsed());
+                  sel.r_before, r_after, out.reverted ? " (above the ceiling: reverted)" : "", ctx_.elapsed());
     *opt.progress << line << std::flush;
   }
   return out;

@@ -33,6 +33,7 @@ class PatchStage {
     double nested_ratio = 0;     // the patch's own final max force ratio
     int nested_outer_iterations = 0;
     double seconds = 0;
+    bool reverted = false;       // it left the bed above the ceiling (SolveContext::ceiling): undone
   };
 
   // A round is possible: rounds left, and time (polls the stop request).

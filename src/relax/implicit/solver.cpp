@@ -98,6 +98,7 @@ ImplicitResult ImplicitSolver::solve() {
 
 // The driver: every stage, and why each hands over to the next.
 void ImplicitSolver::run_stage1() {
+  set_ceiling();
   // The load path from the input: a local patch round of the spheres holding the residual (hybrid:
   // the DEM's), then the pseudo-transient continuation (with friction from the input) to its switch.
   if (patches_.round_available()) try_patch_round(StageEvent::Start);
@@ -140,6 +141,15 @@ void ImplicitSolver::run_stage1() {
     if (polish_due(r)) {
       polish_pass(lambda, r);
       continue;
+    }
+    // Above the ceiling the lagged iteration is not used again: the transient resumes while it can.
+    if (lagged_blocked_) {
+      if (restarts_left_ > 0) {
+        restart_transient();
+        --outer_;
+        continue;
+      }
+      return finish(StopReason::Stalled);
     }
     if (!lagged_iteration(lambda, r)) {
       const bool non_finite = newton_failure_.termination == newton::Termination::NonFinite;
@@ -209,6 +219,22 @@ bool ImplicitSolver::polish_due(double r) {
   return s.polishing;
 }
 
+void ImplicitSolver::set_ceiling() {
+  if (!(opt_.max_ratio_growth > 0)) return;
+  bed_.rebuild_pairs();
+  ctx_.ceiling = opt_.max_ratio_growth * bed_.forces(1.0).ratio();
+  res_.summary.ratio_ceiling = ctx_.ceiling;
+}
+
+// A stage that left the bed above the ceiling is undone (true when it was).
+bool ImplicitSolver::revert_above_ceiling(const BedSnapshot& before, double lambda) {
+  if (!std::isfinite(ctx_.ceiling) || !ctx_.above_ceiling(bed_.forces(lambda).ratio())) return false;
+  bed_.restore(before);
+  bed_.rebuild_pairs();
+  ++res_.summary.reverted_stages;
+  return true;
+}
+
 void ImplicitSolver::polish_pass(double lambda, double r) {
   ImplicitSummary& S = res_.summary;
   log_.enter(Stage::Polish, r);
@@ -216,7 +242,12 @@ void ImplicitSolver::polish_pass(double lambda, double r) {
   OuterStep rec;
   rec.stage = Stage::Polish;
   rec.lag_relaxation = 0.0;
-  const PolishOutcome po = polish_.pass(lambda, opt_.target_force_ratio, r, rec.residuals);
+  const BedSnapshot before = std::isfinite(ctx_.ceiling) ? bed_.snapshot() : BedSnapshot{};
+  PolishOutcome po = polish_.pass(lambda, opt_.target_force_ratio, r, rec.residuals);
+  if (std::isfinite(ctx_.ceiling) && revert_above_ceiling(before, lambda)) {
+    po.r_end = r;
+    po.end = PolishEnd::Stalled;
+  }
   S.seconds_polish += since(t0);
   ++S.polish_passes;
   S.polish_iterations += po.iterations;
@@ -248,9 +279,16 @@ bool ImplicitSolver::lagged_iteration(double lambda, double r) {
   log_.enter(Stage::Lagged, r);
   log_.count(1);
   OuterStep rec;
+  const BedSnapshot before = std::isfinite(ctx_.ceiling) ? bed_.snapshot() : BedSnapshot{};
   newton_failure_ = lagged_.iterate(lambda, reference_, r, rec);
   res_.summary.outer_steps.push_back(std::move(rec));
-  return !LaggedNewton::failed(newton_failure_);
+  if (LaggedNewton::failed(newton_failure_)) return false;
+  if (std::isfinite(ctx_.ceiling) && revert_above_ceiling(before, lambda)) {
+    lagged_blocked_ = true;
+    lagged_.reset();
+    log_.hand_over(StageEvent::AboveCeiling);
+  }
+  return true;
 }
 
 // The true residual at the reference: the DEM kernel (contact candidates and isolated rattlers first).

@@ -53,6 +53,9 @@ class ImplicitSolver {
   bool polish_due(double r);
   void polish_pass(double lambda, double r);
   bool lagged_iteration(double lambda, double r);
+  // ImplicitOptions::max_ratio_growth: the ceiling from the starting ratio, and undoing a stage above it.
+  void set_ceiling();
+  bool revert_above_ceiling(const BedSnapshot& before, double lambda);
   // The outer loop's bookkeeping.
   double evaluate_reference(double lambda);
   void report_outer(double r);
@@ -71,6 +74,7 @@ class ImplicitSolver {
   const int load_steps_;
   bool use_transient_ = false;
   int restarts_left_ = 0;
+  bool lagged_blocked_ = false;  // a lagged iteration went above the ceiling: not used again
   ForceEvaluation reference_;  // the kernel's forces at the current reference
   double r_ref_ = 0;           // its true ratio
   int step_ = 1, outer_ = 0, outer_in_step_ = 0;

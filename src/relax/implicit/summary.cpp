@@ -49,6 +49,7 @@ const char* to_string(StageEvent e) {
     case StageEvent::NewtonFailed: return "newton_failed";
     case StageEvent::WallTimeLimit: return "wall_time_limit";
     case StageEvent::Interrupted: return "interrupted";
+    case StageEvent::AboveCeiling: return "above_ceiling";
   }
   return "?";
 }
@@ -225,6 +226,9 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["consistent_polish"] = polish_json(s, options);
   j["local_patches"] = {{"fraction", options.patches.fraction}, {"radius_d", options.patches.radius},
                         {"rounds", s.patch_rounds}, {"spheres", s.patch_spheres}, {"seconds", s.seconds_patches}};
+  j["ratio_ceiling"] = {{"max_ratio_growth", options.max_ratio_growth},
+                        {"ceiling", s.ratio_ceiling > 0 ? nlohmann::json(s.ratio_ceiling) : nlohmann::json(nullptr)},
+                        {"reverted_stages", s.reverted_stages}};
   j["pseudo_transient"] = transient_json(s);
   {
     nlohmann::json w = nlohmann::json::array();

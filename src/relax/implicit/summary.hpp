@@ -75,6 +75,7 @@ enum class StageEvent : std::uint8_t {
   NewtonFailed = 17,
   WallTimeLimit = 18,
   Interrupted = 19,
+  AboveCeiling = 20,        // a lagged iteration left the bed above ImplicitOptions::max_ratio_growth (undone)
 };
 const char* to_string(StageEvent e);
 
@@ -158,6 +159,11 @@ struct ImplicitSummary {
   // Local patches.
   int patch_rounds = 0, patch_spheres = 0;    // patches solved, and their mobile spheres in all
   double seconds_patches = 0;
+  // ImplicitOptions::max_ratio_growth: the ceiling, and the stages undone for leaving the bed above it
+  // (patch rounds, polish passes, lagged outer iterations; rejected pseudo-transient steps are
+  // counted with the other rejections).
+  double ratio_ceiling = 0;                   // 0: off
+  int reverted_stages = 0;
   // Pseudo-transient continuation (every accepted step is also in residual_history).
   bool transient_used = false;
   int transient_steps = 0, transient_rejections = 0, transient_factorizations = 0, transient_krylov_iterations = 0;

@@ -85,7 +85,7 @@ TransientPass TransientPath::run(double switch_ratio, int max_steps, bool record
     const ForceEvaluation trial = bed.forces(1.0);
     S.seconds_residual += since(t0);
     const double rn_t = bed.residual_norm(trial);
-    if (!std::isfinite(rn_t) || rn_t > to.reject_growth * p.rn) {
+    if (!std::isfinite(rn_t) || rn_t > to.reject_growth * p.rn || ctx_.above_ceiling(trial.ratio())) {
       reject(p, active, !std::isfinite(rn_t), &trial);
       continue;
     }
