@@ -10,6 +10,9 @@ Against the first state (packrelax):
   common     contacts (unordered id pairs) in both states / contacts in either (over the union)
   corr F_n   Pearson correlation of F_n over the contacts in common
 """
+import os
+import sys
+
 import numpy as np
 
 EPSILONS = (1e-6, 1e-3, 1e-2, 0.1)
@@ -85,7 +88,7 @@ ROWS = [("steps", "steps", "%d"), ("converged", "reached the criterion", "%s"),
         ("mean_force_ratio", "mean force ratio", "%.2e"), ("max_torque_ratio", "max torque ratio", "%.2e"),
         ("kinetic_energy_ratio", "E_kin/E_el", "%.1e"), ("contacts", "contacts", "%d"), ("z_c", "z_c", "%.3f")] + \
        [("q(%g)" % e, "q(%g)" % e, "%.4f") for e in EPSILONS] + \
-       [("mean_Fn_N", "mean F_n [N]", "%.4g"), ("KS_Fn_vs_first", "KS(F_n) vs packrelax", "%.4f"),
+       [("mean_Fn_N", "mean F_n [N]", "%.4g"), ("KS_Fn_vs_first", "KS(F_n) vs first column", "%.4f"),
         ("common_vs_first", "contacts in common (of union)", "%.4f"),
         ("corr_Fn_vs_first", "corr(F_n) over common", "%.4f"),
         ("barycentre_change_d", "barycentre change [d]", "%.3e"),
@@ -111,3 +114,26 @@ def format_table(report):
     for key, label, fmt in ROWS:
         lines.append("| %s | " % label + " | ".join(cell(m, key, fmt) for m in cols) + " |")
     return "\n".join(lines)
+
+
+def main(argv):
+    """compare.py RUNDIR_A RUNDIR_B ...: the table of packrelax run directories of one packing, against the first."""
+    import crosscheck
+    if len(argv) < 2:
+        print("usage: compare.py RUNDIR_A RUNDIR_B [...]", file=sys.stderr)
+        return 2
+    setup, first = crosscheck.load_packrelax(argv[0])
+    states = [first]
+    for d in argv[1:]:
+        s, st = crosscheck.load_packrelax(d)
+        if not (np.array_equal(s["ids"], setup["ids"]) and np.array_equal(s["fixed"], setup["fixed"])):
+            crosscheck.fail("%s has another packing or selection than %s" % (d, argv[0]))
+        states.append(st)
+    for st, d in zip(states, argv):
+        st["code"] = os.path.basename(os.path.normpath(d))
+    print(format_table(compare(setup, states)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -113,13 +113,38 @@ def load_packrelax(outdir):
     return setup, state
 
 
+def save_state(path, st):
+    c = st["contacts"]
+    meta = {k: st.get(k) for k in ("code", "converged", "steps", "wall_s", "criteria", "restitution")}
+    np.savez(path, ids=st["ids"], x=st["x"], a=c["a"], b=c["b"], fn=c["fn"], ft=c["ft"], meta=json.dumps(meta))
+
+
+def load_state(path, setup, restitution):
+    z = np.load(path)
+    if not np.array_equal(z["ids"], setup["ids"]):
+        fail("%s holds another packing's spheres than this packrelax run" % path)
+    st = json.loads(str(z["meta"]))
+    if st.get("restitution") != restitution:
+        fail("%s was relaxed with restitution %s, not %s" % (path, st.get("restitution"), restitution))
+    st.update(ids=z["ids"], x=z["x"], contacts={k: z[k] for k in ("a", "b", "fn", "ft")})
+    return st
+
+
 def run_peer(code, driver_factory, setup, a, states):
-    """Relax with one peer code and append its state; 0 when it reached the criterion, else 1."""
-    try:
-        st = relax_with(code, driver_factory, setup, a)
-    except RuntimeError as err:
-        print("crosscheck: %s: %s" % (code, err), file=sys.stderr)
-        return 1
+    """Relax with one peer code (or load its state from --peers-from) and append its state; 0 when it
+    reached the criterion, else 1."""
+    sub = code.lower()
+    if a.peers_from:
+        st = load_state(os.path.join(a.peers_from, sub, "final_state.npz"), setup, a.restitution_used)
+        print("crosscheck: %s state from %s" % (code, a.peers_from), file=sys.stderr)
+    else:
+        try:
+            st = relax_with(code, driver_factory, setup, a)
+            st["restitution"] = a.restitution_used
+        except RuntimeError as err:
+            print("crosscheck: %s: %s" % (code, err), file=sys.stderr)
+            return 1
+        save_state(os.path.join(a.out, sub, "final_state.npz"), st)
     states.append(st)
     return 0 if st["converged"] else 1
 
@@ -173,6 +198,9 @@ def main(argv=None):
                     help="LAMMPS binary; empty or 'none': no LAMMPS column (%(default)s)")
     ap.add_argument("--codes", default="liggghts,lammps", help="peer codes to run (%(default)s)")
     ap.add_argument("--reuse", action="store_true", help="reuse DIR/packrelax when it holds a complete run")
+    ap.add_argument("--peers-from", default=None,
+                    help="take the peers' static states from an earlier crosscheck directory of the same packing "
+                         "and selection instead of running them (their relaxation does not depend on packrelax's law)")
     ap.add_argument("--restitution", type=float, default=None,
                     help="restitution of the peers (default: packrelax's law.restitution, else 0.5)")
     ap.add_argument("--chunk-steps", type=int, default=1000, help="steps between criterion checks (%(default)s)")
@@ -195,9 +223,10 @@ def main(argv=None):
     pr_dir = os.path.join(a.out, "packrelax")
     run_packrelax(os.path.abspath(a.packrelax), os.path.abspath(a.packing), extra, pr_dir, a.reuse)
     setup, pr = load_packrelax(pr_dir)
-    e = a.restitution if a.restitution is not None else setup["law"].get("restitution", 0.5)
+    e = a.restitution if a.restitution is not None else (setup["law"].get("restitution") or 0.5)
     if not (0.05 < e <= 1.0):
         fail("restitution %g outside LIGGGHTS's range (0.05, 1]" % e)
+    a.restitution_used = e
     n_mobile = int((~setup["fixed"]).sum())
     print("crosscheck: %d spheres, %d mobile, d = %g m, dt = %.4g s, mu = %g, e = %g"
           % (len(setup["ids"]), n_mobile, setup["diameter"], setup["dt"], setup["friction"], e), file=sys.stderr)
