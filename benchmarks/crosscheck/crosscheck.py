@@ -182,12 +182,17 @@ def relax_with(code, driver_factory, setup, a):
     return st
 
 
+def split_at_dashes(argv):
+    """(the script's arguments, the packrelax options after `--`)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "--" not in argv:
+        return argv, []
+    k = argv.index("--")
+    return argv[:k], argv[k + 1:]
+
+
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    extra = []
-    if "--" in argv:
-        k = argv.index("--")
-        argv, extra = argv[:k], argv[k + 1:]
+    argv, extra = split_at_dashes(argv)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("packing", help="packing file, as packrelax reads it")
     ap.add_argument("-o", "--out", required=True, help="directory for the three runs and crosscheck.json")

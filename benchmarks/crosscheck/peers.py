@@ -31,26 +31,12 @@ import statics
 
 LIGGGHTS_DECK = """\
 # LIGGGHTS 3.8 deck written by benchmarks/crosscheck/peers.py
-units           si
-atom_style      granular
-atom_modify     map array
-boundary        f f f
-newton          off
-communicate     single vel yes
-processors      * * *
-hard_particles  yes
-read_data       relax.data
+{header}read_data       relax.data
 group           mobile type 1
 group           fixed type 2
 neighbor        {skin} bin
 neigh_modify    delay 0 every 1 check yes exclude group fixed fixed
-fix             m1 all property/global youngsModulus peratomtype {E} {E}
-fix             m2 all property/global poissonsRatio peratomtype {nu} {nu}
-fix             m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}
-fix             m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
-pair_style      gran model hertz tangential history
-pair_coeff      * *
-timestep        {dt}
+{material_and_law}timestep        {dt}
 fix             grav mobile gravity {g} vector {gx} {gy} {gz}
 fix             integr mobile nve/sphere
 fix             frz fixed freeze
@@ -137,6 +123,21 @@ def deck_values(setup, chunk, skin_d):
                 gy=repr(gdir[1]), gz=repr(gdir[2]), chunk=chunk)
 
 
+def liggghts_deck(setup, restitution, chunk, skin_d):
+    law = run_liggghts.material_and_law(setup["youngs"], setup["poisson"], restitution, setup["friction"])
+    return LIGGGHTS_DECK.format(header=run_liggghts.HEADER, material_and_law=law, cols=" ".join("c_pgl[%d]" % k for k in range(1, 17)),
+                                cfmt=" ".join(["%.17g"] * 16), afmt=" %.17g" * 9, **deck_values(setup, chunk, skin_d))
+
+
+def lammps_deck(setup, restitution, chunk, skin_d):
+    """The deck, its tsuji prefactor alpha and tangential factor x_t (module docstring)."""
+    Es, Gs = statics.moduli(setup)
+    alpha = math.sqrt(5.0) * abs(liggghts_beta(restitution))
+    xt = math.sqrt(4.0 * Gs / Es)
+    deck = LAMMPS_DECK.format(e=repr(tsuji_parameter_for(alpha)), xt=repr(xt), **deck_values(setup, chunk, skin_d))
+    return deck, alpha, xt
+
+
 class PeerProcess:
     """A peer code driven through its standard input: `run` one chunk, then a marker file."""
 
@@ -205,10 +206,8 @@ class Liggghts(PeerProcess):
     contact_columns = 16
 
     def __init__(self, binary, workdir, setup, restitution, chunk, skin_d):
-        deck = LIGGGHTS_DECK.format(e=repr(restitution), cols=" ".join("c_pgl[%d]" % k for k in range(1, 17)),
-                                    cfmt=" ".join(["%.17g"] * 16), afmt=" %.17g" * 9,
-                                    **deck_values(setup, chunk, skin_d))
-        super().__init__([binary, "-echo", "none", "-log", "log.liggghts"], workdir, setup, deck, chunk)
+        super().__init__([binary, "-echo", "none", "-log", "log.liggghts"], workdir, setup,
+                         liggghts_deck(setup, restitution, chunk, skin_d), chunk)
 
     @staticmethod
     def frame_state(setup, atoms, contacts):
@@ -222,13 +221,8 @@ class Lammps(PeerProcess):
     contact_columns = 5
 
     def __init__(self, binary, workdir, setup, restitution, chunk, skin_d):
-        Es, Gs = statics.moduli(setup)
-        self.alpha = math.sqrt(5.0) * abs(liggghts_beta(restitution))
-        self.tsuji_e = tsuji_parameter_for(self.alpha)
-        self.xt = math.sqrt(4.0 * Gs / Es)
-        deck = LAMMPS_DECK.format(e=repr(self.tsuji_e), xt=repr(self.xt), **deck_values(setup, chunk, skin_d))
+        deck, self.alpha, self.xt = lammps_deck(setup, restitution, chunk, skin_d)
         super().__init__([binary, "-echo", "none", "-log", "log.lammps", "-nocite"], workdir, setup, deck, chunk)
-        self.setup = setup
 
     def frame_state(self, setup, atoms, contacts):
         """Atoms `id type x y z v w`; contacts `id_i id_j F_t`: the spring force is F_t + c_t v_t."""

@@ -8,7 +8,6 @@ damping. Prints, per code, the rebound speed and its ratio to the impact speed.
 Acrylic, d = 1.59 mm, dt = 0.15 T_R, gap 1e-4 d at the start, 20 000 steps. Python 3 with numpy.
 """
 import argparse
-import math
 import os
 import shutil
 import subprocess
@@ -21,7 +20,6 @@ sys.path.insert(0, os.path.join(HERE, "..", "liggghts"))
 sys.path.insert(0, HERE)
 import peers  # noqa: E402
 import run_liggghts  # noqa: E402
-import statics  # noqa: E402
 
 
 def main(argv=None):
@@ -36,18 +34,12 @@ def main(argv=None):
     os.makedirs(a.workdir, exist_ok=True)
     run_liggghts.write_data(os.path.join(a.workdir, "relax.data"), [(1, 0, 0, 0, 1), (2, 0, 0, d * 1.0001, 0)], d, rho,
                             2 * d)
-    vals = peers.deck_values(setup, 20000, 0.05)
     tail = ("velocity mobile set 0 0 %r\nvariable vz equal vz[2]\nthermo_style custom step v_vz\nthermo 20000\n"
             "run 20000\n" % -a.speed)
-    alpha = math.sqrt(5.0) * abs(peers.liggghts_beta(a.restitution))
-    Es, Gs = statics.moduli(setup)
     decks = {
-        "LIGGGHTS": (peers.LIGGGHTS_DECK.format(e=repr(a.restitution),
-                                                 cols=" ".join("c_pgl[%d]" % k for k in range(1, 17)),
-                                                 cfmt=" ".join(["%.17g"] * 16), afmt=" %.17g" * 9, **vals),
+        "LIGGGHTS": (peers.liggghts_deck(setup, a.restitution, 20000, 0.05),
                      [shutil.which("liggghts") or "liggghts", "-echo", "none", "-log", "none"]),
-        "LAMMPS": (peers.LAMMPS_DECK.format(e=repr(peers.tsuji_parameter_for(alpha)), xt=repr(math.sqrt(4 * Gs / Es)),
-                                            **vals),
+        "LAMMPS": (peers.lammps_deck(setup, a.restitution, 20000, 0.05)[0],
                    [shutil.which("lmp") or "lmp", "-echo", "none", "-log", "none", "-nocite"]),
     }
     for code, (deck, cmd) in decks.items():

@@ -40,11 +40,7 @@ VARIANTS = [
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    extra = []
-    if "--" in argv:
-        k = argv.index("--")
-        argv, extra = argv[:k], argv[k + 1:]
+    argv, extra = crosscheck.split_at_dashes(argv)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("packing")
     ap.add_argument("-o", "--out", required=True, help="directory of the variants' run directories")

@@ -78,9 +78,9 @@ def write_data(path, rows, diameter, density, margin):
     return lo, hi
 
 
-DECK = """\
-# LIGGGHTS 3.8 benchmark deck written by benchmarks/liggghts/run_liggghts.py
-# type 1 = mobile spheres (integrated), type 2 = fixed spheres (never integrated, fixed-fixed excluded)
+# SI units, granular atoms, a fixed box, one process or several; also used by the static-state
+# cross-check (benchmarks/crosscheck/peers.py).
+HEADER = """\
 units           si
 atom_style      granular
 atom_modify     map array
@@ -90,7 +90,30 @@ communicate     single vel yes
 processors      * * *
 # E > 1e9 Pa is refused by the material checks unless hard_particles is on
 hard_particles  yes
+"""
 
+# The material (two atom types with the same properties) and the contact law; also used by the
+# static-state cross-check (benchmarks/crosscheck/peers.py).
+MATERIAL_AND_LAW = """\
+fix             m1 all property/global youngsModulus peratomtype {E} {E}
+fix             m2 all property/global poissonsRatio peratomtype {nu} {nu}
+fix             m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}
+fix             m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
+
+# Hertz normal + Mindlin-like tangential spring with history and Coulomb cap (default tangential damping on)
+pair_style      gran model hertz tangential history
+pair_coeff      * *
+"""
+
+
+def material_and_law(youngs, poisson, restitution, friction):
+    return MATERIAL_AND_LAW.format(E=repr(youngs), nu=repr(poisson), e=repr(restitution), mu=repr(friction))
+
+
+DECK = """\
+# LIGGGHTS 3.8 benchmark deck written by benchmarks/liggghts/run_liggghts.py
+# type 1 = mobile spheres (integrated), type 2 = fixed spheres (never integrated, fixed-fixed excluded)
+{header}
 read_data       {data}
 
 group           mobile type 1
@@ -102,15 +125,7 @@ group           fixed type 2
 neighbor        {skin} bin
 neigh_modify    delay 0 every 1 check yes exclude group fixed fixed
 
-fix             m1 all property/global youngsModulus peratomtype {E} {E}
-fix             m2 all property/global poissonsRatio peratomtype {nu} {nu}
-fix             m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}
-fix             m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}
-
-# Hertz normal + Mindlin-like tangential spring with history and Coulomb cap (default tangential damping on)
-pair_style      gran model hertz tangential history
-pair_coeff      * *
-
+{material_and_law}
 timestep        {dt}
 fix             grav all gravity {g} vector 0.0 0.0 -1.0
 fix             integr mobile nve/sphere
@@ -208,8 +223,8 @@ def main(argv=None):
         # LIGGGHTS 3.8's dump_modify format takes one C format string for the whole line
         dump = ("dump            d1 all custom {n} dump.bench id type x y z vx vy vz fx fy fz radius\n"
                 "dump_modify     d1 format \"%d %d" + " %.17g" * 10 + "\"\n").format(n=a.steps)
-    deck = DECK.format(data="bench.data", skin_d=a.skin, skin=repr(a.skin * a.diameter), E=repr(a.youngs),
-                       nu=repr(a.poisson), e=repr(a.restitution), mu=repr(a.friction), dt=repr(dt),
+    deck = DECK.format(header=HEADER, data="bench.data", skin_d=a.skin, skin=repr(a.skin * a.diameter),
+                       material_and_law=material_and_law(a.youngs, a.poisson, a.restitution, a.friction), dt=repr(dt),
                        g=repr(a.gravity), thermo=a.steps, steps=a.steps, dump=dump)
     with open(os.path.join(a.workdir, "in.bench"), "w") as f:
         f.write(deck)
