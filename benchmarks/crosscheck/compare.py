@@ -7,7 +7,8 @@ Per state, over the contacts with at least one mobile sphere and over the mobile
   barycentre change of the mobile spheres along z, mean displacement |x - x0|, both in d
 Against the first state (packrelax):
   KS         two-sample Kolmogorov-Smirnov distance of the F_n distributions
-  common     contacts (unordered id pairs) in both states / contacts in either (over the union)
+  common     contacts (unordered id pairs) in both states / contacts in either (over the union), and
+             / contacts of the state that has more (over the larger)
   corr F_n   Pearson correlation of F_n over the contacts in common
 """
 import os
@@ -76,6 +77,8 @@ def compare(setup, states):
             union = len(np.union1d(ref_keys, keys))
             m["KS_Fn_vs_first"] = ks_distance(ref_fn, fn)
             m["common_vs_first"] = len(common) / union if union else float("nan")
+            larger = max(len(ref_keys), len(keys))
+            m["common_of_larger_vs_first"] = len(common) / larger if larger else float("nan")
             m["corr_Fn_vs_first"] = float(np.corrcoef(ref_fn[ia], fn[ib])[0, 1]) if len(common) > 1 else float("nan")
         cols.append(m)
     return {"n_spheres": int(len(setup["ids"])), "n_mobile": int((~setup["fixed"]).sum()),
@@ -90,6 +93,7 @@ ROWS = [("steps", "steps", "%d"), ("converged", "reached the criterion", "%s"),
        [("q(%g)" % e, "q(%g)" % e, "%.4f") for e in EPSILONS] + \
        [("mean_Fn_N", "mean F_n [N]", "%.4g"), ("KS_Fn_vs_first", "KS(F_n) vs first column", "%.4f"),
         ("common_vs_first", "contacts in common (of union)", "%.4f"),
+        ("common_of_larger_vs_first", "contacts in common (of larger)", "%.4f"),
         ("corr_Fn_vs_first", "corr(F_n) over common", "%.4f"),
         ("barycentre_change_d", "barycentre change [d]", "%.3e"),
         ("mean_displacement_d", "mean displacement [d]", "%.4f"), ("wall_s", "wall [s]", "%.0f")]

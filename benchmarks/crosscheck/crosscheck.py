@@ -153,7 +153,7 @@ def relax_with(code, driver_factory, setup, a):
     """Advance a peer code chunk by chunk until the packrelax criteria hold (or --max-steps)."""
     t0 = time.monotonic()
     drv = driver_factory()
-    last = None
+    last = 0  # the dumps of step 0 (setup) are dropped after the first chunk
     history = []
     try:
         while True:
