@@ -10,6 +10,8 @@ Against the first state (packrelax):
   common     contacts (unordered id pairs) in both states / contacts in either (over the union), and
              / contacts of the state that has more (over the larger)
   corr F_n   Pearson correlation of F_n over the contacts in common
+  unshared   the contacts in only one of the two states, and their median F_n over the mean F_n of both
+  centres    the median distance between a mobile sphere's centres in the two states [d]
 """
 import os
 import sys
@@ -80,6 +82,13 @@ def compare(setup, states):
             larger = max(len(ref_keys), len(keys))
             m["common_of_larger_vs_first"] = len(common) / larger if larger else float("nan")
             m["corr_Fn_vs_first"] = float(np.corrcoef(ref_fn[ia], fn[ib])[0, 1]) if len(common) > 1 else float("nan")
+            unshared = np.concatenate([ref_fn[~np.isin(ref_keys, keys)], fn[~np.isin(keys, ref_keys)]])
+            both_mean = 0.5 * (ref_fn.mean() + fn.mean()) if len(fn) and len(ref_fn) else float("nan")
+            m["unshared_contacts"] = int(len(unshared))
+            m["unshared_median_Fn_rel"] = float(np.median(unshared) / both_mean) if len(unshared) else float("nan")
+            mob = ~setup["fixed"]
+            m["median_centre_difference_d"] = float(
+                np.median(np.linalg.norm(st["x"][mob] - states[0]["x"][mob], axis=1)) / setup["diameter"])
         cols.append(m)
     return {"n_spheres": int(len(setup["ids"])), "n_mobile": int((~setup["fixed"]).sum()),
             "diameter_m": setup["diameter"], "friction": setup["friction"], "dt_s": setup["dt"],
@@ -95,6 +104,9 @@ ROWS = [("steps", "steps", "%d"), ("converged", "reached the criterion", "%s"),
         ("common_vs_first", "contacts in common (of union)", "%.4f"),
         ("common_of_larger_vs_first", "contacts in common (of larger)", "%.4f"),
         ("corr_Fn_vs_first", "corr(F_n) over common", "%.4f"),
+        ("unshared_contacts", "contacts in only one of the two", "%d"),
+        ("unshared_median_Fn_rel", "their median F_n / mean F_n", "%.4f"),
+        ("median_centre_difference_d", "median centre difference [d]", "%.2e"),
         ("barycentre_change_d", "barycentre change [d]", "%.3e"),
         ("mean_displacement_d", "mean displacement [d]", "%.4f"), ("wall_s", "wall [s]", "%.0f")]
 
