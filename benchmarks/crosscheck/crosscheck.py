@@ -203,6 +203,8 @@ def main(argv=None):
                     help="LAMMPS binary; empty or 'none': no LAMMPS column (%(default)s)")
     ap.add_argument("--codes", default="liggghts,lammps", help="peer codes to run (%(default)s)")
     ap.add_argument("--reuse", action="store_true", help="reuse DIR/packrelax when it holds a complete run")
+    ap.add_argument("--packrelax-run", default=None,
+                    help="compare this complete packrelax run directory of PACKING instead of running packrelax")
     ap.add_argument("--peers-from", default=None,
                     help="take the peers' static states from an earlier crosscheck directory of the same packing "
                          "and selection instead of running them (their relaxation does not depend on packrelax's law)")
@@ -225,8 +227,13 @@ def main(argv=None):
         fail("no such packing: %s" % a.packing)
     os.makedirs(a.out, exist_ok=True)
 
-    pr_dir = os.path.join(a.out, "packrelax")
-    run_packrelax(os.path.abspath(a.packrelax), os.path.abspath(a.packing), extra, pr_dir, a.reuse)
+    if a.packrelax_run:
+        pr_dir = a.packrelax_run
+        if not os.path.exists(os.path.join(pr_dir, "summary.json")):
+            fail("%s is not a complete run directory (no summary.json)" % pr_dir)
+    else:
+        pr_dir = os.path.join(a.out, "packrelax")
+        run_packrelax(os.path.abspath(a.packrelax), os.path.abspath(a.packing), extra, pr_dir, a.reuse)
     setup, pr = load_packrelax(pr_dir)
     e = a.restitution if a.restitution is not None else (setup["law"].get("restitution") or 0.5)
     if not (0.05 < e <= 1.0):
