@@ -120,6 +120,8 @@ def save_state(path, st):
 
 
 def load_state(path, setup, restitution):
+    if not os.path.exists(path):
+        fail("no peer state %s (run crosscheck.py without --peers-from there first)" % path)
     z = np.load(path)
     if not np.array_equal(z["ids"], setup["ids"]):
         fail("%s holds another packing's spheres than this packrelax run" % path)
