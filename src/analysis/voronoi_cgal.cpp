@@ -179,6 +179,12 @@ HullPlanes convex_hull_planes(const std::vector<Vec3>& points) {
     std::vector<Vec3> v;
     for (auto vd : mesh.vertices_around_face(mesh.halfedge(f))) v.push_back(to_vec(mesh.point(vd)));
     if (v.size() < 3) continue;
+    // The facet's cycle starts at its lexicographically smallest vertex (orientation kept): the
+    // vertex CGAL hands out first follows the hull's construction order, which depends on where
+    // the allocator put its records, and the normal's last bits would follow it.
+    std::rotate(v.begin(), std::min_element(v.begin(), v.end(), [](const Vec3& a, const Vec3& b) {
+                  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+                }), v.end());
     Vec3 nrm = (v[1] - v[0]).cross(v[2] - v[0]);
     const double len = nrm.norm();
     if (!(len > 0)) continue;
