@@ -10,3 +10,5 @@ add_library(packrelax_analysis STATIC ${_srcs} $<TARGET_OBJECTS:packrelax_analys
 target_include_directories(packrelax_analysis PUBLIC ${PACKRELAX_INCLUDE_ROOTS})
 target_link_libraries(packrelax_analysis PUBLIC packrelax_model packrelax_geometry packrelax_io
   PRIVATE CGAL::CGAL packrelax_warnings)
+# Position-independent like every module: the Python module links it into a shared object.
+set_target_properties(packrelax_analysis PROPERTIES POSITION_INDEPENDENT_CODE ON)

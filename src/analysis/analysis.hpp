@@ -1,5 +1,6 @@
 #pragma once
 #include <limits>
+#include <nlohmann/json.hpp>
 // The analysis of a static state (paper §V–XI; DESIGN.md "Analysis"). One entry point:
 //
 //   AnalysisResult analyze(const StaticState&, const AnalysisOptions&);
@@ -162,6 +163,10 @@ struct AnalysisResult {
 };
 
 AnalysisResult analyze(const StaticState& state, const AnalysisOptions& options = {});
+
+// The content of analysis.json: every scalar of `result` (NaN as null), the fits, what is
+// unavailable and why, the timings, and the list of curve files.
+nlohmann::json analysis_json(const AnalysisResult& result);
 
 // Writes into `dir` (created if needed): analysis.json, one CSV per curve (<table.name>.csv),
 // tables.md and tables.csv in the paper's form. Every file is written to a temporary name in the

@@ -1,3 +1,4 @@
+// analysis_json: the content of analysis.json.
 // write_analysis: analysis.json, one CSV per curve, tables.md and tables.csv (paper's Tables I–III).
 // write_analysis_vtk: spheres.vtp + contacts.vtp with local φ for ParaView (paper Figure 1).
 // Every file goes through io's write_file_atomically (temporary file + rename).
@@ -51,7 +52,23 @@ json pz_json(const PzFit& f) {
   return j;
 }
 
-json to_json(const AnalysisResult& r) {
+void write_csv(std::ostream& os, const Table& t) {
+  for (std::size_t c = 0; c < t.columns.size(); ++c) os << (c ? "," : "") << t.columns[c];
+  os << '\n';
+  for (const auto& row : t.rows) {
+    for (std::size_t c = 0; c < row.size(); ++c) os << (c ? "," : "") << fmt(row[c], "%.10g");
+    os << '\n';
+  }
+}
+
+std::string md(double v, const char* f) {
+  const std::string s = fmt(v, f);
+  return s.empty() ? "—" : s;
+}
+
+}  // namespace
+
+json analysis_json(const AnalysisResult& r) {
   const auto& o = r.options;
   json j;
   j["n"] = r.n;
@@ -127,29 +144,13 @@ json to_json(const AnalysisResult& r) {
   return j;
 }
 
-void write_csv(std::ostream& os, const Table& t) {
-  for (std::size_t c = 0; c < t.columns.size(); ++c) os << (c ? "," : "") << t.columns[c];
-  os << '\n';
-  for (const auto& row : t.rows) {
-    for (std::size_t c = 0; c < row.size(); ++c) os << (c ? "," : "") << fmt(row[c], "%.10g");
-    os << '\n';
-  }
-}
-
-std::string md(double v, const char* f) {
-  const std::string s = fmt(v, f);
-  return s.empty() ? "—" : s;
-}
-
-}  // namespace
-
 void write_analysis(const std::string& dir, const AnalysisResult& r) {
   namespace fs = std::filesystem;
   const fs::path out(dir);
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw InputError("write_analysis: cannot create " + dir + ": " + ec.message());
-  const json j = to_json(r);
+  const json j = analysis_json(r);
   write_file_atomically(out / "analysis.json", [&](std::ostream& os) { os << j.dump(2) << '\n'; });
   for (const Table* t : r.tables())
     write_file_atomically(out / (t->name + ".csv"), [&](std::ostream& os) { write_csv(os, *t); });
