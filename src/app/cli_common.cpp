@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <limits>
@@ -54,6 +55,20 @@ void add_region_options(CLI::App& cmd, RegionCliOptions& o) {
                "Explicit region coordinates are offsets from the fitted container centre");
 }
 
+void require_finite_numbers(CLI::App& app) {
+  static const CLI::Validator finite(
+      [](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end != value.c_str() && *end == '\0' && !std::isfinite(v)) return "must be a finite number, not " + value;
+        return {};
+      },
+      "");
+  for (CLI::Option* opt : app.get_options())
+    if (opt->get_type_name().rfind("FLOAT", 0) == 0) opt->check(finite);
+  for (CLI::App* sub : app.get_subcommands({})) require_finite_numbers(*sub);
+}
+
 Material make_material(const MaterialCliOptions& o) {
   Material m = Material::preset(o.preset);
   if (o.youngs_modulus) m.youngs_modulus = *o.youngs_modulus;
@@ -83,8 +98,8 @@ UnitOptions unit_options(const PackingInputOptions& o) {
 
 constexpr const char* kFromNearestNeighbours = "median nearest-neighbour distance";
 
-void warn(LoadedPacking& lp, std::string message) {
-  std::cerr << "packrelax: warning: " << message << "\n";
+void warn(LoadedPacking& lp, std::string message, bool print) {
+  if (print) std::cerr << "packrelax: warning: " << message << "\n";
   lp.warnings.push_back(std::move(message));
 }
 
@@ -99,7 +114,8 @@ std::string metres(double v) {
 // The unit sanity check of load_packing: a packing's nearest-neighbour spacing is about one bead
 // diameter, so a spacing far from the bead diameter means the file's length unit is probably not
 // the one given. Suggests the absolute unit that brings the spacing nearest the bead diameter.
-void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o, const Material& material) {
+void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o, const Material& material,
+                                bool print) {
   const Packing& p = lp.packing;
   if (p.size() < 2) return;
   const double bead = o.bead_diameter.value_or(material.bead_diameter);
@@ -129,24 +145,12 @@ void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o,
     msg += "--length-unit " + best + " gives " + metres(in_file_units * best_scale) + "; ";
   }
   msg += "--length-unit d reads it as dimensionless (bead size from --bead-diameter)";
-  warn(lp, msg);
+  warn(lp, msg, print);
 }
 
-}  // namespace
-
-LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres) {
-  ReadOptions ro;
-  ro.format = parse_file_format(o.format);
-  ro.columns = o.columns;
-  ro.frame = o.frame;
-  ro.min_spheres = std::max<std::size_t>(1, min_spheres);
-  ro.validate();
-  const UnitOptions u = unit_options(o);
-
-  LoadedPacking out;
-  std::vector<std::string> reader_warnings;
-  out.packing = read_packing(o.path, ro, &reader_warnings);
-  for (auto& w : reader_warnings) warn(out, std::move(w));
+// The nominal diameter in file units: the --diameter option, else the median measured diameter,
+// else the median nearest-neighbour distance.
+void set_nominal_diameter(LoadedPacking& out, const PackingInputOptions& o, const UnitOptions& u) {
   out.unit = u.unit;
   if (auto d = nominal_diameter_in_file_units(out.packing, u)) {
     out.file_diameter = *d;
@@ -159,15 +163,48 @@ LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t 
     out.diameter_source = kFromNearestNeighbours;
   }
   out.packing.nominal_diameter = out.file_diameter;
+}
+
+void to_si(LoadedPacking& out, const PackingInputOptions& o, const UnitOptions& u, const Material& material,
+           bool print_warnings) {
+  out.metres_per_unit = metres_per_file_unit(u, out.file_diameter, material);
+  apply_units(out.packing, u, out.file_diameter, material);
+  check_spacing_against_bead(out, o, material, print_warnings);
+}
+
+}  // namespace
+
+LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres, bool print_warnings) {
+  ReadOptions ro;
+  ro.format = parse_file_format(o.format);
+  ro.columns = o.columns;
+  ro.frame = o.frame;
+  ro.min_spheres = std::max<std::size_t>(1, min_spheres);
+  ro.validate();
+  const UnitOptions u = unit_options(o);
+
+  LoadedPacking out;
+  std::vector<std::string> reader_warnings;
+  out.packing = read_packing(o.path, ro, &reader_warnings);
+  for (auto& w : reader_warnings) warn(out, std::move(w), print_warnings);
+  set_nominal_diameter(out, o, u);
   return out;
 }
 
-LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres) {
-  LoadedPacking out = load_packing_file_units(o, min_spheres);
+LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres,
+                           bool print_warnings) {
+  LoadedPacking out = load_packing_file_units(o, min_spheres, print_warnings);
+  to_si(out, o, unit_options(o), material, print_warnings);
+  return out;
+}
+
+LoadedPacking load_packing_from_memory(Packing packing, const PackingInputOptions& o, const Material& material,
+                                       bool print_warnings) {
   const UnitOptions u = unit_options(o);
-  out.metres_per_unit = metres_per_file_unit(u, out.file_diameter, material);
-  apply_units(out.packing, u, out.file_diameter, material);
-  check_spacing_against_bead(out, o, material);
+  LoadedPacking out;
+  out.packing = std::move(packing);
+  set_nominal_diameter(out, o, u);
+  to_si(out, o, u, material, print_warnings);
   return out;
 }
 
@@ -196,6 +233,53 @@ RegionOptions make_region_options(const RegionCliOptions& o) {
   r.mobile_count = o.mobile_count;
   r.validate();
   return r;
+}
+
+nlohmann::json container_json(const ContainerFit& fit) {
+  nlohmann::json c;
+  c["kind"] = to_string(fit.kind);
+  c["reason"] = fit.reason;
+  c["centre_d"] = {fit.centre.x(), fit.centre.y(), fit.centre.z()};
+  if (fit.kind == ContainerKind::Cylinder) {
+    c["wall_radius_d"] = fit.wall_radius;
+    c["outer_centre_radius_d"] = fit.outer_centre_radius;
+  } else if (fit.kind == ContainerKind::Box) {
+    c["box_lo_d"] = {fit.box_lo.x(), fit.box_lo.y(), fit.box_lo.z()};
+    c["box_hi_d"] = {fit.box_hi.x(), fit.box_hi.y(), fit.box_hi.z()};
+  } else {
+    c["bounding_radius_d"] = fit.bounding_radius;
+  }
+  c["floor"] = {{"kind", to_string(fit.floor_kind)}, {"z_d", fit.floor_z}};
+  c["top"] = {{"kind", to_string(fit.top_kind)}, {"z_d", fit.top_z}};
+  return c;
+}
+
+nlohmann::json region_json(const RegionSummary& region) {
+  return {{"kind", to_string(region.kind)},     {"description", region.region},
+          {"mobile", region.mobile},            {"fixed", region.fixed},
+          {"min_mobile_clearance_d", region.min_mobile_clearance},
+          {"max_clearance_d", region.max_clearance}};
+}
+
+void add_analysis_options(CLI::App& cmd, AnalysisCliOptions& o) {
+  cmd.add_option("--margin", o.margin, "Raw input without fixed spheres: analyse spheres this deep inside the hull [d]")
+      ->capture_default_str();
+  cmd.add_option("--mobile-margin", o.mobile_margin,
+                 "Shrink the analysed mobile region by this distance from the fixed spheres [d]")
+      ->capture_default_str();
+  cmd.add_option("--q-epsilon", o.q_epsilon,
+                 "q counts contacts with |Ft| >= mu Fn (1 - eps); the default is the definition of the routes' "
+                 "sliding flag")
+      ->capture_default_str();
+}
+
+analysis::AnalysisOptions make_analysis_options(const AnalysisCliOptions& o) {
+  analysis::AnalysisOptions opt;
+  opt.margin = o.margin;
+  opt.mobile_margin = o.mobile_margin;
+  opt.q_epsilon = o.q_epsilon;
+  opt.validate();
+  return opt;
 }
 
 }  // namespace packrelax::cli

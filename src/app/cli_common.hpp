@@ -3,9 +3,11 @@
 // diameter, material) or selects the mobile region, and the one function that turns them into a
 // Packing in SI units with its container fit and mobility.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
+#include "analysis/analysis.hpp"
 #include "geometry/container.hpp"
 #include "geometry/region.hpp"
 #include "io/reader.hpp"
@@ -46,6 +48,11 @@ void add_packing_options(CLI::App& cmd, PackingInputOptions& o);
 void add_material_options(CLI::App& cmd, MaterialCliOptions& o);
 void add_region_options(CLI::App& cmd, RegionCliOptions& o);
 
+// Every floating-point option of `app` and of its subcommands rejects NaN and ±inf ("nan", "inf",
+// "1e999"): CLI11's range checks let NaN through, and a NaN tolerance or interval silently changes
+// what a run does.
+void require_finite_numbers(CLI::App& app);
+
 Material make_material(const MaterialCliOptions& o);
 
 // The packing in file units with its nominal diameter (file units) set: the --diameter option,
@@ -64,13 +71,37 @@ struct LoadedPacking {
 // metres is implausible for the bead diameter (the material's, or --bead-diameter): more than
 // kImplausibleSpacingRatio times larger or smaller, as when a file in mm is read as metres.
 inline constexpr double kImplausibleSpacingRatio = 20.0;
-LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres = 1);
+LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres = 1,
+                           bool print_warnings = true);
 
 // Reads and validates, keeping the file's units (nominal_diameter in file units). Both loaders
-// print each warning of the reader (an ignored header column) to stderr.
-LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres = 1);
+// print each warning (an ignored header column, an implausible spacing) to stderr as found unless
+// `print_warnings` is false; LoadedPacking::warnings lists them in every case.
+LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t min_spheres = 1,
+                                      bool print_warnings = true);
+
+// A packing given in memory (centres and measured radii in the units of `o.length_unit`, ids,
+// mobility) converted as load_packing converts a file: the nominal diameter from o.diameter, else
+// the median measured diameter, else the median nearest-neighbour distance; then SI units and the
+// spacing check. o.path names the packing in messages.
+LoadedPacking load_packing_from_memory(Packing packing, const PackingInputOptions& o, const Material& material,
+                                       bool print_warnings = true);
 
 ContainerOptions make_container_options(const RegionCliOptions& o);
 RegionOptions make_region_options(const RegionCliOptions& o);
+
+// The container fit and the region summary as `info --json` writes them (lengths in d).
+nlohmann::json container_json(const ContainerFit& fit);
+nlohmann::json region_json(const RegionSummary& region);
+
+// The analysis options of `analyze`.
+struct AnalysisCliOptions {
+  double margin = 4.0;
+  double mobile_margin = 0.0;
+  double q_epsilon = kSlipThresholdEpsilon;  // the routes' `sliding` flag uses the same
+};
+void add_analysis_options(CLI::App& cmd, AnalysisCliOptions& o);
+// Validated (InputError naming the field).
+analysis::AnalysisOptions make_analysis_options(const AnalysisCliOptions& o);
 
 }  // namespace packrelax::cli

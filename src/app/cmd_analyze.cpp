@@ -17,9 +17,7 @@ struct AnalyzeArgs {
   PackingInputOptions input;  // input.path is a run directory or a packing file
   MaterialCliOptions material;
   RegionCliOptions region;
-  double margin = 4.0;
-  double mobile_margin = 0.0;
-  double q_epsilon = kSlipThresholdEpsilon;  // the routes' `sliding` flag uses the same
+  AnalysisCliOptions analysis;
   std::string out;
 };
 
@@ -41,12 +39,7 @@ int run_analyze(const AnalyzeArgs& a) {
               << "analyze: no forces in a raw packing: q, z_iso, l* and the force quantities are unavailable\n";
     state = raw_state(lp.packing, material);
   }
-  analysis::AnalysisOptions opt;
-  opt.margin = a.margin;
-  opt.mobile_margin = a.mobile_margin;
-  opt.q_epsilon = a.q_epsilon;
-  opt.validate();
-  const analysis::AnalysisResult result = analysis::analyze(state, opt);
+  const analysis::AnalysisResult result = analysis::analyze(state, make_analysis_options(a.analysis));
   analysis::write_analysis(a.out, result);
   analysis::write_analysis_vtk(a.out, state, result);
   std::cerr << "analyze: wrote " << a.out << "/analysis.json, tables.md, the curves and spheres.vtp/contacts.vtp\n";
@@ -62,16 +55,7 @@ Command add_analyze_command(CLI::App& app) {
   add_packing_options(*cmd, args->input);
   add_material_options(*cmd, args->material);
   add_region_options(*cmd, args->region);
-  cmd->add_option("--margin", args->margin,
-                  "Raw input without fixed spheres: analyse spheres this deep inside the hull [d]")
-      ->capture_default_str();
-  cmd->add_option("--mobile-margin", args->mobile_margin,
-                  "Shrink the analysed mobile region by this distance from the fixed spheres [d]")
-      ->capture_default_str();
-  cmd->add_option("--q-epsilon", args->q_epsilon,
-                  "q counts contacts with |Ft| >= mu Fn (1 - eps); the default is the definition of the routes' "
-                  "sliding flag")
-      ->capture_default_str();
+  add_analysis_options(*cmd, args->analysis);
   cmd->add_option("-o,--out", args->out, "Output directory")->required();
   return [args] { return run_analyze(*args); };
 }

@@ -109,26 +109,8 @@ int run_info(const InfoArgs& a) {
     j["nominal_diameter"] = {{"file_units", lp.file_diameter}, {"metres", d}, {"source", lp.diameter_source}};
     j["bounds_d"] = {{"lo", {lo.x() / d, lo.y() / d, lo.z() / d}}, {"hi", {hi.x() / d, hi.y() / d, hi.z() / d}}};
     if (p.has_radii()) j["measured_diameter_over_d"] = to_json(diam);
-    nlohmann::json c;
-    c["kind"] = to_string(fit.kind);
-    c["reason"] = fit.reason;
-    c["centre_d"] = {fit.centre.x(), fit.centre.y(), fit.centre.z()};
-    if (fit.kind == ContainerKind::Cylinder) {
-      c["wall_radius_d"] = fit.wall_radius;
-      c["outer_centre_radius_d"] = fit.outer_centre_radius;
-    } else if (fit.kind == ContainerKind::Box) {
-      c["box_lo_d"] = {fit.box_lo.x(), fit.box_lo.y(), fit.box_lo.z()};
-      c["box_hi_d"] = {fit.box_hi.x(), fit.box_hi.y(), fit.box_hi.z()};
-    } else {
-      c["bounding_radius_d"] = fit.bounding_radius;
-    }
-    c["floor"] = {{"kind", to_string(fit.floor_kind)}, {"z_d", fit.floor_z}};
-    c["top"] = {{"kind", to_string(fit.top_kind)}, {"z_d", fit.top_z}};
-    j["container"] = c;
-    j["region"] = {{"kind", to_string(region.kind)},     {"description", region.region},
-                   {"mobile", region.mobile},            {"fixed", region.fixed},
-                   {"min_mobile_clearance_d", region.min_mobile_clearance},
-                   {"max_clearance_d", region.max_clearance}};
+    j["container"] = container_json(fit);
+    j["region"] = region_json(region);
     j["nearest_neighbour_distance_over_d"] = to_json(nn_stats);
     j["overlap_at_nominal_diameter"] = {{"pairs", overlapping_pairs},
                                         {"pairs_per_sphere", 2.0 * static_cast<double>(overlapping_pairs) /

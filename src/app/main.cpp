@@ -2,34 +2,13 @@
 // message naming what is wrong), 3 a relaxation that did not converge (its run directory says
 // why), 1 an internal failure (a bug: please report it).
 #include <CLI/CLI.hpp>
-#include <cmath>
-#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <string>
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 #include "model/types.hpp"
-
-namespace {
-
-// Every floating-point option of every command rejects NaN and ±inf ("nan", "inf", "1e999"): CLI11's
-// range checks let NaN through, and a NaN tolerance or interval silently changes what a run does.
-void require_finite_numbers(CLI::App& app) {
-  static const CLI::Validator finite(
-      [](std::string& value) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(value.c_str(), &end);
-        if (end != value.c_str() && *end == '\0' && !std::isfinite(v)) return "must be a finite number, not " + value;
-        return {};
-      },
-      "");
-  for (CLI::Option* opt : app.get_options())
-    if (opt->get_type_name().rfind("FLOAT", 0) == 0) opt->check(finite);
-  for (CLI::App* sub : app.get_subcommands({})) require_finite_numbers(*sub);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"packrelax: virtual packings from tomography data (Delaney, Di Matteo, Aste protocol)"};
@@ -45,7 +24,7 @@ int main(int argc, char** argv) {
   commands["generate"] = packrelax::cli::add_generate_command(app);
   // Any command's options can come from a file: packrelax run --config run.ini ...
   app.set_config("--config", "", "Read options from an INI/TOML file (as written to DIR/config.ini by run)");
-  require_finite_numbers(app);
+  packrelax::cli::require_finite_numbers(app);
 
   try {
     app.parse(argc, argv);
