@@ -14,6 +14,9 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 option(PACKRELAX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PACKRELAX_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The Python module (python/): built when pybind11, the Python headers and numpy are found; a
+# message says what is missing otherwise.
+option(PACKRELAX_PYTHON "Build the Python module packrelax (pybind11)" ON)
 # -DPACKRELAX_SANITIZE=address,undefined: the sanitizer test build (scripts/sanitize.sh).
 include(Sanitize)
 
@@ -39,6 +42,12 @@ target_compile_options(packrelax_warnings INTERFACE -Wall -Wextra -Wpedantic -Wn
 add_subdirectory(src)
 add_subdirectory(solvers)
 add_subdirectory(src/app)
+set(PACKRELAX_PYTHON_BUILT OFF)
+if(PACKRELAX_PYTHON)
+  add_subdirectory(python)
+else()
+  message(STATUS "Python module not built: PACKRELAX_PYTHON is OFF")
+endif()
 
 if(PACKRELAX_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)

@@ -14,6 +14,8 @@ PACKAGES=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
+  # The Python module (python/) and its tests.
+  python3-dev pybind11-dev python3-pybind11 python3-pytest
 )
 
 missing=()

@@ -3,24 +3,8 @@
 # plot_figures: registered only when a Python 3 interpreter with matplotlib + numpy is available
 # (Debian: python3-matplotlib python3-numpy, installed by scripts/setup.sh).
 find_package(Python3 COMPONENTS Interpreter)
-
-set(_plot_python "")
-set(_plot_candidates "")
-if(Python3_Interpreter_FOUND)
-  list(APPEND _plot_candidates "${Python3_EXECUTABLE}")
-endif()
-# A pyenv/venv python found first on PATH may lack the Debian matplotlib; try the system one.
-if(EXISTS /usr/bin/python3)
-  list(APPEND _plot_candidates /usr/bin/python3)
-endif()
-foreach(_py IN LISTS _plot_candidates)
-  execute_process(COMMAND "${_py}" -c "import matplotlib, numpy"
-                  RESULT_VARIABLE _plot_rc OUTPUT_QUIET ERROR_QUIET)
-  if(_plot_rc EQUAL 0)
-    set(_plot_python "${_py}")
-    break()
-  endif()
-endforeach()
+include(PackrelaxPython)
+packrelax_python_with(_plot_python "import matplotlib, numpy")
 
 # Test names start with scripts_ so that `ctest -R scripts` selects them.
 if(_plot_python)
