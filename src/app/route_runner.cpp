@@ -51,6 +51,11 @@ void add_law_options(CLI::App& cmd, RouteCliOptions& o) {
   cmd.add_option("--limit-normal-force", o.limit_normal_force,
                  "Explicit: clamp the normal force at F_n >= 0 (true: paper; false: the dashpot may pull, as the peers' "
                  "defaults)");
+  cmd.add_option("--dashpot-limiter", o.dashpot_limiter,
+                 "Explicit: cap the dashpots per contact at KAPPA m*/dt (tangential KAPPA (2/7) m*/dt) for the "
+                 "stability of the explicit scheme, whatever --law (default 0.15; 0: none, as in LIGGGHTS and "
+                 "LAMMPS)")
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 contact::LawOptions law_options(const RouteCliOptions& a) {
@@ -152,6 +157,7 @@ relax::ExplicitOptions explicit_options(const RouteCliOptions& a, const Vec3& gr
   relax::ExplicitOptions o;
   if (a.dt) o.integrator.dt = *a.dt;
   o.integrator.dt_fraction = a.dt_fraction;
+  if (a.dashpot_limiter) o.integrator.dashpot_stability = *a.dashpot_limiter;
   o.integrator.threads = a.threads;
   o.integrator.mass_scaling = a.mass_scaling;
   o.integrator.gravity = gravity;

@@ -33,6 +33,9 @@ struct RouteCliOptions {
   std::optional<std::string> tangential_dashpot, cap_normal_force, damping_model;
   std::optional<double> restitution;
   std::optional<bool> limit_normal_force;
+  // The integrator's dashpot limiter κ (dem::IntegratorOptions::dashpot_stability), under every law;
+  // unset: its default. The peer codes have none (0).
+  std::optional<double> dashpot_limiter;
   std::vector<double> gravity = {0, 0, -9.81};
   // Ipopt stage 2 (friction-constrained force network), run after a converged stage 1 ("on").
   std::string friction_stage = "on";

@@ -47,13 +47,25 @@ TEST(CliLaw, PresetAndSwitchesAreRecordedInTheSummary) {
       EXPECT_DOUBLE_EQ(law["restitution"].get<double>(), c.args.find("0.4") != std::string::npos ? 0.4 : 0.5);
     else
       EXPECT_TRUE(law["restitution"].is_null());
+    // The dashpot limiter is the integrator's, the same under every law unless --dashpot-limiter.
+    const double kappa = read_json(out / "summary.json")["damping"]["dashpot_stability_kappa"].get<double>();
+    EXPECT_DOUBLE_EQ(kappa, 0.15) << c.args;
+  }
+  for (const double kappa : {0.0, 0.1}) {
+    const auto out = scratch_dir("law_cli_limiter");
+    const auto r = run_cli(relax_args("--law liggghts --dashpot-limiter " + std::to_string(kappa), out));
+    ASSERT_EQ(r.exit_code, 3) << r.err;
+    const auto damping = read_json(out / "summary.json")["damping"];
+    EXPECT_DOUBLE_EQ(damping["dashpot_stability_kappa"].get<double>(), kappa);
+    EXPECT_EQ(damping["max_normal_dashpot"].is_null(), kappa == 0.0) << damping.dump();
   }
 }
 
 TEST(CliLaw, BadLawValuesAreInputErrors) {
   for (const std::string bad : {"--law hooke", "--restitution 0.3", "--law liggghts --restitution 0",
                                 "--law liggghts --restitution 1.5", "--tangential-dashpot sideways",
-                                "--limit-normal-force maybe", "--settle-drag-steps -1", "--settle-drag-steps 0.25"}) {
+                                "--limit-normal-force maybe", "--settle-drag-steps -1", "--settle-drag-steps 0.25",
+                                "--dashpot-limiter -0.1", "--dashpot-limiter nan"}) {
     const auto out = scratch_dir("law_cli_bad");
     const auto r = run_cli(relax_args(bad, out));
     EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.err;
