@@ -1,6 +1,7 @@
 #pragma once
 // Internal to the implicit route: what the stages of one solve share — the options, the summary they
 // report into, the bed, the wall clock and the stop request.
+#include <cmath>
 #include <limits>
 #include <optional>
 
@@ -24,6 +25,7 @@ class SolveContext {
   // ImplicitOptions::max_ratio_growth × the true ratio at the start (infinite when off): no stage
   // may leave the bed above it.
   double ceiling = std::numeric_limits<double>::infinity();
+  bool has_ceiling() const { return std::isfinite(ceiling); }
   bool above_ceiling(double ratio) const { return !(ratio <= ceiling); }
 
   // Polls the stop request and the wall-time limit (in that order; neither once a stop is due).
