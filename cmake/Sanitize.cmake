@@ -6,6 +6,8 @@
 # -fno-omit-frame-pointer keeps the reports' stacks complete. -fno-sanitize-recover=all makes the
 # first report of any recoverable sanitizer (UBSan above all) end the process with a non-zero exit,
 # so that a test or a CLI run under scripts/sanitize.sh fails instead of printing and going on.
+# PACKRELAX_TEST_TIMEOUT_SCALE multiplies every ctest timeout: an instrumented build runs 3-10x
+# slower (the CLI generate test takes ~500 s of its 600 s under ASan), so it defaults to 4 there.
 set(PACKRELAX_SANITIZE "" CACHE STRING
     "Comma list of sanitizers for -fsanitize= (e.g. address,undefined); empty: none")
 
@@ -27,3 +29,20 @@ if(PACKRELAX_SANITIZE)
   add_link_options(-fsanitize=${PACKRELAX_SANITIZE})
   message(STATUS "packrelax: sanitizers ${PACKRELAX_SANITIZE} (${_flags})")
 endif()
+
+if(PACKRELAX_SANITIZE)
+  set(_scale_default 4)
+else()
+  set(_scale_default 1)
+endif()
+set(PACKRELAX_TEST_TIMEOUT_SCALE ${_scale_default} CACHE STRING
+    "Factor on every ctest timeout (4 under sanitizers, else 1)")
+if(NOT PACKRELAX_TEST_TIMEOUT_SCALE MATCHES "^[1-9][0-9]*$")
+  message(FATAL_ERROR "PACKRELAX_TEST_TIMEOUT_SCALE='${PACKRELAX_TEST_TIMEOUT_SCALE}': expected a positive integer")
+endif()
+
+# packrelax_timeout(VAR SECONDS): VAR = SECONDS x PACKRELAX_TEST_TIMEOUT_SCALE.
+function(packrelax_timeout VAR SECONDS)
+  math(EXPR _t "${SECONDS} * ${PACKRELAX_TEST_TIMEOUT_SCALE}")
+  set(${VAR} ${_t} PARENT_SCOPE)
+endfunction()

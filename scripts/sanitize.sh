@@ -11,6 +11,11 @@
 # --targets builds only those ninja targets (e.g. "packrelax test_app"); pair it with a
 # --ctest-regex that selects only their tests (ctest reports the tests of unbuilt binaries as failed).
 #
+# The Python module is not built here: an instrumented extension cannot be loaded by the
+# uninstrumented Debian interpreter without preloading the sanitizer runtime; tests/python runs
+# the same library code through the module in the normal build. Test timeouts are 4x the normal
+# ones (PACKRELAX_TEST_TIMEOUT_SCALE).
+#
 # Sanitizer reports go to DIR/sanitize-logs/<sanitizer>.<pid> (not to the programs' stderr, which
 # the tests read); the suppression files in scripts/sanitize/ hold the known reports of the
 # uninstrumented third-party libraries, each entry with a comment saying what it is.
@@ -35,7 +40,7 @@ while [[ $# -gt 0 ]]; do
     --with-long) LABEL_EXCLUDE=""; shift ;;
     --ctest-regex) [[ $# -ge 2 ]] || die "--ctest-regex needs a value"; CTEST_REGEX="$2"; shift 2 ;;
     --targets) [[ $# -ge 2 ]] || die "--targets needs a value"; TARGETS="$2"; shift 2 ;;
-    -h|--help) sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (--help)" ;;
   esac
 done
@@ -68,7 +73,7 @@ if [[ $DO_BUILD -eq 1 ]]; then
   launcher=()
   if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPACKRELAX_SANITIZE="$SANITIZERS" \
-    -DPACKRELAX_BUILD_BENCHMARKS=OFF "${launcher[@]}" >"$BUILD/sanitize-configure.log" 2>&1 ||
+    -DPACKRELAX_BUILD_BENCHMARKS=OFF -DPACKRELAX_PYTHON=OFF "${launcher[@]}" >"$BUILD/sanitize-configure.log" 2>&1 ||
     { tail -30 "$BUILD/sanitize-configure.log"; die "configure failed (log: $BUILD/sanitize-configure.log)"; }
   echo "sanitize.sh: building $BUILD (-fsanitize=$SANITIZERS, -j$JOBS${TARGETS:+, targets $TARGETS})"
   # shellcheck disable=SC2086 # TARGETS is a list of words

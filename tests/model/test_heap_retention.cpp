@@ -34,6 +34,10 @@ TEST(HeapRetention, NestsAndCountsItsScopes) {
 #if defined(__GLIBC__)
 // What glibc holds: mmapped blocks in use (hblkhd) and free bytes kept in the main heap (fordblks).
 TEST(HeapRetention, KeepsALargeFreedBlockInTheHeapUntilItEnds) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer replaces glibc's malloc: mallinfo2() reads zeros and mallopt() does not "
+                  "act, so glibc's heap cannot be observed in this build";
+#endif
   ASSERT_EQ(HeapRetention::depth(), 0);
   const std::size_t free0 = mallinfo2().fordblks;  // free bytes the heap already held
   {

@@ -20,6 +20,7 @@ foreach(_t IN LISTS _py_tests)
   add_test(NAME ${_name}
            COMMAND "${PACKRELAX_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider ${_t}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(${_name} PROPERTIES TIMEOUT 600 LABELS "python"
+  packrelax_timeout(_timeout 600)
+  set_tests_properties(${_name} PROPERTIES TIMEOUT ${_timeout} LABELS "python"
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PACKRELAX_BINARY=$<TARGET_FILE:packrelax>;PACKRELAX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()

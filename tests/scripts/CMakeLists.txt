@@ -7,13 +7,16 @@ include(PackrelaxPython)
 packrelax_python_with(_plot_python "import matplotlib, numpy")
 
 # Test names start with scripts_ so that `ctest -R scripts` selects them.
+packrelax_timeout(_t300 300)
+packrelax_timeout(_t600 600)
+packrelax_timeout(_t900 900)
 if(_plot_python)
   add_test(NAME scripts_plot_figures
            COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_figures.py)
-  set_tests_properties(scripts_plot_figures PROPERTIES TIMEOUT 600 LABELS "scripts")
+  set_tests_properties(scripts_plot_figures PROPERTIES TIMEOUT ${_t600} LABELS "scripts")
   add_test(NAME scripts_plot_routes
            COMMAND "${_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_routes.py)
-  set_tests_properties(scripts_plot_routes PROPERTIES TIMEOUT 300 LABELS "scripts")
+  set_tests_properties(scripts_plot_routes PROPERTIES TIMEOUT ${_t300} LABELS "scripts")
 else()
   message(STATUS "plot_figures test not registered: no Python 3 with matplotlib and numpy "
                  "(sudo apt-get install python3-matplotlib python3-numpy)")
@@ -31,7 +34,7 @@ endif()
 if(_pv_python)
   add_test(NAME scripts_paraview_figure1
            COMMAND "${_pv_python}" ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview_figure1.py)
-  set_tests_properties(scripts_paraview_figure1 PROPERTIES TIMEOUT 900 LABELS "scripts"
+  set_tests_properties(scripts_paraview_figure1 PROPERTIES TIMEOUT ${_t900} LABELS "scripts"
                        ENVIRONMENT "PACKRELAX_BINARY=$<TARGET_FILE:packrelax>")
 endif()
 
