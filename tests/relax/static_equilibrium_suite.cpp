@@ -32,6 +32,7 @@ RouteOutcome relax_with(Route route, const SuiteCase& c) {
     case Route::Implicit: {
       const implicit::ImplicitResult r = implicit::relax_implicit(c.packing, c.material, io);
       out.state = r.state;
+      for (const auto& pt : r.summary.residual_history) out.implicit_trace.push_back(pt.ratio);
       out.converged = r.summary.converged;
       out.reported_max_force_ratio = r.summary.max_force_ratio;
       out.description = std::string(implicit::to_string(r.summary.stop_reason)) + ": " + r.summary.message;
@@ -45,6 +46,7 @@ RouteOutcome relax_with(Route route, const SuiteCase& c) {
       ho.implicit = io;
       const relax::HybridResult r = relax::relax_hybrid(c.packing, c.material, ho, nullptr);
       out.state = r.implicit.state;
+      for (const auto& pt : r.implicit.summary.residual_history) out.implicit_trace.push_back(pt.ratio);
       out.converged = r.converged;
       out.reported_max_force_ratio = r.implicit.summary.max_force_ratio;
       out.description = r.message;

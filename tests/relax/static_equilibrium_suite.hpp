@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "model/material.hpp"
 #include "model/packing.hpp"
@@ -40,6 +41,9 @@ struct RouteOutcome {
   bool converged = false;
   double reported_max_force_ratio = 0;  // as the route's summary states it
   std::string description;              // summary line for the test log
+  // The implicit stage's trace (implicit and hybrid routes): its max force-or-torque ratio at
+  // every evaluation, the first at the state it starts from (hybrid: the DEM's). Empty: explicit.
+  std::vector<double> implicit_trace;
 };
 
 // Runs `route` on the case to the case's tolerance (the implicit and hybrid routes to their own,

@@ -1,12 +1,14 @@
 // Explicit and implicit routes from the same perturbed input reach the same static state: the
 // contact sets and the forces agree: at least 95 % of the contacts in common (of the larger
 // set) and the mean normal force within 5 %, frictionless (where the static state is unique for a
-// given contact set) and with friction (where it depends on the load path; see below).
+// given contact set) and with friction (where it depends on the load path; see below); explicit and
+// hybrid (the same DEM path) share the network to 99.5 %.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include "static_equilibrium_suite.hpp"
@@ -82,4 +84,43 @@ TEST(RouteAgreement, FrictionalExplicitAndImplicitShareContactsAndForces) {
   std::printf("frictional, sliding fraction: explicit %.4f, implicit %.4f\n", sliding(e.state), sliding(i.state));
   EXPECT_GE(a.share, 0.95);
   EXPECT_NEAR(a.fn_explicit, a.fn_implicit, 0.05 * a.fn_implicit);
+}
+
+// The hybrid route polishes the DEM's state; from the same polydisperse input the explicit route
+// stops on that DEM path too. Both states must have the same contact network to 99.5 % of the
+// union of their contacts, and the same normal forces on the contacts they share: mean |ΔF_n| over
+// the common contacts below 1e-3 of the mean F_n.
+TEST(RouteAgreement, FrictionalExplicitAndHybridShareTheContactNetwork) {
+  const SuiteCase c = perturbed_cylinder_case();
+  ASSERT_GT(c.material.friction, 0.0);
+  const RouteOutcome e = relax_with(Route::Explicit, c);
+  const RouteOutcome h = relax_with(Route::Hybrid, c);
+  ASSERT_TRUE(e.converged) << e.description;
+  ASSERT_TRUE(h.converged) << h.description;
+  std::map<std::pair<Index, Index>, double> fe;
+  for (const auto& ct : e.state.contacts) fe[{ct.i, ct.j}] = ct.normal_force;
+  std::size_t common = 0;
+  double dfn = 0, fn = 0;
+  for (const auto& ct : h.state.contacts) {
+    fn += ct.normal_force;
+    const auto it = fe.find({ct.i, ct.j});
+    if (it == fe.end()) continue;
+    ++common;
+    dfn += std::abs(ct.normal_force - it->second);
+  }
+  const std::size_t n_union = fe.size() + h.state.contacts.size() - common;
+  const double share = static_cast<double>(common) / static_cast<double>(n_union);
+  const double mean_fn = fn / static_cast<double>(h.state.contacts.size());
+  const double rel_dfn = dfn / static_cast<double>(common) / mean_fn;
+  // A polish, not a replacement: the implicit stage never takes the bed above 10 × the ratio of the
+  // DEM state it starts from.
+  ASSERT_FALSE(h.implicit_trace.empty());
+  const double top = *std::max_element(h.implicit_trace.begin(), h.implicit_trace.end());
+  const double growth = top / h.implicit_trace.front();
+  std::printf("frictional, explicit vs hybrid: contacts %zu vs %zu, %zu in common (%.3f %% of the union), "
+              "mean |dF_n| / <F_n> %.3e; hybrid implicit stage from %.3e, at most %.3e (%.2f x)\n",
+              fe.size(), h.state.contacts.size(), common, 100.0 * share, rel_dfn, h.implicit_trace.front(), top, growth);
+  EXPECT_GE(share, 0.995);
+  EXPECT_LT(rel_dfn, 1e-3);
+  EXPECT_LE(growth, 10.0);
 }
