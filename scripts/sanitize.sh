@@ -63,6 +63,9 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$SUPP/ubsa
 # Two threads keep the OpenMP loops parallel (the races a sanitizer can see need threads) without
 # oversubscribing a shared machine.
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
+# Passive waiting: with ctest -jN, N processes of two OpenMP threads share the cores, and libgomp's
+# default spin-wait at every barrier then takes the cores from the threads that work.
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 export OPENBLAS_NUM_THREADS=1
 
 rm -rf "$LOGS" "$WORK"
