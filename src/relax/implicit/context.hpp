@@ -27,6 +27,17 @@ class SolveContext {
   double ceiling = std::numeric_limits<double>::infinity();
   bool has_ceiling() const { return std::isfinite(ceiling); }
   bool above_ceiling(double ratio) const { return !(ratio <= ceiling); }
+  // The bed before a stage that the ceiling may undo (empty when there is no ceiling).
+  BedSnapshot snapshot_for_ceiling() const { return has_ceiling() ? bed.snapshot() : BedSnapshot{}; }
+  // With a ceiling and `ratio` (the bed's after a stage) above it: back to `before`, counted in
+  // summary.reverted_stages; true when undone.
+  bool undo_above_ceiling(const BedSnapshot& before, double ratio) {
+    if (!has_ceiling() || !above_ceiling(ratio)) return false;
+    bed.restore(before);
+    bed.rebuild_pairs();
+    ++summary.reverted_stages;
+    return true;
+  }
 
   // Polls the stop request and the wall-time limit (in that order; neither once a stop is due).
   bool out_of_time() {

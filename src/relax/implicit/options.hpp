@@ -138,8 +138,8 @@ struct ImplicitOptions {
   // from. A stage result above that ceiling is undone: a pseudo-transient step is rejected, a patch
   // round or a polish pass is reverted (and patch rounds end), a lagged outer iteration is reverted
   // and the lagged iteration is not used again (the outer loop goes on with the transient's restarts,
-  // then stops as stalled). The hybrid route sets 10: its implicit stage polishes the DEM's state and
-  // must not replace it. 0 = off.
+  // then stops as stalled). The hybrid route sets HybridOptions::max_ratio_growth (100): its
+  // implicit stage polishes the DEM's state and must not replace it. 0 = off.
   double max_ratio_growth = 0;
   int load_steps = 1;                 // K backward-Euler load steps, gravity ramped g·k/K (≥ 1)
   int max_outer_iterations = 300;     // total over all load steps

@@ -67,7 +67,7 @@ PatchStage::Outcome PatchStage::relax(const Selection& sel) {
   if (opt.max_wall_seconds > 0) so.max_wall_seconds = std::max(1e-3, opt.max_wall_seconds - ctx_.elapsed());
   TangentialHistory h;
   h.springs = bed.history;
-  const BedSnapshot before = ctx_.has_ceiling() ? bed.snapshot() : BedSnapshot{};
+  const BedSnapshot before = ctx_.snapshot_for_ceiling();
   const ImplicitResult pr = relax_implicit(sub, material_, so, &h);
   // Adopt the patch: its spheres' positions, and the springs of every pair touching them (a pair
   // that the patch opened has none); the rest of the history is unchanged.
@@ -82,12 +82,9 @@ PatchStage::Outcome PatchStage::relax(const Selection& sel) {
   bed.rebuild_pairs();
   Outcome out;
   const double r_after = bed.forces(1.0).ratio();
-  if (ctx_.has_ceiling() && ctx_.above_ceiling(r_after)) {  // the patch left the bed above the ceiling: undone, and no more rounds
-    bed.restore(before);
-    bed.rebuild_pairs();
+  if (ctx_.undo_above_ceiling(before, r_after)) {  // the patch left the bed above the ceiling: no more rounds
     rounds_left_ = 0;
     out.reverted = true;
-    ++S.reverted_stages;
   }
   ++S.patch_rounds;
   S.patch_spheres += static_cast<int>(sel.mobile);

@@ -228,11 +228,7 @@ void ImplicitSolver::set_ceiling() {
 
 // A stage that left the bed above the ceiling is undone (true when it was).
 bool ImplicitSolver::revert_above_ceiling(const BedSnapshot& before, double lambda) {
-  if (!ctx_.has_ceiling() || !ctx_.above_ceiling(bed_.forces(lambda).ratio())) return false;
-  bed_.restore(before);
-  bed_.rebuild_pairs();
-  ++res_.summary.reverted_stages;
-  return true;
+  return ctx_.has_ceiling() && ctx_.undo_above_ceiling(before, bed_.forces(lambda).ratio());
 }
 
 void ImplicitSolver::polish_pass(double lambda, double r) {
@@ -242,7 +238,7 @@ void ImplicitSolver::polish_pass(double lambda, double r) {
   OuterStep rec;
   rec.stage = Stage::Polish;
   rec.lag_relaxation = 0.0;
-  const BedSnapshot before = ctx_.has_ceiling() ? bed_.snapshot() : BedSnapshot{};
+  const BedSnapshot before = ctx_.snapshot_for_ceiling();
   PolishOutcome po = polish_.pass(lambda, opt_.target_force_ratio, r, rec.residuals);
   if (revert_above_ceiling(before, lambda)) {
     po.r_end = r;
@@ -279,7 +275,7 @@ bool ImplicitSolver::lagged_iteration(double lambda, double r) {
   log_.enter(Stage::Lagged, r);
   log_.count(1);
   OuterStep rec;
-  const BedSnapshot before = ctx_.has_ceiling() ? bed_.snapshot() : BedSnapshot{};
+  const BedSnapshot before = ctx_.snapshot_for_ceiling();
   newton_failure_ = lagged_.iterate(lambda, reference_, r, rec);
   res_.summary.outer_steps.push_back(std::move(rec));
   if (LaggedNewton::failed(newton_failure_)) return false;
