@@ -196,6 +196,30 @@ inline Vec3 contact_point(const Vec3& centre_i, double radius_i, double overlap,
   return centre_i - (radius_i - 0.5 * overlap) * n;
 }
 
+// The dashpot coefficients of a contact at overlap ξ (given as ξ^{1/2}), after the explicit
+// integrator's stability limiter, and whether the limiter bound them. The law's own coefficients are
+// γ_n ξ^{1/2} and γ_t (CriticalRatio) or γ_n ξ^{1/4} and γ_t ξ^{1/4} (Restitution).
+struct DashpotCoefficients {
+  double normal = 0, tangential = 0;  // [N s/m]
+  bool normal_capped = false, tangential_capped = false;
+};
+inline DashpotCoefficients dashpot_coefficients(const PairProperties& p, double sqrt_overlap) {
+  DashpotCoefficients c;
+  const bool restitution = p.damping_model == DampingModel::Restitution;
+  const double qr = restitution ? std::sqrt(sqrt_overlap) : 0.0;  // ξ^{1/4}
+  c.normal = p.gamma_n * (restitution ? qr : sqrt_overlap);
+  c.tangential = restitution ? p.gamma_t * qr : p.gamma_t;
+  if (c.normal >= p.max_normal_dashpot) {
+    c.normal = p.max_normal_dashpot;
+    c.normal_capped = true;
+  }
+  if (c.tangential >= p.max_tangential_dashpot) {  // ≥: the CriticalRatio γ_t is stored capped
+    c.tangential = p.max_tangential_dashpot;
+    c.tangential_capped = true;
+  }
+  return c;
+}
+
 // The law at a given contact geometry: unit normal n (from j to i), overlap ξ > 0, lever arms a_i, a_j
 // and contact-point velocity v_rel (point of i minus point of j). Shared by the sphere–sphere and the
 // sphere–wall evaluations, so that both are one law.
@@ -215,12 +239,8 @@ inline ContactForce hertz_mindlin_at(const PairProperties& p, const Vec3& n, dou
   s += vt * dt;
   const double sq = std::sqrt(xi_n);
   const double fn_el = p.kn * xi_n * sq;
-  const bool restitution = p.damping_model == DampingModel::Restitution;
-  const double qr = restitution ? std::sqrt(sq) : 0.0;  // ξ^{1/4}
-  double cn = p.gamma_n * (restitution ? qr : sq);
-  if (cn > p.max_normal_dashpot) cn = p.max_normal_dashpot;
-  double ct = restitution ? p.gamma_t * qr : p.gamma_t;
-  if (ct > p.max_tangential_dashpot) ct = p.max_tangential_dashpot;
+  const DashpotCoefficients c = dashpot_coefficients(p, sq);
+  const double cn = c.normal, ct = c.tangential;
   double fn = fn_el - cn * vn;
   if (fn < 0 && p.limit_normal_force) fn = 0;
   const double kt_eff = p.kt * sq;

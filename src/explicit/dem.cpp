@@ -761,6 +761,21 @@ std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
   return out;
 }
 
+DemSystem::DashpotLimiterShare DemSystem::dashpot_limiter_share() const {
+  DashpotLimiterShare share;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    if (pairs_[p].state() == PairState::Open) continue;
+    const std::uint32_t i = pi_[p], j = pairs_[p].j;
+    const double overlap = rad_[i] + rad_[j] - (x_[i] - x_[j]).norm();
+    if (!(overlap > 0)) continue;
+    const contact::DashpotCoefficients c = contact::dashpot_coefficients(params_[pairs_[p].param()], std::sqrt(overlap));
+    ++share.contacts;
+    share.normal_capped += c.normal_capped;
+    share.tangential_capped += c.tangential_capped;
+  }
+  return share;
+}
+
 StaticState DemSystem::static_state() const {
   StaticState s;
   s.ids.resize(n_);

@@ -58,6 +58,10 @@ TEST(CliLaw, PresetAndSwitchesAreRecordedInTheSummary) {
     const auto damping = read_json(out / "summary.json")["damping"];
     EXPECT_DOUBLE_EQ(damping["dashpot_stability_kappa"].get<double>(), kappa);
     EXPECT_EQ(damping["max_normal_dashpot"].is_null(), kappa == 0.0) << damping.dump();
+    // Without a limiter it binds no contact; the counts are the run's final contacts.
+    const auto binds = damping["limiter_binds"];
+    EXPECT_EQ(binds["contacts"].get<std::int64_t>(), read_json(out / "summary.json")["n_contacts"].get<std::int64_t>());
+    if (kappa == 0.0) EXPECT_EQ(binds["normal_fraction"].get<double>(), 0.0) << binds.dump();
   }
 }
 

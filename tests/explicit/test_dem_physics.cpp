@@ -424,3 +424,32 @@ TEST(DemPhysics, SlidingSphereAcceleratesWhenTheDashpotIsOffWhileSlidingOrInside
     EXPECT_GT(s.velocity(0).x(), 10 * mass * expected / pp.gamma_t) << contact::to_string(dashpot);
   }
 }
+
+// The dashpot limiter binds a contact's normal dashpot exactly above the overlap where γ_n ξ^{1/2}
+// reaches κ m*/dt, and dashpot_limiter_share() counts the contacts it binds (summary.json reports it).
+TEST(DemPhysics, DashpotLimiterShareCountsTheContactsAboveTheCapOverlap) {
+  const Material m = Material::preset("acrylic");
+  auto share_at = [&](double overlap_over_cap, double kappa, double beta_t) {
+    IntegratorOptions o;
+    o.gravity = Vec3::Zero();
+    o.dashpot_stability = kappa;
+    o.damping.tangential_ratio = beta_t;
+    // The cap overlap of this pair: γ_n ξ_c^{1/2} = κ m*/dt (from a probe system at the same options).
+    DemSystem probe(make_packing({Vec3(0, 0, 0), Vec3(0.99 * kD, 0, 0)}, {true, false}), m, o);
+    const contact::PairProperties& pp = probe.mobile_pair_properties();
+    const double cap = kappa > 0 ? pp.max_normal_dashpot : 0.15 * pp.effective_mass / probe.dt();
+    const double xi_c = std::pow(cap / pp.gamma_n, 2.0);
+    const double xi = overlap_over_cap * xi_c;
+    DemSystem s(make_packing({Vec3(0, 0, 0), Vec3(kD - xi, 0, 0)}, {true, false}), m, o);
+    return s.dashpot_limiter_share();
+  };
+  const auto above = share_at(2.0, 0.15, 0.5), below = share_at(0.5, 0.15, 0.5), off = share_at(2.0, 0.0, 0.5);
+  EXPECT_EQ(above.contacts, 1);
+  EXPECT_EQ(above.normal_capped, 1);
+  EXPECT_EQ(below.contacts, 1);
+  EXPECT_EQ(below.normal_capped, 0);
+  EXPECT_EQ(off.normal_capped, 0);  // κ = 0: no limiter
+  // β_t = 0.5 stays below the tangential cap κ (2/7) m*/dt; β_t = 50 is above it at any overlap.
+  EXPECT_EQ(above.tangential_capped, 0);
+  EXPECT_EQ(share_at(0.5, 0.15, 50.0).tangential_capped, 1);
+}

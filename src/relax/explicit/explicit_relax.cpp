@@ -109,6 +109,24 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
+double share_of(std::int64_t part, std::int64_t whole) {
+  return whole > 0 ? static_cast<double>(part) / static_cast<double>(whole) : 0.0;
+}
+
+// The note printed when the dashpot limiter binds most final contacts: the run's dissipation was set
+// by the time step, which a user comparing runs at another dt (or another code) must know.
+std::string limiter_note(const ExplicitSummary& s) {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "note: the dashpot limiter (kappa = %.3g) caps the normal dashpot of %.0f %% of the final contacts "
+                "(%.0f %% of the tangential): the dissipation of this run was kappa m*/dt, set by the time step "
+                "(dt = %.3g T_R), not the law's beta_n; another --dt-fraction follows another path "
+                "(docs/routes.md, 'Damping and the time step')",
+                s.dashpot_stability, 100.0 * share_of(s.dashpot_limiter.normal_capped, s.dashpot_limiter.contacts),
+                100.0 * share_of(s.dashpot_limiter.tangential_capped, s.dashpot_limiter.contacts), s.dt_over_rayleigh);
+  return buf;
+}
+
 }  // namespace
 
 const char* to_string(StopReason r) {
@@ -217,6 +235,12 @@ nlohmann::json ExplicitSummary::to_json() const {
                   {"gamma_t", pair.gamma_t},
                   {"max_normal_dashpot", std::isfinite(pair.max_normal_dashpot) ? nlohmann::json(pair.max_normal_dashpot) : nlohmann::json(nullptr)},
                   {"dashpot_stability_kappa", dashpot_stability},
+                  {"limiter_binds",
+                   {{"contacts", dashpot_limiter.contacts},
+                    {"normal_fraction", share_of(dashpot_limiter.normal_capped, dashpot_limiter.contacts)},
+                    {"tangential_fraction", share_of(dashpot_limiter.tangential_capped, dashpot_limiter.contacts)},
+                    {"definition", "final contacts whose dashpot coefficient the stability limiter caps at "
+                                   "kappa m*/dt (normal) or kappa (2/7) m*/dt (tangential)"}}},
                   {"kn", pair.kn},
                   {"kt", pair.kt},
                   {"definition",
@@ -675,6 +699,7 @@ ExplicitResult ExplicitRun::finish(double wall) {
   s.settle_drag_steps = opt_.stop.settle_drag_steps;
   s.settle_after_steps = opt_.stop.settle_after_steps;
   s.dashpot_stability = opt_.integrator.dashpot_stability;
+  s.dashpot_limiter = sys_.dashpot_limiter_share();
   s.pair = sys_.mobile_pair_properties();
   s.events = ds_.events;
   s.wall_seconds = wall;
@@ -687,6 +712,8 @@ ExplicitResult ExplicitRun::finish(double wall) {
   out.histories = sys_.contact_histories();
   out.traces = std::move(ds_.traces);
   if (sink_) sink_->message(std::string(s.converged ? "converged: " : "NOT converged: ") + out.summary.message);
+  if (sink_ && s.dashpot_limiter.contacts > 0 && 2 * s.dashpot_limiter.normal_capped > s.dashpot_limiter.contacts)
+    sink_->message(limiter_note(s));
   return out;
 }
 

@@ -191,6 +191,9 @@ struct ExplicitSummary {
   double settle_drag_steps = 0;      // StopCriteria::settle_drag_steps of the run
   std::int64_t settle_after_steps = 0;
   double dashpot_stability = 0;      // κ of the integrator's dashpot limiter (0 = none)
+  // The final contacts whose normal / tangential dashpot that limiter binds (DemSystem::
+  // dashpot_limiter_share): where it binds, the run's dissipation was κ m*/dt, not the law's β.
+  dem::DemSystem::DashpotLimiterShare dashpot_limiter;
   contact::PairProperties pair;      // mobile–mobile pair properties used (k_n, k_t, γ_n, γ_t, ξ_ref)
   EventCounts events;
   double wall_seconds = 0, mobile_sphere_steps_per_second = 0;
