@@ -126,6 +126,26 @@ std::string balance_sentence(const StaticState& st) {
          " mobile spheres above 0.1 bead weight (a tighter --max-force-ratio lowers it).\n";
 }
 
+// The DEM's dissipation when the dashpot limiter capped most final contacts (summary.json
+// damping.limiter_binds, explicit and hybrid): the path, and with it q, then depends on the time
+// step. Empty otherwise (implicit route, or the limiter binding few contacts).
+std::string dissipation_sentence(const nlohmann::json& route_summary) {
+  // The DEM's summary: the route's own (explicit; hybrid returning the DEM's state) or the hybrid's
+  // dem_transient.
+  const nlohmann::json& summary = route_summary.contains("damping") || !route_summary.contains("dem_transient")
+                                      ? route_summary
+                                      : route_summary["dem_transient"];
+  if (!summary.contains("damping") || !summary["damping"].contains("limiter_binds")) return {};
+  const nlohmann::json& b = summary["damping"]["limiter_binds"];
+  const double share = b.value("normal_fraction", 0.0);
+  if (!(share > 0.5)) return {};
+  return "Dissipation: the DEM's dashpot limiter (kappa = " + f(summary["damping"].value("dashpot_stability_kappa", 0.0), "%.3g") +
+         ") capped the normal dashpot of " + f(100 * share, "%.0f") +
+         " % of the final contacts, so the relaxation's damping was set by the time step (dt = " +
+         f(summary.value("dt_over_rayleigh", 0.0), "%.3g") +
+         " T_R), not by beta_n; q depends on it (docs/routes.md, \"Damping and the time step\").\n";
+}
+
 void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
                   const relax::Outcome& r, const LoadedPacking& lp) {
   write_file_atomically(path, [&](std::ostream& os) {
@@ -152,7 +172,7 @@ void write_report(const std::filesystem::path& path, const SampleRow& row, const
        << " d, max " << f(row.max_disp, "%.4f") << " d (paper: mean < 0.05 d).\n"
        << "Barycentre height of the mobile spheres: change " << f(row.height_change_percent, "%+.4f")
        << " % (paper: within 0.1–0.2 %).\n"
-       << balance_sentence(st) << "\n"
+       << balance_sentence(st) << dissipation_sentence(r.summary) << "\n"
        << "Curves: analysis_input/ and analysis_relaxed/ (gr.csv, zr.csv, gz.csv, ...); relaxation trace: "
           "relaxed/traces.csv.\n";
   });

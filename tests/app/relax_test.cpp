@@ -329,6 +329,14 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
   EXPECT_LT(weights, 1e-4) << text.substr(at, 200);
   EXPECT_GE(weights, 0.0);
   EXPECT_NE(text.find(" bead weights (id "), std::string::npos);
+  // The DEM's dissipation is stated when its dashpot limiter capped most final contacts (hybrid),
+  // never for the implicit route, which has no dashpots.
+  const auto& dem = summary.contains("dem_transient") ? summary["dem_transient"] : summary;
+  const bool capped = dem.contains("damping") && dem["damping"].contains("limiter_binds") &&
+                      dem["damping"]["limiter_binds"]["normal_fraction"].get<double>() > 0.5;
+  if (mode == std::string("hybrid")) EXPECT_TRUE(capped) << dem.dump().substr(0, 300);  // 86 % measured
+  EXPECT_EQ(text.find("Dissipation: the DEM's dashpot limiter") != std::string::npos, capped) << text;
+  if (mode == std::string("implicit")) EXPECT_FALSE(capped);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));
