@@ -146,6 +146,25 @@ std::string dissipation_sentence(const nlohmann::json& route_summary) {
          " T_R), not by beta_n; q depends on it (docs/routes.md, \"Damping and the time step\").\n";
 }
 
+// The DEM state's most unbalanced sphere when it still creeps: it slides and its dashpots carry
+// over 90 % of its static-law imbalance (summary.json worst_spheres of the explicit route, or of a
+// hybrid that returned the DEM's state); d is the nominal diameter [m]. Such a state is static only
+// to the force tolerance. Empty otherwise.
+std::string creeper_sentence(const nlohmann::json& summary, double d) {
+  if (!summary.contains("worst_spheres") || !summary["worst_spheres"].is_array() || summary["worst_spheres"].empty())
+    return {};
+  const nlohmann::json& w = summary["worst_spheres"].front();
+  if (!w.contains("dynamic_force_ratio") || !w.contains("speed_m_per_s")) return {};
+  const double stat = w.value("force_ratio", 0.0), dyn = w.value("dynamic_force_ratio", 0.0);
+  if (!(w.value("sliding", 0) > 0 && stat > 0 && dyn < 0.1 * stat && d > 0)) return {};
+  return "The most unbalanced mobile sphere (id " + std::to_string(w.value("id", std::int64_t{0})) + ", " +
+         std::to_string(w.value("contacts", 0)) + " contacts, " + std::to_string(w.value("sliding", 0)) +
+         " sliding) still moves at " + f(w.value("speed_m_per_s", 0.0) / d, "%.2g") +
+         " d/s, held by its dashpots (force ratio " + f(stat, "%.2e") + " in the static law, " + f(dyn, "%.2e") +
+         " with the dashpots): it creeps, and the state is static to the force tolerance only "
+         "(docs/routes.md, known limitations).\n";
+}
+
 void write_report(const std::filesystem::path& path, const SampleRow& row, const StaticState& st,
                   const relax::Outcome& r, const LoadedPacking& lp) {
   write_file_atomically(path, [&](std::ostream& os) {
@@ -172,7 +191,7 @@ void write_report(const std::filesystem::path& path, const SampleRow& row, const
        << " d, max " << f(row.max_disp, "%.4f") << " d (paper: mean < 0.05 d).\n"
        << "Barycentre height of the mobile spheres: change " << f(row.height_change_percent, "%+.4f")
        << " % (paper: within 0.1–0.2 %).\n"
-       << balance_sentence(st) << dissipation_sentence(r.summary) << "\n"
+       << balance_sentence(st) << creeper_sentence(r.summary, st.diameter) << dissipation_sentence(r.summary) << "\n"
        << "Curves: analysis_input/ and analysis_relaxed/ (gr.csv, zr.csv, gz.csv, ...); relaxation trace: "
           "relaxed/traces.csv.\n";
   });

@@ -236,6 +236,20 @@ TEST(CliRelax, ImplicitFrictionalRunCertifiesStage2AndShowsItsProgress) {
               f["attempt_log"].size(), f["iterations"].get<int>(), f["seconds"].get<double>());
 }
 
+namespace {
+
+// Whether summary.json's most unbalanced sphere creeps: it slides and its dashpots carry over 90 %
+// of its static-law imbalance (the test of `run`'s report.md sentence, recomputed here).
+bool worst_sphere_creeps(const nlohmann::json& summary) {
+  if (!summary.contains("worst_spheres") || summary["worst_spheres"].empty()) return false;
+  const auto& w = summary["worst_spheres"].front();
+  if (!w.contains("dynamic_force_ratio")) return false;
+  return w["sliding"].get<int>() > 0 &&
+         w["dynamic_force_ratio"].get<double>() < 0.1 * w["force_ratio"].get<double>();
+}
+
+}  // namespace
+
 TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
   const auto out = scratch_dir("run_one");
   auto r = run_cli("run " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode explicit --figures auto "
@@ -257,6 +271,13 @@ TEST(CliRun, EndToEndOnOneSampleWritesTablesReportAndConfig) {
   char phi[32];
   std::snprintf(phi, sizeof phi, "%.6f", a["phi"].get<double>());
   EXPECT_NE(row.find(phi), std::string::npos) << row << " vs " << phi;
+  // A creeping worst sphere is named in report.md exactly when summary.json says it creeps.
+  {
+    std::ifstream report(sample / "report.md");
+    const std::string text((std::istreambuf_iterator<char>(report)), {});
+    const auto summary = read_json(sample / "relaxed" / "summary.json");
+    EXPECT_EQ(text.find("still moves at") != std::string::npos, worst_sphere_creeps(summary)) << text;
+  }
   // The effective configuration can be fed back: the run it reproduces is the same, byte for byte
   // (the DEM is deterministic), although only --out is given on the command line.
   std::ifstream cfg(out / "config.ini");
@@ -337,6 +358,9 @@ TEST_P(CliRunRoutes, EndToEndOnOneSampleIsConvergedAndConsistent) {
   if (mode == std::string("hybrid")) EXPECT_TRUE(capped) << dem.dump().substr(0, 300);  // 86 % measured
   EXPECT_EQ(text.find("Dissipation: the DEM's dashpot limiter") != std::string::npos, capped) << text;
   if (mode == std::string("implicit")) EXPECT_FALSE(capped);
+  // The implicit stages' worst spheres carry no dashpot share: no creeper sentence.
+  EXPECT_FALSE(worst_sphere_creeps(summary));
+  EXPECT_EQ(text.find("still moves at"), std::string::npos) << text;
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, CliRunRoutes, ::testing::Values("implicit", "hybrid"));

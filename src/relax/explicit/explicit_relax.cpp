@@ -731,7 +731,8 @@ void ExplicitRun::explain_worst_sphere(ExplicitSummary& s) const {
   s.message += buf;
   // A creeper: its dashpots carry most of its imbalance. Say what balances it.
   if (w.sliding > 0 && w.dynamic_force_ratio < 0.1 * w.force_ratio)
-    s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid solves for a static state directly)";
+    s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid balances "
+                 "such states on monodisperse beds, not yet on polydisperse ones: docs/routes.md, known limitations)";
 }
 
 }  // namespace
