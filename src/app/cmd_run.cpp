@@ -31,6 +31,7 @@
 #include "analysis/analysis.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "explicit/dem.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json_io.hpp"
 #include "io/vtk.hpp"
@@ -153,14 +154,20 @@ std::string dissipation_sentence(const nlohmann::json& route_summary) {
 std::string creeper_sentence(const nlohmann::json& summary, double d) {
   if (!summary.contains("worst_spheres") || !summary["worst_spheres"].is_array() || summary["worst_spheres"].empty())
     return {};
-  const nlohmann::json& w = summary["worst_spheres"].front();
-  if (!w.contains("dynamic_force_ratio") || !w.contains("speed_m_per_s")) return {};
-  const double stat = w.value("force_ratio", 0.0), dyn = w.value("dynamic_force_ratio", 0.0);
-  if (!(w.value("sliding", 0) > 0 && stat > 0 && dyn < 0.1 * stat && d > 0)) return {};
-  return "The most unbalanced mobile sphere (id " + std::to_string(w.value("id", std::int64_t{0})) + ", " +
-         std::to_string(w.value("contacts", 0)) + " contacts, " + std::to_string(w.value("sliding", 0)) +
-         " sliding) still moves at " + f(w.value("speed_m_per_s", 0.0) / d, "%.2g") +
-         " d/s, held by its dashpots (force ratio " + f(stat, "%.2e") + " in the static law, " + f(dyn, "%.2e") +
+  const nlohmann::json& j = summary["worst_spheres"].front();
+  if (!j.contains("dynamic_force_ratio") || !j.contains("speed_m_per_s")) return {};
+  dem::SphereResidual w;
+  w.id = j.value("id", std::int64_t{0});
+  w.force_ratio = j.value("force_ratio", 0.0);
+  w.dynamic_force_ratio = j.value("dynamic_force_ratio", 0.0);
+  w.contacts = j.value("contacts", 0);
+  w.sliding = j.value("sliding", 0);
+  w.speed = j.value("speed_m_per_s", 0.0);
+  if (!(w.creeps() && d > 0)) return {};
+  return "The most unbalanced mobile sphere (id " + std::to_string(w.id) + ", " + std::to_string(w.contacts) +
+         " contacts, " + std::to_string(w.sliding) + " sliding) still moves at " + f(w.speed / d, "%.2g") +
+         " d/s, held by its dashpots (force ratio " + f(w.force_ratio, "%.2e") + " in the static law, " +
+         f(w.dynamic_force_ratio, "%.2e") +
          " with the dashpots): it creeps, and the state is static to the force tolerance only "
          "(docs/routes.md, known limitations).\n";
 }

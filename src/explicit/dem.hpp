@@ -135,6 +135,8 @@ struct SphereResidual {
                                              // the same static-law ⟨|F_c|⟩
   int contacts = 0, sliding = 0;
   double speed = 0, spin = 0;   // |v| [m/s], |ω| [rad/s]: a sphere creeping on its dashpots moves
+  // It creeps: it slides, and its dashpots carry over 90 % of its static-law imbalance.
+  bool creeps() const { return sliding > 0 && dynamic_force_ratio < 0.1 * force_ratio; }
 };
 
 // Equilibrium measures of the current state (mobile spheres only).

@@ -730,7 +730,7 @@ void ExplicitRun::explain_worst_sphere(ExplicitSummary& s) const {
                 w.speed / sys_.nominal_diameter());
   s.message += buf;
   // A creeper: its dashpots carry most of its imbalance. Say what balances it.
-  if (w.sliding > 0 && w.dynamic_force_ratio < 0.1 * w.force_ratio)
+  if (w.creeps())
     s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid balances "
                  "such states on monodisperse beds, not yet on polydisperse ones: docs/routes.md, known limitations)";
 }
