@@ -81,12 +81,12 @@ struct IntegratorOptions {
   // Dashpot stability limiter κ: per contact, the normal dashpot coefficient γ_n ξ^{1/2} is capped at
   // κ m*/dt and the tangential γ_t at κ (2/7) m*/dt ((2/7) m* is the tangential effective mass of two
   // solid spheres with their rotations). An explicit scheme is unstable once Σ_contacts c dt/m_eff ≳ 2;
-  // with up to ~12 contacts per sphere κ = 0.15 keeps the sum below 2. It binds above the overlap where γ_n ξ^{1/2} reaches
-  // κ m*/dt: at the default dt, for acrylic, contacts above ~70 bead weights — on a lightly loaded
-  // pour only the deepest contacts, but on tomography input relaxed in a fixed shell, whose trapped
-  // overlaps leave ⟨F_c⟩ at ~2·10⁴ bead weights, nearly every contact (dashpot_limiter_share(), in
-  // the summary). There the run's dissipation is set by κ/dt and not by β_n. It changes the
-  // transient, never the static state (the dashpots vanish at rest). 0 = no limiter.
+  // with up to ~12 contacts per sphere κ = 0.15 keeps the sum below 2. It binds above the overlap
+  // where γ_n ξ^{1/2} reaches κ m*/dt: at the default dt, for acrylic, contacts above ~70 bead
+  // weights — on a lightly loaded pour only the deepest contacts, but on tomography input relaxed in
+  // a fixed shell, whose trapped overlaps leave ⟨F_c⟩ at ~2·10⁴ bead weights, nearly every contact
+  // (dashpot_limiter_share(), in the summary). There the run's dissipation is set by κ/dt and not by
+  // β_n. It changes the transient, never the static state (the dashpots vanish at rest). 0 = no limiter.
   double dashpot_stability = 0.15;
   // Background viscous drag, off by default: the kicks use F − m v/τ and T − I ω/τ (τ = drag_time
   // [s], 0 = off). It vanishes at rest, so it never changes a static state; it removes the motions the
