@@ -60,7 +60,8 @@ void check_coincident(const Packing& p, const std::string& name) {
 
 PyPacking from_arrays(const py::object& centres, const py::object& radii, const py::object& ids,
                       const py::object& fixed, std::optional<double> diameter, const std::string& length_unit,
-                      std::optional<double> bead_diameter, const std::string& material, const std::string& name) {
+                      std::optional<double> bead_diameter, const std::string& diameter_statistic,
+                      const std::string& material, const std::string& name) {
   Packing raw;
   raw.centres = to_vec3(centres, name + ": centres");
   const std::size_t n = raw.centres.size();
@@ -92,6 +93,7 @@ PyPacking from_arrays(const py::object& centres, const py::object& radii, const 
   in.length_unit = length_unit;
   in.diameter = diameter;
   in.bead_diameter = bead_diameter;
+  in.diameter_statistic = diameter_statistic;
   MaterialCliOptions mat;
   mat.preset = material;
   const Material m = make_material(mat);
@@ -117,14 +119,15 @@ py::dict select_kwargs(PyPacking& p, const py::kwargs& kwargs) {
 const char* kPackingDoc = R"(A sphere packing in SI units.
 
 Packing(centres, radii=None, *, ids=None, fixed=None, diameter=None, length_unit="m",
-        bead_diameter=None, material="acrylic", name="<array>")
+        bead_diameter=None, diameter_statistic="median", material="acrylic", name="<array>")
 
 centres: N x 3 array of sphere centres, in `length_unit` (m, mm, um, or d: units of the bead
 diameter, whose size is `bead_diameter` [m], default the material's). radii: N measured radii in
 the same unit (optional; the protocol gives every sphere the nominal diameter). ids: N distinct
 integers (default 1..N). fixed: N booleans, True for a fixed sphere (default: no selection yet;
 select() or relax() choose the fixed shell). diameter: the nominal diameter d in `length_unit`
-(default: the median measured diameter, else the median nearest-neighbour distance). Raises
+(default: the diameter_statistic, "median" or "mean", of the measured diameters, else the median
+nearest-neighbour distance). Raises
 InputError for arrays of the wrong shape, non-finite values, duplicate ids or coincident centres.
 
 Attributes (numpy arrays are read-only views, no copy): centres (N x 3) [m], radii (N, or empty)
@@ -135,8 +138,8 @@ void bind_packing_class(py::module_& m) {
   py::class_<PyPacking>(m, "Packing", kPackingDoc)
       .def(py::init(&from_arrays), py::arg("centres"), py::arg("radii") = py::none(), py::kw_only(),
            py::arg("ids") = py::none(), py::arg("fixed") = py::none(), py::arg("diameter") = py::none(),
-           py::arg("length_unit") = "m", py::arg("bead_diameter") = py::none(), py::arg("material") = "acrylic",
-           py::arg("name") = "<array>")
+           py::arg("length_unit") = "m", py::arg("bead_diameter") = py::none(),
+           py::arg("diameter_statistic") = "median", py::arg("material") = "acrylic", py::arg("name") = "<array>")
       .def("__len__", [](const PyPacking& p) { return p.packing.size(); })
       .def("__repr__",
            [](const PyPacking& p) {
@@ -215,8 +218,8 @@ void bind_packing(py::module_& m) {
 
 path: a text file (x y z | id x y z [r|d], CSV, named header) or a LAMMPS dump. Keywords are the
 CLI's input and material options: length_unit ("m", "mm", "um", "d"; default "m"), diameter
-(nominal d in the file's units; default the median measured diameter, else the median
-nearest-neighbour distance), bead_diameter ([m], with length_unit="d"; default the material's),
+(nominal d in the file's units; default the diameter_statistic, "median" or "mean", of the
+measured diameters, else the median nearest-neighbour distance), bead_diameter ([m], with length_unit="d"; default the material's),
 format ("auto", "text", "dump"), columns (e.g. "id,x,y,z,r"), frame (dump frame, -1 the last),
 material ("acrylic", "glass"; it sets the bead size of length_unit="d"), youngs_modulus [Pa],
 poisson_ratio, density [kg/m^3], friction.

@@ -23,8 +23,13 @@ void add_packing_options(CLI::App& cmd, PackingInputOptions& o) {
       ->check(CLI::IsMember({"m", "mm", "um", "d"}))
       ->capture_default_str();
   cmd.add_option("--diameter", o.diameter,
-                 "Nominal diameter in the file's units (default: median measured diameter, else median "
-                 "nearest-neighbour distance)");
+                 "Nominal diameter in the file's units (default: the --diameter-statistic of the measured "
+                 "diameters, else the median nearest-neighbour distance)");
+  cmd.add_option("--diameter-statistic", o.diameter_statistic,
+                 "Default nominal diameter from the measured diameters: median (robust to mis-segmented "
+                 "beads) or mean")
+      ->check(CLI::IsMember({"median", "mean"}))
+      ->capture_default_str();
   cmd.add_option("--bead-diameter", o.bead_diameter,
                  "Physical bead diameter [m] for --length-unit d (default: the material preset's)");
 }
@@ -92,6 +97,7 @@ UnitOptions unit_options(const PackingInputOptions& o) {
   u.unit = parse_length_unit(o.length_unit);
   u.diameter = o.diameter;
   u.bead_diameter = o.bead_diameter;
+  u.statistic = parse_diameter_statistic(o.diameter_statistic);
   u.validate();
   return u;
 }
@@ -148,13 +154,36 @@ void check_spacing_against_bead(LoadedPacking& lp, const PackingInputOptions& o,
   warn(lp, msg, print);
 }
 
-// The nominal diameter in file units: the --diameter option, else the median measured diameter,
-// else the median nearest-neighbour distance.
-void set_nominal_diameter(LoadedPacking& out, const PackingInputOptions& o, const UnitOptions& u) {
+// The warning of LoadedPacking: mean and median measured diameters far apart, beyond the sampling
+// error of a Gaussian spread, so that the statistic chosen changes the trapped overlap.
+void check_diameter_statistics(LoadedPacking& lp, const PackingInputOptions& o, const UnitOptions& u,
+                               bool print) {
+  const std::vector<double>& r = lp.packing.radii;
+  if (o.diameter || r.size() < 2) return;
+  double sum = 0, ss = 0;
+  for (const double ri : r) sum += ri;
+  const double n = static_cast<double>(r.size()), mean = sum / n, med = median(r);
+  for (const double ri : r) ss += (ri - mean) * (ri - mean);
+  const double sd = std::sqrt(ss / (n - 1)), gap = std::abs(mean - med) / med;
+  if (gap <= kDiameterStatisticsSpread || std::abs(mean - med) <= 4 * 0.756 * sd / std::sqrt(n)) return;
+  const auto far = std::count_if(r.begin(), r.end(), [&](double ri) { return std::abs(ri - med) > 0.1 * med; });
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "%s: the mean measured diameter is %.5f of the median (%zu beads, %td of them more than 10 %% "
+                "from it): a skewed spread or mis-segmented beads; the nominal diameter is the %s "
+                "(--diameter-statistic median|mean, or --diameter)",
+                o.path.c_str(), mean / med, r.size(), far, to_string(u.statistic).c_str());
+  warn(lp, buf, print);
+}
+
+// The nominal diameter in file units: the --diameter option, else the median or mean measured
+// diameter (--diameter-statistic), else the median nearest-neighbour distance.
+void set_nominal_diameter(LoadedPacking& out, const PackingInputOptions& o, const UnitOptions& u, bool print) {
   out.unit = u.unit;
   if (auto d = nominal_diameter_in_file_units(out.packing, u)) {
     out.file_diameter = *d;
-    out.diameter_source = o.diameter ? "option --diameter" : "median measured diameter";
+    out.diameter_source = o.diameter ? "option --diameter" : to_string(u.statistic) + " measured diameter";
+    check_diameter_statistics(out, o, u, print);
   } else {
     if (out.packing.size() < 2) {
       throw InputError(o.path + ": a single sphere without a radius column: give --diameter");
@@ -189,7 +218,7 @@ LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t 
   std::vector<std::string> reader_warnings;
   out.packing = read_packing(o.path, ro, &reader_warnings);
   for (auto& w : reader_warnings) warn(out, std::move(w), print_warnings);
-  set_nominal_diameter(out, o, u);
+  set_nominal_diameter(out, o, u, print_warnings);
   return out;
 }
 
@@ -205,7 +234,7 @@ LoadedPacking load_packing_from_memory(Packing packing, const PackingInputOption
   const UnitOptions u = unit_options(o);
   LoadedPacking out;
   out.packing = std::move(packing);
-  set_nominal_diameter(out, o, u);
+  set_nominal_diameter(out, o, u, print_warnings);
   to_si(out, o, u, material, print_warnings);
   return out;
 }

@@ -24,6 +24,7 @@ struct PackingInputOptions {
   int frame = -1;                  // dump frame, negative from the end
   std::string length_unit = "m";   // m | mm | um | d
   std::optional<double> diameter;  // nominal d in file units
+  std::string diameter_statistic = "median";  // median | mean of the measured diameters, without diameter
   std::optional<double> bead_diameter;  // [m], with --length-unit d
 };
 
@@ -56,12 +57,16 @@ void require_finite_numbers(CLI::App& app);
 Material make_material(const MaterialCliOptions& o);
 
 // The packing in file units with its nominal diameter (file units) set: the --diameter option,
-// else the median measured diameter, else the median nearest-neighbour distance.
+// else the median (or with --diameter-statistic mean, the mean) measured diameter, else the median
+// nearest-neighbour distance. Warns when the mean and the median measured diameters differ by more
+// than kDiameterStatisticsSpread d and by more than 4 standard errors of their difference on a
+// Gaussian spread (0.756 sd/√n): a skewed distribution or outliers, which make the choice matter.
 struct LoadedPacking {
   std::vector<std::string> warnings;  // printed to stderr as found; info --json repeats them
   Packing packing;          // SI once `apply_units` ran; see load_packing
   double file_diameter = 0; // nominal d in the file's units
-  std::string diameter_source;  // "option", "median measured diameter", "median nearest-neighbour distance"
+  std::string diameter_source;  // "option --diameter", "median measured diameter", "mean measured
+                                //  diameter", "median nearest-neighbour distance"
   LengthUnit unit = LengthUnit::Metre;
   double metres_per_unit = 1.0;
 };
@@ -71,6 +76,7 @@ struct LoadedPacking {
 // metres is implausible for the bead diameter (the material's, or --bead-diameter): more than
 // kImplausibleSpacingRatio times larger or smaller, as when a file in mm is read as metres.
 inline constexpr double kImplausibleSpacingRatio = 20.0;
+inline constexpr double kDiameterStatisticsSpread = 0.002;  // a fifth of the ~1 % d overlap tomography gives
 LoadedPacking load_packing(const PackingInputOptions& o, const Material& material, std::size_t min_spheres = 1,
                            bool print_warnings = true);
 
@@ -82,8 +88,8 @@ LoadedPacking load_packing_file_units(const PackingInputOptions& o, std::size_t 
 
 // A packing given in memory (centres and measured radii in the units of `o.length_unit`, ids,
 // mobility) converted as load_packing converts a file: the nominal diameter from o.diameter, else
-// the median measured diameter, else the median nearest-neighbour distance; then SI units and the
-// spacing check. o.path names the packing in messages.
+// o.diameter_statistic of the measured diameters, else the median nearest-neighbour distance; then
+// SI units and the spacing check. o.path names the packing in messages.
 LoadedPacking load_packing_from_memory(Packing packing, const PackingInputOptions& o, const Material& material,
                                        bool print_warnings = true);
 

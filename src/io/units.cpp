@@ -33,6 +33,16 @@ std::string to_string(LengthUnit unit) {
   return "?";
 }
 
+DiameterStatistic parse_diameter_statistic(std::string_view name) {
+  if (name == "median") return DiameterStatistic::Median;
+  if (name == "mean") return DiameterStatistic::Mean;
+  throw InputError("unknown diameter statistic '" + std::string(name) + "' (choices: median, mean)");
+}
+
+std::string to_string(DiameterStatistic statistic) {
+  return statistic == DiameterStatistic::Mean ? "mean" : "median";
+}
+
 void UnitOptions::validate() const {
   if (diameter) require_positive("--diameter", *diameter);
   if (bead_diameter) {
@@ -46,7 +56,10 @@ void UnitOptions::validate() const {
 std::optional<double> nominal_diameter_in_file_units(const Packing& packing, const UnitOptions& options) {
   if (options.diameter) return options.diameter;
   if (!packing.has_radii()) return std::nullopt;
-  return 2.0 * detail::median(packing.radii);
+  if (options.statistic == DiameterStatistic::Median) return 2.0 * detail::median(packing.radii);
+  double sum = 0;
+  for (const double r : packing.radii) sum += r;
+  return 2.0 * sum / static_cast<double>(packing.radii.size());
 }
 
 double metres_per_file_unit(const UnitOptions& options, double file_diameter, const Material& material) {

@@ -1,6 +1,7 @@
 // End-to-end checks of `packrelax info` and `packrelax perturb`, run as a user runs them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -74,6 +75,46 @@ TEST(CliInfo, OverlapsAreComparedWithTomography) {
     EXPECT_EQ(j["warnings"].size(), c.warns ? 1u : 0u) << c.args << "\n" << r.err;
     EXPECT_EQ(r.err.find("--diameter) too large") != std::string::npos, c.warns) << c.args << "\n" << r.err;
   }
+}
+
+// The nominal diameter is the median measured diameter unless --diameter-statistic mean asks for the
+// mean. On the shipped sample they agree (no warning: the test above); with 1 % of the beads read
+// as merged pairs (2^{1/3} times their diameter, as a segmentation that misses a neck gives) the
+// mean moves by ~0.26 % and the median hardly: `info` warns and says which one it uses.
+TEST(CliInfo, NominalDiameterStatisticAndItsOutlierWarning) {
+  const auto dir = scratch_dir("cli_info_statistic");
+  packrelax::Packing p = packrelax::read_packing((source_dir() / "data/poured_cylinder_10k_poly2.csv").string());
+  for (std::size_t i = 0; i < p.size(); i += 100) p.radii[i] *= std::cbrt(2.0);
+  const auto file = (dir / "merged.txt").string();
+  {
+    std::ofstream out(file);
+    out.precision(17);
+    out << "id x y z r\n";
+    for (std::size_t i = 0; i < p.size(); ++i)
+      out << p.ids[i] << ' ' << p.centres[i].x() << ' ' << p.centres[i].y() << ' ' << p.centres[i].z() << ' '
+          << p.radii[i] << '\n';
+  }
+  double mean = 0;
+  for (const double r : p.radii) mean += 2 * r / static_cast<double>(p.size());
+  for (const std::string statistic : {"median", "mean"}) {
+    const auto r = run_cli("info " + file + " --length-unit d --json --diameter-statistic " + statistic);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["nominal_diameter"]["source"], statistic + " measured diameter");
+    const double d = j["nominal_diameter"]["file_units"].get<double>();
+    if (statistic == "mean") EXPECT_NEAR(d, mean, 1e-12);
+    else EXPECT_NEAR(d, 1.0, 2e-3);  // the clean spread's median, not pulled up by the 100 merged beads
+    ASSERT_EQ(j["warnings"].size(), 1u) << r.err;
+    const std::string w = j["warnings"][0];
+    EXPECT_NE(w.find("mean measured diameter is 1.002"), std::string::npos) << w;
+    EXPECT_NE(w.find("100 of them more than 10 %"), std::string::npos) << w;
+    EXPECT_NE(w.find("the nominal diameter is the " + statistic), std::string::npos) << w;
+  }
+  // --diameter sets d; the statistics then do not matter and are not warned about.
+  const auto r = run_cli("info " + file + " --length-unit d --json --diameter 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["warnings"].size(), 0u) << r.err;
+  EXPECT_EQ(run_cli("info " + file + " --length-unit d --diameter-statistic mode").exit_code, 2);
 }
 
 TEST(CliInfo, MobileCountRegion) {

@@ -41,6 +41,17 @@ TEST(Units, NominalDiameterInFileUnits) {
   odd.centres.push_back(Vec3(5, 0, 0));
   odd.radii.push_back(5.0);
   EXPECT_DOUBLE_EQ(*nominal_diameter_in_file_units(odd, UnitOptions{}), 2.4);
+  UnitOptions mean;
+  mean.statistic = DiameterStatistic::Mean;  // radii 1, 1.2, 5: the outlier moves the mean only
+  EXPECT_DOUBLE_EQ(*nominal_diameter_in_file_units(odd, mean), 2.0 * (1.0 + 1.2 + 5.0) / 3.0);
+  mean.diameter = 3.0;  // the option wins over either statistic
+  EXPECT_DOUBLE_EQ(*nominal_diameter_in_file_units(odd, mean), 3.0);
+}
+
+TEST(Units, ParseDiameterStatistic) {
+  for (auto s : {DiameterStatistic::Median, DiameterStatistic::Mean})
+    EXPECT_EQ(parse_diameter_statistic(to_string(s)), s);
+  expect_input_error([] { parse_diameter_statistic("mode"); }, {"'mode'", "median, mean"});
 }
 
 TEST(Units, AbsoluteUnits) {

@@ -46,6 +46,19 @@ def test_default_diameter_is_the_clis():
     assert p.nominal_diameter == info["nominal_diameter"]["metres"]
 
 
+def test_diameter_statistic_is_the_clis():
+    ids, xyz, r = file_columns()
+    for statistic, d in (("median", 2 * np.median(r)), ("mean", 2 * np.mean(r))):
+        p = packrelax.Packing(xyz, r, length_unit="d", diameter_statistic=statistic)
+        f = packrelax.read_packing(SAMPLE, length_unit="d", diameter_statistic=statistic)
+        assert p.diameter_source == f.diameter_source == statistic + " measured diameter"
+        # length_unit "d": the file's nominal diameter is the material's 1.59 mm
+        assert p.metres_per_unit == pytest.approx(1.59e-3 / d, rel=1e-12)
+        assert f.metres_per_unit == pytest.approx(1.59e-3 / d, rel=1e-12)
+    with pytest.raises(packrelax.InputError, match="mode"):
+        packrelax.Packing(xyz, r, length_unit="d", diameter_statistic="mode")
+
+
 def test_arrays_are_read_only_views(sample):
     c = sample.centres
     assert not c.flags.writeable and not c.flags.owndata
