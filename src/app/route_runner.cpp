@@ -145,6 +145,11 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Hybrid: relax the spheres above this fraction of the max force ratio, with their neighbours, "
                  "before and between polish passes (0: off)")
       ->capture_default_str();
+  cmd.add_option("--hybrid-transient-restarts", o.hybrid_transient_restarts,
+                 "Hybrid: pseudo-transient restarts of the implicit stage when its Newton stages are stuck (each "
+                 "an overdamped path of its own, ended after 160 000 / n_mobile steps, 20 to 400, without a 10 % gain); 0: none")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--hybrid-max-growth", o.hybrid_max_growth,
                  "Hybrid: no implicit stage may take the max force ratio above this factor times the DEM's (a "
                  "stage that does is undone); 0: off")
@@ -216,6 +221,7 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.switch_hold_checks = a.hybrid_switch_hold;
   o.hybrid.patch_fraction = a.hybrid_patch_fraction;
   o.hybrid.max_ratio_growth = a.hybrid_max_growth;
+  o.hybrid.transient_restarts = a.hybrid_transient_restarts;
   return o;
 }
 

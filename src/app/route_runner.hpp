@@ -47,6 +47,7 @@ struct RouteCliOptions {
   int hybrid_switch_hold = 10;        // hybrid: ... held at this many successive DEM checks
   double hybrid_patch_fraction = 0.01;  // hybrid: local patches (relax::HybridOptions::patch_fraction)
   double hybrid_max_growth = relax::HybridOptions{}.max_ratio_growth;  // hybrid: its max_ratio_growth
+  int hybrid_transient_restarts = relax::HybridOptions{}.transient_restarts;  // hybrid: its transient_restarts
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

@@ -77,10 +77,13 @@ Status status_of(const implicit::ImplicitResult& r) {
   return Status::Failed;
 }
 
-// A DEM transient that diverged or was interrupted ends the route there; otherwise the implicit
-// stage's ending is the route's, whichever state (implicit or DEM) the route returns.
+// A DEM transient that diverged or was interrupted ends the route there, and so does a DEM run on
+// (HybridFinalState::DemFinished) that did not reach the explicit route's stop; otherwise the
+// implicit stage's ending is the route's, whichever state (implicit or DEM) the route returns.
 Status status_of(const HybridResult& r) {
   if (r.dem_failed) return status_of(r.dem.summary);
+  if (r.final_state == HybridFinalState::DemFinished && r.dem.summary.stop_reason != StopReason::Equilibrium)
+    return status_of(r.dem.summary);
   return status_of(r.implicit);
 }
 

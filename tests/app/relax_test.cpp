@@ -400,8 +400,9 @@ TEST(CliRun, BadInputIsAClearError) {
 // bed above --hybrid-max-growth (default 100) × the DEM's ratio. On a 270-mobile crop of the
 // polydisperse sample the unguarded stages climb to ~390× before they converge in another static
 // state; guarded, the trace stays below the ceiling, the stage that crossed it is undone, and the
-// route returns the DEM's state, not converged (exit 3). The unguarded run is part of the test: it
-// shows the crop still exercises the ceiling.
+// route ends not converged (exit 3), with the implicit stage's state if that halved the DEM's
+// static-law ratio, else with the DEM run on to its own stop. The unguarded run is part of the
+// test: it shows the crop still exercises the ceiling.
 TEST(CliHybrid, ImplicitStageStaysBelowTheRatioCeiling) {
   const std::string bed = (source_dir() / "data/poured_cylinder_10k_poly2.csv").string();
   const auto trace_growth = [](const nlohmann::json& s) {
@@ -426,7 +427,13 @@ TEST(CliHybrid, ImplicitStageStaysBelowTheRatioCeiling) {
       EXPECT_LE(trace_growth(s), growth) << s["message"];
       EXPECT_GE(src["ratio_ceiling"]["reverted_stages"].get<int>(), 1);
       EXPECT_EQ(r.exit_code, 3) << r.err;
-      EXPECT_EQ(s["final_state"], "dem_transient") << s["message"];
+      // The implicit stage's state is kept only when it halved the DEM's static-law ratio; else the
+      // DEM runs on to its own stop.
+      const double dem_static = s["dem_transient"]["static_residual"]["max_force_ratio"].get<double>();
+      if (s["final_state"] == "implicit")
+        EXPECT_LE(s["residual"]["max_force_ratio"].get<double>(), 0.5 * dem_static) << s["message"];
+      else
+        EXPECT_EQ(s["final_state"], "dem_finished") << s["message"];
     } else {
       EXPECT_GT(trace_growth(s), 100.0) << s["message"];
     }

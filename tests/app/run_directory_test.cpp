@@ -93,6 +93,13 @@ TEST(RouteOutcome, HybridTakesTheFailedDemsStatusElseTheImplicitStages) {
   EXPECT_EQ(relax::status_of(h), relax::Status::Converged);
   h.implicit.summary.stop_reason = packrelax::implicit::StopReason::Stalled;
   EXPECT_EQ(relax::status_of(h), relax::Status::Stalled);
+  // The DEM ran on after the stalled implicit stage: the implicit stage's ending is the route's
+  // when the run on reached the explicit stop, the run on's when it did not.
+  h.final_state = relax::HybridFinalState::DemFinished;
+  h.dem.summary.stop_reason = relax::StopReason::Equilibrium;
+  EXPECT_EQ(relax::status_of(h), relax::Status::Stalled);
+  h.dem.summary.stop_reason = relax::StopReason::StepLimit;
+  EXPECT_EQ(relax::status_of(h), relax::Status::LimitReached);
 }
 
 TEST(CliRunDirectory, SummaryNamesTheRouteAndTheStatus) {

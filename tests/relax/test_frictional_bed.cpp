@@ -436,9 +436,9 @@ TEST(FrictionalBed, FrictionStageAtItsCpuCapSaysSoAndSkipsTheDiagnosis) {
 // The hybrid never returns a state further from balance than the DEM left it (on the 10 000-sphere
 // sample the implicit stage can end at 1.75e-3 from the DEM's 1.1e-4; too slow for the suite). Here
 // the implicit stage is made to fail by construction: it is given twice the DEM's gravity and a stop
-// request at its first poll, so it stops where it starts, unbalanced by the extra weight. The route
-// must report not converged, return the DEM's state (positions and contacts) and say so in its
-// message and summary.
+// request at its first poll, so it stops where it starts, unbalanced by the extra weight. After a
+// stop request the DEM does not run on: the route must report not converged, return the DEM's state
+// at the switch (positions and contacts) and say so in its message and summary.
 TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
   const Material m = Material::preset("acrylic");
   const Packing p = shipped_tomography_bed(m);
@@ -463,4 +463,42 @@ TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
   EXPECT_EQ(j.at("final_state"), "dem_transient");
   EXPECT_FALSE(j.at("converged").get<bool>());
   EXPECT_TRUE(j.contains("implicit_attempt"));
+}
+
+// When the implicit stage neither converges nor halves the DEM's static-law ratio, the DEM runs on
+// from its switch (its checkpoint: here a temporary file) to the explicit route's own stop, and the
+// route returns that state. Forced here by a single outer iteration, without patches or transient
+// restarts. The DEM's run on is the explicit route's path: the same steps and the same positions as
+// relax_explicit with the same options (the switch only stops the DEM, it changes none of its
+// dynamics). The state is balanced to the explicit tolerance, recomputed from its contact records.
+TEST(FrictionalBed, HybridRunsTheDemOnWhenTheImplicitStageCannotBalance) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = suite_case(m);
+  relax::HybridOptions ho = hybrid_options();
+  ho.implicit.max_outer_iterations = 1;
+  ho.patch_fraction = 0;
+  ho.transient_restarts = 0;
+  const auto r = relax::relax_hybrid(p, m, ho, nullptr);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_FALSE(r.dem_failed);
+  const double dem_static = r.dem_switch.static_residual.max_force_ratio;
+  ASSERT_FALSE(r.implicit.summary.converged);
+  ASSERT_GT(r.implicit_end_force_ratio, 0.5 * dem_static);  // the premise: no real gain
+  EXPECT_EQ(r.final_state, relax::HybridFinalState::DemFinished);
+  EXPECT_FALSE(r.converged);  // the hybrid's target, 1e-10, is not met
+  EXPECT_GT(r.dem.summary.steps, r.dem_switch.steps);
+  EXPECT_EQ(r.dem.summary.stop_reason, relax::StopReason::Equilibrium);
+  EXPECT_EQ(r.implicit.state.positions, r.dem.state.positions);
+  EXPECT_EQ(r.implicit.state.route, "hybrid");
+  EXPECT_TRUE(packrelax::testing::forces_balanced(packrelax::testing::recompute_balance(r.implicit.state),
+                                                 ho.dem.stop.max_force_ratio));
+  EXPECT_NE(r.message.find("the DEM ran on from the switch"), std::string::npos) << r.message;
+  const nlohmann::json j = r.summary_json();
+  EXPECT_EQ(j.at("final_state"), "dem_finished");
+  EXPECT_TRUE(j.contains("implicit_attempt"));
+  EXPECT_EQ(j.at("dem_finished").at("steps").get<std::int64_t>(), r.dem.summary.steps);
+  EXPECT_EQ(j.at("dem_transient").at("steps").get<std::int64_t>(), r.dem_switch.steps);
+  const relax::ExplicitResult e = relax::relax_explicit(p, m, ho.dem);
+  EXPECT_EQ(e.summary.steps, r.dem.summary.steps);
+  EXPECT_EQ(e.state.positions, r.dem.state.positions);
 }

@@ -3,7 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <atomic>
 #include <cstdio>
+#include <filesystem>
+#include <string>
+#include <system_error>
+
+#include <unistd.h>
 
 namespace packrelax::relax {
 
@@ -23,6 +29,7 @@ const char* to_string(HybridFinalState s) {
   switch (s) {
     case HybridFinalState::Implicit: return "implicit";
     case HybridFinalState::Dem: return "dem_transient";
+    case HybridFinalState::DemFinished: return "dem_finished";
   }
   return "?";
 }
@@ -30,21 +37,51 @@ const char* to_string(HybridFinalState s) {
 nlohmann::json HybridResult::summary_json() const {
   // The top-level fields describe the state that was written: the DEM's when the implicit stage
   // was discarded (its own summary then sits under "implicit_attempt").
-  const bool dem_state = dem_failed || final_state == HybridFinalState::Dem;
+  const bool dem_state = dem_failed || final_state != HybridFinalState::Implicit;
   nlohmann::json j = dem_state ? dem.summary.to_json() : implicit.summary_json();
-  if (!dem_failed && final_state == HybridFinalState::Dem) j["implicit_attempt"] = implicit.summary_json();
+  if (!dem_failed && final_state != HybridFinalState::Implicit) j["implicit_attempt"] = implicit.summary_json();
   j["route"] = "hybrid";
   j["converged"] = converged;
   j["message"] = message;
   j["final_state"] = dem_failed ? "dem_transient" : to_string(final_state);
-  j["dem_transient"] = dem.summary.to_json();
+  j["dem_transient"] = dem_switch.to_json();
+  if (final_state == HybridFinalState::DemFinished) j["dem_finished"] = dem.summary.to_json();
   return j;
 }
 
-HybridResult relax_hybrid(const Packing& packing, const Material& material, const HybridOptions& options,
-                          ProgressSink* sink) {
-  options.validate();
-  HybridResult out;
+namespace {
+
+// An implicit stage that does not converge is kept only when it has at least halved the DEM's
+// static-law ratio (the polish's own test of progress); otherwise the DEM's path is the result.
+constexpr double kKeptImplicitGain = 0.5;
+
+// A checkpoint file for the DEM's switch state: the run's own (the CLI's run directory), or a
+// temporary one, removed with this object, when the caller gave none.
+class SwitchCheckpoint {
+ public:
+  explicit SwitchCheckpoint(const std::filesystem::path& given) : path_(given) {
+    if (!path_.empty()) return;
+    static std::atomic<unsigned> counter{0};
+    path_ = std::filesystem::temp_directory_path() /
+            ("packrelax_hybrid_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".bin");
+    temporary_ = true;
+  }
+  ~SwitchCheckpoint() {
+    std::error_code ec;
+    if (temporary_) std::filesystem::remove(path_, ec);
+  }
+  SwitchCheckpoint(const SwitchCheckpoint&) = delete;
+  SwitchCheckpoint& operator=(const SwitchCheckpoint&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  bool temporary_ = false;
+};
+
+// Step 1: the DEM until its ratio, in its own forces, holds below the switch.
+ExplicitResult dem_to_switch(const Packing& packing, const Material& material, const HybridOptions& options,
+                             const std::filesystem::path& checkpoint, ProgressSink* sink) {
   ExplicitOptions eo = options.dem;
   eo.stop.max_force_ratio = options.switch_ratio;
   eo.stop.mean_force_ratio = std::max(eo.stop.mean_force_ratio, 0.1 * options.switch_ratio);
@@ -54,46 +91,98 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   // implicit stage balances in the static law; with the static law's forces the DEM would run much
   // longer before the switch on large beds.
   eo.stop.forces = dem::ResidualForces::Dynamic;
-  const auto t0 = std::chrono::steady_clock::now();
-  out.dem = relax_explicit(packing, material, eo, sink);
-  const StopReason why = out.dem.summary.stop_reason;
-  if (why == StopReason::Diverged || why == StopReason::Interrupted) {
-    out.dem_failed = true;
-    out.message = "hybrid: the DEM transient ended before the switch: " + out.dem.summary.message;
-    return out;
-  }
+  eo.checkpoint_path = checkpoint;  // written at the end: the state step 3 resumes from
+  return relax_explicit(packing, material, eo, sink);
+}
+
+// Step 2: the implicit stage from the DEM's geometry, with its springs as the tangential history.
+implicit::ImplicitResult implicit_from(const Packing& packing, const Material& material, const HybridOptions& options,
+                                       const ExplicitResult& dem, std::chrono::steady_clock::time_point t0) {
   Packing after = packing;
-  after.centres = out.dem.state.positions;
+  after.centres = dem.state.positions;
   implicit::TangentialHistory carry;
-  for (const auto& h : out.dem.histories) carry.springs[{std::min(h.i, h.j), std::max(h.i, h.j)}] = h.spring;
+  for (const auto& h : dem.histories) carry.springs[{std::min(h.i, h.j), std::max(h.i, h.j)}] = h.spring;
   implicit::ImplicitOptions io = options.implicit;
   io.patches.fraction = options.patch_fraction;
   io.polish.krylov_iterations = options.polish_krylov_iterations;
   io.max_ratio_growth = options.max_ratio_growth;
+  io.transient.restarts = options.transient_restarts;
+  const double n_mobile = static_cast<double>(std::max<std::size_t>(packing.count_mobile(), 1));
+  const double window = std::clamp(options.transient_stall_work / n_mobile, 20.0,
+                                   static_cast<double>(std::max(io.transient.stall_steps, 20)));
+  io.transient.stall_steps = std::min(io.transient.stall_steps, static_cast<int>(window));
   if (options.max_wall_seconds > 0) {
     const double left = options.max_wall_seconds -
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cap = std::max(left, 1e-3);  // > 0: 0 would mean "no limit"
     io.max_wall_seconds = io.max_wall_seconds > 0 ? std::min(io.max_wall_seconds, cap) : cap;
   }
-  out.implicit = implicit::relax_implicit(after, material, io, &carry);
-  out.implicit.state.initial_positions = out.dem.state.initial_positions;
+  implicit::ImplicitResult r = implicit::relax_implicit(after, material, io, &carry);
+  r.state.initial_positions = dem.state.initial_positions;
+  r.state.route = "hybrid";
+  return r;
+}
+
+// Step 3 (fallback): the DEM from its switch checkpoint to the explicit route's own stop.
+void finish_dem(const Packing& packing, const Material& material, const HybridOptions& options,
+                const std::filesystem::path& checkpoint, ProgressSink* sink, HybridResult& out) {
+  ExplicitOptions fo = options.dem;
+  fo.resume_from = checkpoint;
+  fo.checkpoint_path = checkpoint;
+  if (sink) sink->message("the implicit stage did not balance the DEM's state: the DEM runs on to its own stop");
+  out.dem = relax_explicit(packing, material, fo, sink);
+  out.final_state = HybridFinalState::DemFinished;
+  out.implicit.state = out.dem.state;
   out.implicit.state.route = "hybrid";
+  const ExplicitSummary& f = out.dem.summary;
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "; the DEM ran on from the switch, %lld steps in all, to its own stop: ",
+                static_cast<long long>(f.steps));
+  out.message += buf + f.message;
+}
+
+}  // namespace
+
+HybridResult relax_hybrid(const Packing& packing, const Material& material, const HybridOptions& options,
+                          ProgressSink* sink) {
+  options.validate();
+  HybridResult out;
+  const auto t0 = std::chrono::steady_clock::now();
+  const SwitchCheckpoint checkpoint(options.dem.checkpoint_path);
+  out.dem = dem_to_switch(packing, material, options, checkpoint.path(), sink);
+  out.dem_switch = out.dem.summary;
+  const StopReason why = out.dem.summary.stop_reason;
+  if (why == StopReason::Diverged || why == StopReason::Interrupted) {
+    out.dem_failed = true;
+    out.message = "hybrid: the DEM transient ended before the switch: " + out.dem.summary.message;
+    return out;
+  }
+  out.implicit = implicit_from(packing, material, options, out.dem, t0);
   out.converged = out.implicit.summary.converged;
   out.implicit_end_force_ratio = out.implicit.summary.max_force_ratio;
-  const double dem_ratio = out.dem.summary.residual.max_force_ratio;
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "hybrid: DEM %lld steps to force ratio %.3e, then implicit ",
-                static_cast<long long>(out.dem.summary.steps), dem_ratio);
+  // The implicit stage's ratio is the static law's; so is the DEM's it is compared with (the switch
+  // itself is judged in the DEM's forces, dashpots included).
+  const double dem_ratio = out.dem.summary.static_residual.max_force_ratio;
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "hybrid: DEM %lld steps to force ratio %.3e (static law %.3e), then implicit ",
+                static_cast<long long>(out.dem.summary.steps), out.dem.summary.residual.max_force_ratio, dem_ratio);
   out.message = buf + std::string(implicit::to_string(out.implicit.summary.stop_reason)) + ": " + out.implicit.summary.message;
-  if (!out.converged && !(out.implicit_end_force_ratio <= dem_ratio)) {
-    out.final_state = HybridFinalState::Dem;
-    out.implicit.state = out.dem.state;
-    out.implicit.state.route = "hybrid";
-    std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, above the DEM's %.3e: the DEM's state is returned",
-                  out.implicit_end_force_ratio, dem_ratio);
-    out.message += buf;
+  if (out.converged || out.implicit_end_force_ratio <= kKeptImplicitGain * dem_ratio) return out;
+  std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, not below half the DEM's %.3e",
+                out.implicit_end_force_ratio, dem_ratio);
+  out.message += buf;
+  // A stop request or a wall-time limit ends the route where it is: the DEM's run on is not bounded
+  // in wall time, so it runs only without a limit.
+  const bool stopped = out.implicit.summary.stop_reason == implicit::StopReason::Interrupted ||
+                       out.implicit.summary.stop_reason == implicit::StopReason::WallTimeLimit;
+  if (options.finish_with_dem && !stopped && options.max_wall_seconds == 0) {
+    finish_dem(packing, material, options, checkpoint.path(), sink, out);
+    return out;
   }
+  out.final_state = HybridFinalState::Dem;
+  out.implicit.state = out.dem.state;
+  out.implicit.state.route = "hybrid";
+  out.message += ": the DEM's state is returned";
   return out;
 }
 

@@ -40,22 +40,45 @@ struct HybridOptions {
   // replace the state go far higher (390× on a 270-mobile crop of the polydisperse sample, 1.2e3×
   // and 1e4× on the whole sample). 0 = off.
   double max_ratio_growth = 100;
+  // The implicit stage's pseudo-transient restarts, when its Newton stages are stuck
+  // (implicit.transient.restarts, which this replaces), and the work after which a restart ends
+  // when it has not brought the ratio 10 % below the best so far: transient_stall_work mobile-
+  // sphere steps, i.e. implicit.transient.stall_steps = clamp(transient_stall_work / n_mobile, 20,
+  // implicit.transient.stall_steps). A restart is an overdamped path of its own, at a cost per step
+  // that grows with the bed: the 155-mobile cylinder of the tests converges after 645 steps (keeps
+  // the 400-step window), while on the polydisperse sample (4 d shell, 2 843 mobile: a 56-step
+  // window) a restart takes the DEM's 8.4e-5 to 1e-3–7e-3 for hundreds of steps at ~1 step/s and
+  // changes a fifth of the sliding contacts. A restart that gives up hands over to finish_with_dem.
+  int transient_restarts = 2;
+  double transient_stall_work = 160'000;
+  // When the implicit stage ends neither converged nor at half the DEM's static-law ratio, the
+  // DEM resumes from its switch (the same path: its checkpoint) and runs to the explicit route's own
+  // stop (dem.stop: the static-law criteria and E_kin/E_el), and that state is returned
+  // (HybridFinalState::DemFinished) — never one less balanced than the explicit route's. Not after
+  // a stop request or with max_wall_seconds (the DEM's run on has no wall-time bound). false: the
+  // DEM's state at the switch is returned as it is (HybridFinalState::Dem).
+  bool finish_with_dem = true;
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError
 };
 
 // Which state the route returns. An implicit stage that does not converge can end further from
-// balance than the DEM left the bed (on large beds it does); the route then returns the DEM's state,
-// never a worse one, and says so.
+// balance than the DEM left the bed (on polydisperse beds it does); the route then returns the
+// DEM's state, run on to the explicit route's stop (HybridOptions::finish_with_dem), never a worse
+// one, and says so.
 enum class HybridFinalState : std::uint8_t {
-  Implicit = 0,  // the implicit stage's state (converged, or not converged but closer to balance)
-  Dem = 1,       // the DEM's state at the switch: the implicit stage did not converge and ended worse
+  Implicit = 0,     // the implicit stage's state (converged, or not converged but closer to balance)
+  Dem = 1,          // the DEM's state at the switch: the implicit stage did not converge nor halve
+                    // the DEM's static-law ratio
+  DemFinished = 2,  // the same, and the DEM then ran on from the switch to the explicit route's stop
 };
 const char* to_string(HybridFinalState s);
 
 struct HybridResult {
-  ExplicitResult dem;                     // the transient (its traces feed traces.csv)
+  ExplicitResult dem;                     // the transient (its traces feed traces.csv); with
+                                          // DemFinished, the whole DEM path to the explicit stop
+  ExplicitSummary dem_switch;             // the DEM's summary at the switch
   implicit::ImplicitResult implicit;   // its state is the final one: route "hybrid", displacements from
                                        // the input (the DEM's state when final_state is Dem)
   HybridFinalState final_state = HybridFinalState::Implicit;
