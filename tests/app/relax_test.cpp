@@ -427,11 +427,11 @@ TEST(CliHybrid, ImplicitStageStaysBelowTheRatioCeiling) {
       EXPECT_LE(trace_growth(s), growth) << s["message"];
       EXPECT_GE(src["ratio_ceiling"]["reverted_stages"].get<int>(), 1);
       EXPECT_EQ(r.exit_code, 3) << r.err;
-      // The implicit stage's state is kept only when it halved the DEM's static-law ratio; else the
-      // DEM runs on to its own stop.
+      // The implicit stage's state is kept only when it halved the DEM's static-law ratio and is
+      // within the explicit tolerance; else the DEM runs on to its own stop.
       const double dem_static = s["dem_transient"]["static_residual"]["max_force_ratio"].get<double>();
       if (s["final_state"] == "implicit")
-        EXPECT_LE(s["residual"]["max_force_ratio"].get<double>(), 0.5 * dem_static) << s["message"];
+        EXPECT_LE(s["residual"]["max_force_ratio"].get<double>(), std::min(0.5 * dem_static, 1e-4)) << s["message"];
       else
         EXPECT_EQ(s["final_state"], "dem_finished") << s["message"];
     } else {

@@ -52,7 +52,8 @@ nlohmann::json HybridResult::summary_json() const {
 namespace {
 
 // An implicit stage that does not converge is kept only when it has at least halved the DEM's
-// static-law ratio (the polish's own test of progress); otherwise the DEM's path is the result.
+// static-law ratio (the polish's own test of progress) and is within the explicit route's own
+// tolerance; otherwise the DEM's path, run on to that tolerance, is the result.
 constexpr double kKeptImplicitGain = 0.5;
 
 // A checkpoint file for the DEM's switch state: the run's own (the CLI's run directory), or a
@@ -167,9 +168,10 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   std::snprintf(buf, sizeof buf, "hybrid: DEM %lld steps to force ratio %.3e (static law %.3e), then implicit ",
                 static_cast<long long>(out.dem.summary.steps), out.dem.summary.residual.max_force_ratio, dem_ratio);
   out.message = buf + std::string(implicit::to_string(out.implicit.summary.stop_reason)) + ": " + out.implicit.summary.message;
-  if (out.converged || out.implicit_end_force_ratio <= kKeptImplicitGain * dem_ratio) return out;
-  std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, not below half the DEM's %.3e",
-                out.implicit_end_force_ratio, dem_ratio);
+  const double keep_below = std::min(kKeptImplicitGain * dem_ratio, options.dem.stop.max_force_ratio);
+  if (out.converged || out.implicit_end_force_ratio <= keep_below) return out;
+  std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, not below half the DEM's %.3e and the explicit stop's %.1e",
+                out.implicit_end_force_ratio, dem_ratio, options.dem.stop.max_force_ratio);
   out.message += buf;
   // A stop request or a wall-time limit ends the route where it is: the DEM's run on is not bounded
   // in wall time, so it runs only without a limit.

@@ -51,7 +51,8 @@ struct HybridOptions {
   // changes a fifth of the sliding contacts. A restart that gives up hands over to finish_with_dem.
   int transient_restarts = 2;
   double transient_stall_work = 160'000;
-  // When the implicit stage ends neither converged nor at half the DEM's static-law ratio, the
+  // When the implicit stage ends neither converged nor at half the DEM's static-law ratio and
+  // within dem.stop.max_force_ratio, the
   // DEM resumes from its switch (the same path: its checkpoint) and runs to the explicit route's own
   // stop (dem.stop: the static-law criteria and E_kin/E_el), and that state is returned
   // (HybridFinalState::DemFinished) — never one less balanced than the explicit route's. Not after
