@@ -84,6 +84,23 @@ Material make_material(const MaterialCliOptions& o) {
   return m;
 }
 
+Stats stats_of(std::vector<double> v) {
+  Stats s;
+  s.n = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  double ss = 0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.stddev = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+  return s;
+}
+
 namespace {
 
 double median(std::vector<double> v) {
@@ -160,12 +177,10 @@ void check_diameter_statistics(LoadedPacking& lp, const PackingInputOptions& o, 
                                bool print) {
   const std::vector<double>& r = lp.packing.radii;
   if (o.diameter || r.size() < 2) return;
-  double sum = 0, ss = 0;
-  for (const double ri : r) sum += ri;
-  const double n = static_cast<double>(r.size()), mean = sum / n, med = median(r);
-  for (const double ri : r) ss += (ri - mean) * (ri - mean);
-  const double sd = std::sqrt(ss / (n - 1)), gap = std::abs(mean - med) / med;
-  if (gap <= kDiameterStatisticsSpread || std::abs(mean - med) <= 4 * 0.756 * sd / std::sqrt(n)) return;
+  const Stats st = stats_of(r);
+  const double mean = st.mean, med = st.median, gap = std::abs(mean - med) / med;
+  const double standard_error = 0.756 * st.stddev / std::sqrt(static_cast<double>(st.n));
+  if (gap <= kDiameterStatisticsSpread || std::abs(mean - med) <= 4 * standard_error) return;
   const auto far = std::count_if(r.begin(), r.end(), [&](double ri) { return std::abs(ri - med) > 0.1 * med; });
   char buf[320];
   std::snprintf(buf, sizeof buf,

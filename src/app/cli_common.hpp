@@ -56,6 +56,14 @@ void require_finite_numbers(CLI::App& app);
 
 Material make_material(const MaterialCliOptions& o);
 
+// Summary statistics of a sample (info's columns, the outlier test of the measured diameters, the
+// report's sentence on them); stddev is the sample standard deviation (n − 1), 0 for n < 2.
+struct Stats {
+  std::size_t n = 0;
+  double min = 0, max = 0, mean = 0, stddev = 0, median = 0;
+};
+Stats stats_of(std::vector<double> v);
+
 // The packing in file units with its nominal diameter (file units) set: the --diameter option,
 // else the median (or with --diameter-statistic mean, the mean) measured diameter, else the median
 // nearest-neighbour distance. Warns when the mean and the median measured diameters differ by more

@@ -92,13 +92,10 @@ std::string nominal_diameter_sentence(const LoadedPacking& lp) {
   const Packing& p = lp.packing;
   const double d = p.nominal_diameter;
   std::string s = "Nominal diameter d = " + f(d * 1e3, "%.5g") + " mm (" + lp.diameter_source + ")";
-  if (p.has_radii() && !p.radii.empty()) {
-    double sum = 0, ss = 0;
-    for (double r : p.radii) sum += 2 * r;
-    const double mean = sum / static_cast<double>(p.radii.size());
-    for (double r : p.radii) ss += (2 * r - mean) * (2 * r - mean);
-    const double sd = p.radii.size() > 1 ? std::sqrt(ss / static_cast<double>(p.radii.size() - 1)) : 0.0;
-    s += "; the file's measured diameters: mean " + f(mean / d, "%.5f") + " d, sd/mean " + f(sd / mean, "%.4f") +
+  if (p.has_radii()) {
+    const Stats r = stats_of(p.radii);  // of the radii: mean/d and sd/mean are those of the diameters
+    s += "; the file's measured diameters: mean " + f(2 * r.mean / d, "%.5f") + " d, sd/mean " +
+         f(r.stddev / r.mean, "%.4f") +
          " (every bead is relaxed as an ideal sphere of diameter d)";
   }
   return s + ".\n\n";

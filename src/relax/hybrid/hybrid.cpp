@@ -1,9 +1,9 @@
 #include "relax/hybrid/hybrid.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -56,12 +56,12 @@ namespace {
 // tolerance; otherwise the DEM's path, run on to that tolerance, is the result.
 constexpr double kKeptImplicitGain = 0.5;
 
-// A checkpoint file for the DEM's switch state: the run's own (the CLI's run directory), or a
-// temporary one, removed with this object, when the caller gave none.
+// A checkpoint file for the DEM's switch state: the run's own (the CLI's run directory), or, when
+// the caller gave none and the DEM may run on, a temporary one, removed with this object.
 class SwitchCheckpoint {
  public:
-  explicit SwitchCheckpoint(const std::filesystem::path& given) : path_(given) {
-    if (!path_.empty()) return;
+  SwitchCheckpoint(const std::filesystem::path& given, bool needed) : path_(given) {
+    if (!path_.empty() || !needed) return;
     static std::atomic<unsigned> counter{0};
     path_ = std::filesystem::temp_directory_path() /
             ("packrelax_hybrid_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".bin");
@@ -149,7 +149,8 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   options.validate();
   HybridResult out;
   const auto t0 = std::chrono::steady_clock::now();
-  const SwitchCheckpoint checkpoint(options.dem.checkpoint_path);
+  const bool may_run_on = options.finish_with_dem && options.max_wall_seconds == 0;
+  const SwitchCheckpoint checkpoint(options.dem.checkpoint_path, may_run_on);
   out.dem = dem_to_switch(packing, material, options, checkpoint.path(), sink);
   out.dem_switch = out.dem.summary;
   const StopReason why = out.dem.summary.stop_reason;
@@ -177,7 +178,7 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   // in wall time, so it runs only without a limit.
   const bool stopped = out.implicit.summary.stop_reason == implicit::StopReason::Interrupted ||
                        out.implicit.summary.stop_reason == implicit::StopReason::WallTimeLimit;
-  if (options.finish_with_dem && !stopped && options.max_wall_seconds == 0) {
+  if (may_run_on && !stopped) {
     finish_dem(packing, material, options, checkpoint.path(), sink, out);
     return out;
   }
