@@ -531,10 +531,14 @@ bool ExplicitRun::reached_equilibrium() {
   if (!eq) return false;
   ++ds_.events.equilibrium_reached;
   if (sink_) sink_->event("equilibrium reached", sys_.steps());
+  // The hybrid's switch judges the DEM's own forces and no kinetic energy: the message says so.
+  const bool dynamic = opt_.stop.forces == dem::ResidualForces::Dynamic;
+  const bool ke_judged = std::isfinite(opt_.stop.kinetic_energy_ratio) && opt_.stop.kinetic_energy_ratio < 1e300;
   stop(StopReason::Equilibrium, "equilibrium: max force ratio " + fmt("%.3e", res_.max_force_ratio) + " <= " +
-                                    fmt("%.1e", opt_.stop.max_force_ratio) + ", mean " + fmt("%.3e", res_.mean_force_ratio) +
-                                    ", torque " + fmt("%.3e", res_.max_torque_ratio) + ", E_kin/E_el " +
-                                    fmt("%.3e", ke_ratio_));
+                                    fmt("%.1e", opt_.stop.max_force_ratio) + (dynamic ? " (dashpots included)" : "") +
+                                    ", mean " + fmt("%.3e", res_.mean_force_ratio) + ", torque " +
+                                    fmt("%.3e", res_.max_torque_ratio) + ", E_kin/E_el " + fmt("%.3e", ke_ratio_) +
+                                    (ke_judged ? "" : " (not a criterion)"));
   return true;
 }
 
