@@ -215,7 +215,8 @@ selection is used, or the CLI's default 4 d shell when it has none), and route o
 dt_fraction, mass_scaling, gravity [m/s^2], threads, progress_every [s], progress_every_checks,
 law, tangential_dashpot, cap_normal_force, damping_model, restitution, limit_normal_force,
 checkpoint_every, resume, friction_stage, friction_start, friction_ordering, friction_curvature,
-friction_seconds [s CPU], hybrid_switch_ratio, hybrid_switch_hold, hybrid_patch_fraction).
+friction_seconds [s CPU], hybrid_switch_ratio, hybrid_switch_hold, hybrid_patch_fraction,
+hybrid_transient_restarts, hybrid_max_growth, hybrid_implicit_budget).
 
 progress: None (silent) or a callable that receives one dict per report: {"stage": "explicit",
 "step", "simulated_time_s", "max_force_ratio", "target_force_ratio", "max_torque_ratio",

@@ -154,6 +154,11 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "Hybrid: no implicit stage may take the max force ratio above this factor times the DEM's (a "
                  "stage that does is undone); 0: off")
       ->capture_default_str();
+  cmd.add_option("--hybrid-implicit-budget", o.hybrid_implicit_budget,
+                 "Hybrid: the implicit stage's wall time at most this factor times the DEM's to the switch (at "
+                 "least 10 s); when it runs out the DEM runs on as when the stage stalls; 0: no budget")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 }
 
 namespace {
@@ -222,6 +227,7 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.patch_fraction = a.hybrid_patch_fraction;
   o.hybrid.max_ratio_growth = a.hybrid_max_growth;
   o.hybrid.transient_restarts = a.hybrid_transient_restarts;
+  o.hybrid.implicit_budget = a.hybrid_implicit_budget;
   return o;
 }
 

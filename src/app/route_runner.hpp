@@ -48,6 +48,7 @@ struct RouteCliOptions {
   double hybrid_patch_fraction = 0.01;  // hybrid: local patches (relax::HybridOptions::patch_fraction)
   double hybrid_max_growth = relax::HybridOptions{}.max_ratio_growth;  // hybrid: its max_ratio_growth
   int hybrid_transient_restarts = relax::HybridOptions{}.transient_restarts;  // hybrid: its transient_restarts
+  double hybrid_implicit_budget = relax::HybridOptions{}.implicit_budget;    // hybrid: its implicit_budget
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

@@ -99,6 +99,18 @@ TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
   EXPECT_FALSE(std::filesystem::exists(bad / "summary.json"));
 }
 
+// The hybrid's implicit budget is a factor >= 0, checked before anything runs.
+TEST(CliRelax, BadHybridImplicitBudgetIsAnInputError) {
+  for (const std::string opt : {"--hybrid-implicit-budget -1", "--hybrid-implicit-budget x"}) {
+    const auto out = scratch_dir("relax_bad_budget");
+    auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode hybrid " + opt + " -o " +
+                     out.string());
+    EXPECT_EQ(r.exit_code, 2) << opt << ": " << r.err;
+    EXPECT_NE(r.err.find("--hybrid-implicit-budget"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << opt;
+  }
+}
+
 // The stage-2 options are checked before anything runs: a negative CPU cap, an unknown start.
 TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
   for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm", "--friction-ordering metis",

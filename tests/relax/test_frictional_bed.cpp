@@ -502,3 +502,58 @@ TEST(FrictionalBed, HybridRunsTheDemOnWhenTheImplicitStageCannotBalance) {
   EXPECT_EQ(e.summary.steps, r.dem.summary.steps);
   EXPECT_EQ(e.state.positions, r.dem.state.positions);
 }
+
+// The implicit stage's budget (HybridOptions::implicit_budget): when it runs out, the route goes on
+// as when the stage stalls — the DEM runs on to the explicit route's stop — and says why; the
+// route's own wall-time limit, in contrast, returns the switch state.
+TEST(FrictionalBed, HybridRunsTheDemOnWhenTheImplicitBudgetIsSpent) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = suite_case(m);
+  relax::HybridOptions ho = hybrid_options();
+  ho.patch_fraction = 0;
+  ho.implicit_budget = 1e-12;
+  ho.implicit_budget_floor_seconds = 1e-6;
+  const auto r = relax::relax_hybrid(p, m, ho, nullptr);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_FALSE(r.dem_failed);
+  ASSERT_EQ(r.implicit.summary.stop_reason, implicit::StopReason::WallTimeLimit);  // the premise
+  EXPECT_DOUBLE_EQ(r.implicit_budget_seconds, 1e-6);
+  EXPECT_TRUE(r.implicit_budget_spent);
+  EXPECT_EQ(r.final_state, relax::HybridFinalState::DemFinished);
+  EXPECT_NE(r.message.find("its budget"), std::string::npos) << r.message;
+  EXPECT_EQ(r.dem.summary.stop_reason, relax::StopReason::Equilibrium);
+  EXPECT_TRUE(packrelax::testing::forces_balanced(packrelax::testing::recompute_balance(r.implicit.state),
+                                                 ho.dem.stop.max_force_ratio));
+  const nlohmann::json j = r.summary_json();
+  EXPECT_EQ(j.at("implicit_budget").at("spent"), true);
+  const relax::ExplicitResult e = relax::relax_explicit(p, m, ho.dem);
+  EXPECT_EQ(e.summary.steps, r.dem.summary.steps);
+  EXPECT_EQ(e.state.positions, r.dem.state.positions);
+
+  // No budget: the stage runs to its own end (on this bed it converges).
+  ho.implicit_budget = 0;
+  const auto u = relax::relax_hybrid(p, m, ho, nullptr);
+  EXPECT_EQ(u.implicit_budget_seconds, 0.0);
+  EXPECT_FALSE(u.implicit_budget_spent);
+  EXPECT_NE(u.implicit.summary.stop_reason, implicit::StopReason::WallTimeLimit);
+
+  // The route's wall-time limit binds before the budget: the switch state is returned.
+  ho.implicit_budget = 1;
+  ho.implicit_budget_floor_seconds = 10;
+  ho.max_wall_seconds = 1e-3;
+  const auto w = relax::relax_hybrid(p, m, ho, nullptr);
+  if (w.dem_failed) GTEST_SKIP() << "the DEM did not reach the switch within the limit";
+  EXPECT_FALSE(w.implicit_budget_spent);
+  EXPECT_EQ(w.final_state, relax::HybridFinalState::Dem);
+}
+
+TEST(FrictionalBed, HybridOptionsRefuseABadImplicitBudget) {
+  relax::HybridOptions ho;
+  ho.implicit_budget = -1;
+  EXPECT_THROW(ho.validate(), InputError);
+  ho.implicit_budget = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(ho.validate(), InputError);
+  ho.implicit_budget = 1;
+  ho.implicit_budget_floor_seconds = -1;
+  EXPECT_THROW(ho.validate(), InputError);
+}

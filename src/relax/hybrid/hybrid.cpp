@@ -21,6 +21,9 @@ void HybridOptions::validate() const {
   if (polish_krylov_iterations < 0) throw InputError("hybrid: polish_krylov_iterations must be >= 0");
   if (!(std::isfinite(max_ratio_growth) && (max_ratio_growth == 0 || max_ratio_growth > 1)))
     throw InputError("hybrid: max_ratio_growth must be 0 (off) or > 1");
+  if (!(std::isfinite(implicit_budget) && implicit_budget >= 0)) throw InputError("hybrid: implicit_budget must be >= 0");
+  if (!(std::isfinite(implicit_budget_floor_seconds) && implicit_budget_floor_seconds >= 0))
+    throw InputError("hybrid: implicit_budget_floor_seconds must be >= 0");
   dem.validate();
   implicit.validate();
 }
@@ -46,6 +49,7 @@ nlohmann::json HybridResult::summary_json() const {
   j["final_state"] = dem_failed ? "dem_transient" : to_string(final_state);
   j["dem_transient"] = dem_switch.to_json();
   if (final_state == HybridFinalState::DemFinished) j["dem_finished"] = dem.summary.to_json();
+  j["implicit_budget"] = {{"seconds", implicit_budget_seconds}, {"spent", implicit_budget_spent}};
   return j;
 }
 
@@ -96,9 +100,16 @@ ExplicitResult dem_to_switch(const Packing& packing, const Material& material, c
   return relax_explicit(packing, material, eo, sink);
 }
 
+// The implicit stage's wall-time budget (HybridOptions::implicit_budget), 0 when there is none.
+double implicit_budget_seconds(const HybridOptions& options, const ExplicitResult& dem) {
+  if (!(options.implicit_budget > 0)) return 0.0;
+  return std::max(options.implicit_budget * dem.summary.wall_seconds, options.implicit_budget_floor_seconds);
+}
+
 // Step 2: the implicit stage from the DEM's geometry, with its springs as the tangential history.
 implicit::ImplicitResult implicit_from(const Packing& packing, const Material& material, const HybridOptions& options,
-                                       const ExplicitResult& dem, std::chrono::steady_clock::time_point t0) {
+                                       const ExplicitResult& dem, double budget, bool& budget_binds,
+                                       std::chrono::steady_clock::time_point t0) {
   Packing after = packing;
   after.centres = dem.state.positions;
   implicit::TangentialHistory carry;
@@ -118,6 +129,8 @@ implicit::ImplicitResult implicit_from(const Packing& packing, const Material& m
     const double cap = std::max(left, 1e-3);  // > 0: 0 would mean "no limit"
     io.max_wall_seconds = io.max_wall_seconds > 0 ? std::min(io.max_wall_seconds, cap) : cap;
   }
+  budget_binds = budget > 0 && (io.max_wall_seconds == 0 || budget < io.max_wall_seconds);
+  if (budget_binds) io.max_wall_seconds = budget;
   implicit::ImplicitResult r = implicit::relax_implicit(after, material, io, &carry);
   r.state.initial_positions = dem.state.initial_positions;
   r.state.route = "hybrid";
@@ -159,8 +172,12 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
     out.message = "hybrid: the DEM transient ended before the switch: " + out.dem.summary.message;
     return out;
   }
-  out.implicit = implicit_from(packing, material, options, out.dem, t0);
+  out.implicit_budget_seconds = implicit_budget_seconds(options, out.dem);
+  bool budget_binds = false;
+  out.implicit = implicit_from(packing, material, options, out.dem, out.implicit_budget_seconds, budget_binds, t0);
   out.converged = out.implicit.summary.converged;
+  const bool at_time_limit = out.implicit.summary.stop_reason == implicit::StopReason::WallTimeLimit;
+  out.implicit_budget_spent = at_time_limit && budget_binds;
   out.implicit_end_force_ratio = out.implicit.summary.max_force_ratio;
   // The implicit stage's ratio is the static law's; so is the DEM's it is compared with (the switch
   // itself is judged in the DEM's forces, dashpots included).
@@ -174,10 +191,17 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
   std::snprintf(buf, sizeof buf, "; it ended at force ratio %.3e, not below half the DEM's %.3e and the explicit stop's %.1e",
                 out.implicit_end_force_ratio, dem_ratio, options.dem.stop.max_force_ratio);
   out.message += buf;
-  // A stop request or a wall-time limit ends the route where it is: the DEM's run on is not bounded
-  // in wall time, so it runs only without a limit.
+  // A stop request or the route's wall-time limit ends the route where it is: the DEM's run on is
+  // not bounded in wall time, so it runs only without a limit. The implicit stage's own budget
+  // does not: it is the stage that failed, not the route.
+  if (out.implicit_budget_spent) {
+    std::snprintf(buf, sizeof buf, " (its budget: %.3g s, %g x the DEM's %.3g s to the switch, at least %g s)",
+                  out.implicit_budget_seconds, options.implicit_budget, out.dem.summary.wall_seconds,
+                  options.implicit_budget_floor_seconds);
+    out.message += buf;
+  }
   const bool stopped = out.implicit.summary.stop_reason == implicit::StopReason::Interrupted ||
-                       out.implicit.summary.stop_reason == implicit::StopReason::WallTimeLimit;
+                       (at_time_limit && !out.implicit_budget_spent);
   if (may_run_on && !stopped) {
     finish_dem(packing, material, options, checkpoint.path(), sink, out);
     return out;

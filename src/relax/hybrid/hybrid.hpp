@@ -59,6 +59,15 @@ struct HybridOptions {
   // a stop request or with max_wall_seconds (the DEM's run on has no wall-time bound). false: the
   // DEM's state at the switch is returned as it is (HybridFinalState::Dem).
   bool finish_with_dem = true;
+  // The implicit stage's wall time is at most implicit_budget × the DEM's wall time to the switch
+  // (and at least implicit_budget_floor_seconds): a polish that costs more than the DEM it polishes
+  // has failed to polish. When the budget runs out the route goes on as when the implicit stage
+  // stalls (the DEM runs on, or its state at the switch is returned). On the polydisperse sample
+  // (4 d shell) the stage cannot balance the DEM's state and, unbounded, spends 2-3 times the DEM's
+  // time before it gives up; where it converges (the monodisperse 10 000-sphere bed) it takes a
+  // third of it. 0 = no budget.
+  double implicit_budget = 1.0;
+  double implicit_budget_floor_seconds = 10.0;
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)
   void validate() const;               // throws InputError
@@ -84,6 +93,8 @@ struct HybridResult {
                                        // the input (the DEM's state when final_state is Dem)
   HybridFinalState final_state = HybridFinalState::Implicit;
   double implicit_end_force_ratio = 0; // max force ratio the implicit stage itself ended at
+  double implicit_budget_seconds = 0;  // the implicit stage's budget (HybridOptions::implicit_budget; 0: none)
+  bool implicit_budget_spent = false;  // the implicit stage ended at that budget
   bool converged = false;
   bool dem_failed = false;             // the DEM diverged or was interrupted: no implicit stage ran
   std::string message;
