@@ -41,6 +41,10 @@
 //             successive checks, then the implicit stages with the DEM's springs): the DEM part as
 //             explicit, the implicit part as implicit, on one clock; the wall budget covers both (the DEM
 //             part is interrupted, the implicit part gets HybridOptions::max_wall_seconds).
+//             --relax-stops: explicit and hybrid as `relax` runs them — the explicit stop's own
+//             criteria (E_kin/E_el included) instead of --target, and the hybrid without a route wall
+//             limit, so that its implicit stage has its own budget and the DEM runs on to the explicit
+//             stop when that stage does not balance (the sink still interrupts at the budget).
 // A second table gives, per threshold, the time after which every later sample stayed below it (to
 // the end of the run): the DEM ratio fluctuates, and the hybrid's implicit stage may start above the
 // DEM's last value, so the first crossing alone can flatter a route.
@@ -55,7 +59,7 @@
 //   and --name LABEL (default: the file's stem).
 // Driver options: --routes explicit,implicit,hybrid  --thresholds 1e-2,...,1e-12  --target R
 //   --budget-seconds 300  --max-steps N  --max-outer-iterations N  --threads 1  --dt-fraction 0.15
-//   --check-every 100  --hybrid-switch-ratio 1e-4  --frictionless | --friction-cases material,0
+//   --check-every 100  --hybrid-switch-ratio 1e-4  --relax-stops  --frictionless | --friction-cases material,0
 //   --material/--friction/...  --csv FILE  --pairs-csv FILE  --traces FILE  --save-runs DIR  --quiet
 //   --dry-run (read the beds, print their selection, stop). Later options override earlier ones.
 // benchmarks/run_routes.sh runs it on the shipped beds. Exit code 0 when every route ran (converged or not), 2 on bad input.
@@ -264,6 +268,11 @@ struct Options {
   double patch_radius = implicit::ImplicitOptions{}.patches.radius;
   int patch_rounds = implicit::ImplicitOptions{}.patches.rounds;
   int polish_krylov = -1;  // < 0: each route's default (implicit: ImplicitOptions, hybrid: HybridOptions)
+  // The explicit and hybrid routes as `relax` runs them: the explicit stop's own criteria (E_kin/E_el
+  // included, not --target), and the hybrid without a route wall limit (its implicit stage within
+  // its own budget, the DEM running on to the explicit stop when it does not balance). The bench's
+  // --budget-seconds still interrupts every route.
+  bool relax_stops = false;
   bool quiet = false;
 };
 
@@ -297,9 +306,11 @@ relax::ExplicitOptions explicit_options(const Options& o, double target) {
   relax::ExplicitOptions e;
   e.integrator.dt_fraction = o.dt_fraction;
   e.integrator.threads = o.threads;
-  e.stop.max_force_ratio = target;
-  e.stop.mean_force_ratio = target;
-  e.stop.kinetic_energy_ratio = 1e300;  // residual criteria only (as the hybrid route does)
+  if (!o.relax_stops) {
+    e.stop.max_force_ratio = target;
+    e.stop.mean_force_ratio = target;
+    e.stop.kinetic_energy_ratio = 1e300;  // residual criteria only (as the hybrid route does)
+  }
   e.stop.max_steps = o.max_steps;
   e.stop.check_every = o.check_every;
   e.progress_every_seconds = 1e-300;    // progress() after every check
@@ -489,7 +500,7 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     if (o.polish_krylov >= 0) ho.polish_krylov_iterations = o.polish_krylov;
     TimingSink sink(t0, o.budget, !o.quiet, label);
     ho.switch_hold_checks = o.switch_hold;
-    ho.max_wall_seconds = o.budget;
+    ho.max_wall_seconds = o.relax_stops ? 0.0 : o.budget;  // 0: the DEM may run on (the sink still interrupts)
     ImplicitRecorder rec{t0, &r.points, !o.quiet, label};
     ho.implicit.on_progress = [&rec](const implicit::ImplicitProgress& p) { rec(p); };
     relax::HybridResult res = relax::relax_hybrid(bed.packing, m, ho, &sink);
@@ -501,6 +512,8 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
     const double t_dem_end = sink.last_event_time >= 0 ? sink.last_event_time : sink.last_message_time;
     pts.push_back({t_dem_end, D.residual.max_force_ratio, D.residual.max_torque_ratio, D.steps, 'E'});
     pts.insert(pts.end(), r.points.begin(), r.points.end());
+    // With a run-on the DEM's later points follow the implicit stage's: the samples in time order.
+    std::stable_sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.t < b.t; });
     r.points = std::move(pts);
     r.setup = sink.setup_seconds;
     r.steps = D.steps;
@@ -529,6 +542,11 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
         r.final_force = D.residual.max_force_ratio;
         r.final_torque = D.residual.max_torque_ratio;
         r.stop += " (DEM state kept)";
+      } else if (res.final_state == relax::HybridFinalState::DemFinished) {  // ... and the DEM ran on
+        r.final_force = D.residual.max_force_ratio;
+        r.final_torque = D.residual.max_torque_ratio;
+        r.implicit_seconds = S.seconds_total;
+        r.stop = std::string("ran on: ") + relax::to_string(D.stop_reason);  // the implicit stop: the summary
       }
       r.state = std::move(res.implicit.state);
     }
@@ -809,6 +827,10 @@ int main(int argc, char** argv) try {
   app.add_option("--pairs-csv", pairs_csv, "CSV file of the pair comparisons (default: <csv stem>_pairs.csv)");
   app.add_option("--traces", traces, "CSV file of every residual sample (route clock, force and torque ratios)");
   app.add_option("--save-runs", save_runs, "Write each route's run directory (summary.json, contacts.csv, ...) under DIR");
+  app.add_flag("--relax-stops", o.relax_stops,
+               "Explicit and hybrid as `relax` runs them: the explicit stop's own criteria (E_kin/E_el included), "
+               "the hybrid's DEM running on to it when the implicit stage does not balance (--budget-seconds still "
+               "interrupts)");
   app.add_flag("--quiet", o.quiet, "No progress lines on stderr");
   bool dry_run = false;
   app.add_flag("--dry-run", dry_run, "Read the beds, print their selection (mobile/fixed counts) and stop");
@@ -858,6 +880,9 @@ int main(int argc, char** argv) try {
               "%d thread(s); DEM dt = %.3f T_R, residual check every %lld steps; hybrid switch at %.0e held %d checks; Ipopt stage off\n",
               target, o.budget, static_cast<long long>(o.max_steps), o.max_outer, o.threads, o.dt_fraction,
               static_cast<long long>(o.check_every), o.switch_ratio, o.switch_hold);
+  if (o.relax_stops)
+    std::printf("--relax-stops: explicit stops at relax's own criteria (max, torque 1e-4, mean 1e-5, E_kin/E_el 1e-10), "
+                "not at the target; the hybrid's DEM runs on to them when its implicit stage does not balance\n");
   std::printf("implicit stages: pseudo-transient %s, polish branches %s, polish straight away below %.0e; local patches: "
               "fraction %g (implicit) / %g (hybrid), radius %g d, at most %d rounds; polish GMRES iterations %d (implicit) / %d (hybrid)\n",
               o.transient == implicit::PseudoTransient::On ? "on" : o.transient == implicit::PseudoTransient::Off ? "off" : "auto",
