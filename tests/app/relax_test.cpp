@@ -101,7 +101,7 @@ TEST(CliRelax, StallWindowEndsTheRunNotConverged) {
 
 // The hybrid's implicit budget is a factor >= 0, checked before anything runs.
 TEST(CliRelax, BadHybridImplicitBudgetIsAnInputError) {
-  for (const std::string opt : {"--hybrid-implicit-budget -1", "--hybrid-implicit-budget x"}) {
+  for (const std::string opt : {"--hybrid-implicit-budget -1", "--hybrid-implicit-budget x", "--hybrid-implicit-budget nan"}) {
     const auto out = scratch_dir("relax_bad_budget");
     auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode hybrid " + opt + " -o " +
                      out.string());

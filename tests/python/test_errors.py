@@ -43,6 +43,8 @@ def test_option_refused_by_its_check(sample, tmp_path):
     assert raised(packrelax.relax, sample, mode="fast") == cli_error("relax", SAMPLE, "--mode", "fast", "-o", out)
     assert raised(packrelax.relax, sample, max_force_ratio=-1) == cli_error(
         "relax", SAMPLE, *SAMPLE_ARGS, "--max-force-ratio", "-1", "-o", out)
+    assert raised(packrelax.relax, sample, hybrid_implicit_budget=-1) == cli_error(
+        "relax", SAMPLE, *SAMPLE_ARGS, "--hybrid-implicit-budget", "-1", "-o", out)
     assert raised(packrelax.relax, sample, friction_stage="maybe") == cli_error(
         "relax", SAMPLE, *SAMPLE_ARGS, "--friction-stage", "maybe", "-o", out)
     assert raised(packrelax.relax, sample, gravity=[0, 0]) == cli_error(
@@ -55,6 +57,8 @@ def test_non_finite_numbers(sample, tmp_path):
         "relax", SAMPLE, *SAMPLE_ARGS, "--dt-fraction", "nan", "-o", out)
     assert raised(packrelax.relax, sample, hybrid_switch_ratio=math.inf) == cli_error(
         "relax", SAMPLE, *SAMPLE_ARGS, "--hybrid-switch-ratio", "inf", "-o", out)
+    assert raised(packrelax.relax, sample, hybrid_implicit_budget=math.nan) == cli_error(
+        "relax", SAMPLE, *SAMPLE_ARGS, "--hybrid-implicit-budget", "nan", "-o", out)
 
 
 def test_bad_material(sample, tmp_path):
