@@ -538,15 +538,15 @@ RouteRun run_route(const Bed& bed, const Material& m, const std::string& route, 
       r.final_force = S.max_force_ratio;
       r.final_torque = S.max_torque_ratio;
       r.n_frozen = S.frozen_rattlers.size() + S.frozen_few_contacts.size();
-      if (res.final_state == relax::HybridFinalState::Dem) {  // the route discarded its implicit stage
+      if (res.final_state != relax::HybridFinalState::Implicit) {  // the route discarded its implicit stage
         r.final_force = D.residual.max_force_ratio;
         r.final_torque = D.residual.max_torque_ratio;
-        r.stop += " (DEM state kept)";
-      } else if (res.final_state == relax::HybridFinalState::DemFinished) {  // ... and the DEM ran on
-        r.final_force = D.residual.max_force_ratio;
-        r.final_torque = D.residual.max_torque_ratio;
-        r.implicit_seconds = S.seconds_total;
-        r.stop = std::string("ran on: ") + relax::to_string(D.stop_reason);  // the implicit stop: the summary
+        if (res.final_state == relax::HybridFinalState::Dem) {
+          r.stop += " (DEM state kept)";
+        } else {  // ... and the DEM ran on; the implicit stage's own stop is in the summary
+          r.implicit_seconds = S.seconds_total;
+          r.stop = std::string("ran on: ") + relax::to_string(D.stop_reason);
+        }
       }
       r.state = std::move(res.implicit.state);
     }

@@ -106,10 +106,29 @@ double implicit_budget_seconds(const HybridOptions& options, const ExplicitResul
   return std::max(options.implicit_budget * dem.summary.wall_seconds, options.implicit_budget_floor_seconds);
 }
 
+// The implicit stage's wall-time limit (0: none): the least of its own (implicit.max_wall_seconds),
+// what the route's max_wall_seconds leaves after the DEM, and the budget; `budget` says whether the
+// budget is the one that binds.
+struct ImplicitWallLimit {
+  double seconds = 0;
+  bool budget = false;
+};
+ImplicitWallLimit implicit_wall_limit(const HybridOptions& options, double budget,
+                                      std::chrono::steady_clock::time_point t0) {
+  ImplicitWallLimit limit{options.implicit.max_wall_seconds, false};
+  if (options.max_wall_seconds > 0) {
+    const double left = options.max_wall_seconds -
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cap = std::max(left, 1e-3);  // > 0: 0 would mean "no limit"
+    limit.seconds = limit.seconds > 0 ? std::min(limit.seconds, cap) : cap;
+  }
+  if (budget > 0 && (limit.seconds == 0 || budget < limit.seconds)) limit = {budget, true};
+  return limit;
+}
+
 // Step 2: the implicit stage from the DEM's geometry, with its springs as the tangential history.
 implicit::ImplicitResult implicit_from(const Packing& packing, const Material& material, const HybridOptions& options,
-                                       const ExplicitResult& dem, double budget, bool& budget_binds,
-                                       std::chrono::steady_clock::time_point t0) {
+                                       const ExplicitResult& dem, double wall_limit) {
   Packing after = packing;
   after.centres = dem.state.positions;
   implicit::TangentialHistory carry;
@@ -123,14 +142,7 @@ implicit::ImplicitResult implicit_from(const Packing& packing, const Material& m
   const double window = std::clamp(options.transient_stall_work / n_mobile, 20.0,
                                    static_cast<double>(std::max(io.transient.stall_steps, 20)));
   io.transient.stall_steps = std::min(io.transient.stall_steps, static_cast<int>(window));
-  if (options.max_wall_seconds > 0) {
-    const double left = options.max_wall_seconds -
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double cap = std::max(left, 1e-3);  // > 0: 0 would mean "no limit"
-    io.max_wall_seconds = io.max_wall_seconds > 0 ? std::min(io.max_wall_seconds, cap) : cap;
-  }
-  budget_binds = budget > 0 && (io.max_wall_seconds == 0 || budget < io.max_wall_seconds);
-  if (budget_binds) io.max_wall_seconds = budget;
+  io.max_wall_seconds = wall_limit;
   implicit::ImplicitResult r = implicit::relax_implicit(after, material, io, &carry);
   r.state.initial_positions = dem.state.initial_positions;
   r.state.route = "hybrid";
@@ -173,11 +185,11 @@ HybridResult relax_hybrid(const Packing& packing, const Material& material, cons
     return out;
   }
   out.implicit_budget_seconds = implicit_budget_seconds(options, out.dem);
-  bool budget_binds = false;
-  out.implicit = implicit_from(packing, material, options, out.dem, out.implicit_budget_seconds, budget_binds, t0);
+  const ImplicitWallLimit limit = implicit_wall_limit(options, out.implicit_budget_seconds, t0);
+  out.implicit = implicit_from(packing, material, options, out.dem, limit.seconds);
   out.converged = out.implicit.summary.converged;
   const bool at_time_limit = out.implicit.summary.stop_reason == implicit::StopReason::WallTimeLimit;
-  out.implicit_budget_spent = at_time_limit && budget_binds;
+  out.implicit_budget_spent = at_time_limit && limit.budget;
   out.implicit_end_force_ratio = out.implicit.summary.max_force_ratio;
   // The implicit stage's ratio is the static law's; so is the DEM's it is compared with (the switch
   // itself is judged in the DEM's forces, dashpots included).
