@@ -574,10 +574,6 @@ PairRow compare(const RouteRun& A, const RouteRun& B) {
   p.a = A.route;
   p.b = B.route;
   if (!A.has_state || !B.has_state) return p;  // a route that did not run: nothing to compare
-  p.bed = A.bed;
-  p.mu = A.mu;
-  p.a = A.route;
-  p.b = B.route;
   auto key = [](const ContactRecord& c) {
     const auto i = static_cast<std::uint64_t>(std::min(c.i, c.j)), j = static_cast<std::uint64_t>(std::max(c.i, c.j));
     return (i << 32) | j;
