@@ -763,6 +763,7 @@ std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
 
 DemSystem::DashpotLimiterShare DemSystem::dashpot_limiter_share() const {
   DashpotLimiterShare share;
+  std::vector<double> normal(nm_, 0.0), tangential(nm_, 0.0);  // the rows' sums of c (1 + [partner mobile])
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     if (pairs_[p].state() == PairState::Open) continue;
     const std::uint32_t i = pi_[p], j = pairs_[p].j;
@@ -772,6 +773,15 @@ DemSystem::DashpotLimiterShare DemSystem::dashpot_limiter_share() const {
     ++share.contacts;
     share.normal_capped += c.normal_capped;
     share.tangential_capped += c.tangential_capped;
+    const double both = j < nm_ ? 2.0 : 1.0;
+    normal[i] += both * c.normal;
+    tangential[i] += both * c.tangential;
+    if (j < nm_) normal[j] += both * c.normal, tangential[j] += both * c.tangential;
+  }
+  for (std::size_t k = 0; k < nm_; ++k) {
+    const double nk = dt_ * inv_m_[k] * normal[k];
+    if (nk > share.normal_load) share.normal_load = nk, share.normal_load_id = ids_[k];
+    share.tangential_load = std::max(share.tangential_load, 3.5 * dt_ * inv_m_[k] * tangential[k]);
   }
   return share;
 }

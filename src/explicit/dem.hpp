@@ -235,8 +235,16 @@ class DemSystem {
   // The contacts (pairs in contact, at least one partner mobile; walls excluded) whose dashpots the
   // stability limiter (IntegratorOptions::dashpot_stability) binds at the current overlaps. Where it
   // binds, the dissipation is κ m*/dt, set by the time step, and not the law's β_n, β_t.
+  // With them, the dashpots' load on the explicit scheme, max over the mobile spheres of
+  // dt Σ_contacts c (1 + [partner mobile]) / m_k: for the normal dashpots the (block) Gershgorin
+  // bound of dt λ_max(M⁻¹C), C their matrix and M the (scaled) masses; the tangential one likewise
+  // with the contact point's mobility 7/(2m) (translation and rotation), the effective mass the
+  // limiter uses. The dashpots alone are stable while it is below 2; with every contact capped it
+  // is κ times the contacts of the most connected sphere (IntegratorOptions::dashpot_stability).
   struct DashpotLimiterShare {
     std::int64_t contacts = 0, normal_capped = 0, tangential_capped = 0;
+    double normal_load = 0, tangential_load = 0;  // the bounds, max over the mobile spheres
+    std::int64_t normal_load_id = -1;             // the sphere of the normal bound (-1: no contact)
   };
   DashpotLimiterShare dashpot_limiter_share() const;
   // The current state as a StaticState (route "explicit"); net forces of fixed spheres included.

@@ -61,8 +61,28 @@ TEST(CliLaw, PresetAndSwitchesAreRecordedInTheSummary) {
     // Without a limiter it binds no contact; the counts are the run's final contacts.
     const auto binds = damping["limiter_binds"];
     EXPECT_EQ(binds["contacts"].get<std::int64_t>(), read_json(out / "summary.json")["n_contacts"].get<std::int64_t>());
-    if (kappa == 0.0) EXPECT_EQ(binds["normal_fraction"].get<double>(), 0.0) << binds.dump();
+    if (kappa == 0.0) {
+      EXPECT_EQ(binds["normal_fraction"].get<double>(), 0.0) << binds.dump();
+    }
+    // The dashpots' load on the scheme: at most κ per capped contact of a sphere (≤ 14 contacts), and
+    // below its bound of 2 no warning.
+    const auto load = damping["stability_load"];
+    EXPECT_GT(load["normal"].get<double>(), 0.0) << load.dump();
+    if (kappa > 0) {
+      EXPECT_LE(load["normal"].get<double>(), 14 * kappa + 1e-12) << load.dump();
+    }
+    EXPECT_GT(load["normal_sphere_id"].get<std::int64_t>(), 0) << load.dump();
+    EXPECT_EQ(r.err.find("stability bound"), std::string::npos) << r.err;
   }
+  // κ = 0.5: a sphere with four capped contacts reaches the bound; the run says which one.
+  const auto out = scratch_dir("law_cli_limiter_bound");
+  const auto r = run_cli(relax_args("--dashpot-limiter 0.5", out));
+  const auto load = read_json(out / "summary.json")["damping"]["stability_load"];
+  const bool above = load["normal"].get<double>() >= 2.0 || load["tangential"].get<double>() >= 2.0;
+  EXPECT_TRUE(above) << load.dump();
+  EXPECT_NE(r.err.find("up to its stability bound of 2 (normal "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at sphere id " + std::to_string(load["normal_sphere_id"].get<std::int64_t>())), std::string::npos)
+      << r.err;
 }
 
 TEST(CliLaw, BadLawValuesAreInputErrors) {

@@ -453,3 +453,34 @@ TEST(DemPhysics, DashpotLimiterShareCountsTheContactsAboveTheCapOverlap) {
   EXPECT_EQ(above.tangential_capped, 0);
   EXPECT_EQ(share_at(0.5, 0.15, 50.0).tangential_capped, 1);
 }
+
+// The dashpots' load on the explicit scheme (dt Σ c (1 + [partner mobile]) / m over a sphere's
+// contacts): with every contact capped it is κ per contact, whether the partner is fixed (c ≤ κ m/dt)
+// or mobile (c ≤ κ (m/2)/dt, counted twice); below the cap it is the law's coefficients, recomputed here.
+TEST(DemPhysics, DashpotLoadIsKappaPerCappedContact) {
+  const Material m = Material::preset("acrylic");
+  IntegratorOptions o;
+  o.gravity = Vec3::Zero();
+  o.dashpot_stability = 0.25;
+  const double deep = 0.01 * kD;  // far above the cap overlap of acrylic at the default dt
+  // One mobile sphere pressed by fixed spheres on ±x and ±y: four capped contacts.
+  DemSystem cross(make_packing({Vec3(0, 0, 0), Vec3(kD - deep, 0, 0), Vec3(-(kD - deep), 0, 0), Vec3(0, kD - deep, 0),
+                                Vec3(0, -(kD - deep), 0)},
+                               {false, true, true, true, true}),
+                  m, o);
+  const auto four = cross.dashpot_limiter_share();
+  EXPECT_EQ(four.normal_capped, 4);
+  EXPECT_NEAR(four.normal_load, 4 * 0.25, 1e-12);
+  EXPECT_EQ(four.normal_load_id, cross.id(0));
+  // Two mobile spheres touching each other only: one capped contact, counted for both.
+  DemSystem pair(make_packing({Vec3(0, 0, 0), Vec3(kD - deep, 0, 0)}, {false, false}), m, o);
+  EXPECT_NEAR(pair.dashpot_limiter_share().normal_load, 0.25, 1e-12);
+  // Without the limiter the load is the law's: dt γ_n ξ^{1/2} / m* for one contact with a fixed sphere.
+  o.dashpot_stability = 0;
+  DemSystem free(make_packing({Vec3(0, 0, 0), Vec3(kD - deep, 0, 0)}, {false, true}), m, o);
+  const contact::PairProperties& pp = free.mobile_pair_properties();
+  const auto law = free.dashpot_limiter_share();
+  EXPECT_EQ(law.normal_capped, 0);
+  EXPECT_NEAR(law.normal_load, free.dt() * pp.gamma_n * std::sqrt(deep) / free.mass(0), 1e-12 * law.normal_load);
+  EXPECT_NEAR(law.tangential_load, 3.5 * free.dt() * pp.gamma_t / free.mass(0), 1e-12 * law.tangential_load);
+}

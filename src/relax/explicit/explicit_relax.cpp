@@ -127,6 +127,20 @@ std::string limiter_note(const ExplicitSummary& s) {
   return buf;
 }
 
+// The explicit scheme's bound on the dashpots' load (DemSystem::DashpotLimiterShare): at or above it
+// the final contacts' dashpots alone may be unstable.
+constexpr double kStabilityLoad = 2.0;
+
+std::string stability_note(const ExplicitSummary& s) {
+  const auto& l = s.dashpot_limiter;
+  return "warning: the dashpots of the final contacts load the explicit scheme up to its stability bound of " +
+         fmt("%g", kStabilityLoad) + " (normal " + fmt("%.3g", l.normal_load) + " at sphere id " +
+         std::to_string(l.normal_load_id) + ", tangential " + fmt("%.3g", l.tangential_load) +
+         "; dt sum c (1 + [partner mobile]) / m over a sphere's contacts, summary.json damping.stability_load): " +
+         "with kappa = " + fmt("%g", s.dashpot_stability) + " it is kappa times the capped contacts of a sphere; " +
+         "a lower --dashpot-limiter or --dt-fraction keeps the dashpots stable";
+}
+
 }  // namespace
 
 const char* to_string(StopReason r) {
@@ -241,6 +255,13 @@ nlohmann::json ExplicitSummary::to_json() const {
                     {"tangential_fraction", share_of(dashpot_limiter.tangential_capped, dashpot_limiter.contacts)},
                     {"definition", "final contacts whose dashpot coefficient the stability limiter caps at "
                                    "kappa m*/dt (normal) or kappa (2/7) m*/dt (tangential)"}}},
+                  {"stability_load",
+                   {{"normal", dashpot_limiter.normal_load},
+                    {"tangential", dashpot_limiter.tangential_load},
+                    {"normal_sphere_id", dashpot_limiter.normal_load_id},
+                    {"definition", "max over the mobile spheres of dt sum_contacts c (1 + [partner mobile]) / m "
+                                   "(tangential: times 7/2), the Gershgorin bound of dt lambda_max of the final "
+                                   "contacts' dashpots; the explicit scheme keeps them stable while it is below 2"}}},
                   {"kn", pair.kn},
                   {"kt", pair.kt},
                   {"definition",
@@ -718,6 +739,8 @@ ExplicitResult ExplicitRun::finish(double wall) {
   if (sink_) sink_->message(std::string(s.converged ? "converged: " : "NOT converged: ") + out.summary.message);
   if (sink_ && s.dashpot_limiter.contacts > 0 && 2 * s.dashpot_limiter.normal_capped > s.dashpot_limiter.contacts)
     sink_->message(limiter_note(s));
+  if (sink_ && std::max(s.dashpot_limiter.normal_load, s.dashpot_limiter.tangential_load) >= kStabilityLoad)
+    sink_->message(stability_note(s));
   return out;
 }
 
