@@ -323,6 +323,11 @@ void set_ipopt_options(Ipopt::OptionsList& opts, const FrictionOptions& o, bool 
 
 }  // namespace
 
+void prepare_scotch_ordering() {
+  setenv("SCOTCH_PTHREAD_NUMBER", "1", 0);
+  if (const ScotchReset reset = scotch_random_reset()) reset();
+}
+
 IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, bool warm, SolvePurpose purpose,
                    const std::string& label) {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
@@ -342,10 +347,7 @@ IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& o, b
     run.status = Ipopt::Invalid_Option;
     return run;
   }
-  if (o.ordering == KktOrdering::Scotch || o.ordering == KktOrdering::Automatic) {
-    setenv("SCOTCH_PTHREAD_NUMBER", "1", 0);
-    if (const ScotchReset reset = scotch_random_reset()) reset();
-  }
+  if (o.ordering == KktOrdering::Scotch || o.ordering == KktOrdering::Automatic) prepare_scotch_ordering();
   const auto t0 = std::chrono::steady_clock::now();
   const HeapRetention keep_workspaces;  // MUMPS reallocates its factors every iteration (model/heap_retention.hpp)
   run.status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));

@@ -143,6 +143,11 @@ enum class SolvePurpose : std::uint8_t { Forces, LeastImbalance };
 IpoptRun run_ipopt(Ipopt::SmartPtr<FrictionNlp> nlp, const FrictionOptions& options, bool warm, SolvePurpose purpose,
                    const std::string& label);
 
+// Before a solve ordered by SCOTCH (KktOrdering::Scotch, Automatic): one SCOTCH thread unless the
+// environment sets SCOTCH_PTHREAD_NUMBER, and its generator reset, so that the ordering repeats
+// (friction.hpp, KktOrdering). Call under ipopt_mutex().
+void prepare_scotch_ordering();
+
 // The name of an Ipopt::ApplicationReturnStatus ("Solve_Succeeded", ...).
 const char* ipopt_status_name(Ipopt::ApplicationReturnStatus s);
 
