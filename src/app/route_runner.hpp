@@ -49,6 +49,8 @@ struct RouteCliOptions {
   double hybrid_max_growth = relax::HybridOptions{}.max_ratio_growth;  // hybrid: its max_ratio_growth
   int hybrid_transient_restarts = relax::HybridOptions{}.transient_restarts;  // hybrid: its transient_restarts
   double hybrid_implicit_budget = relax::HybridOptions{}.implicit_budget;    // hybrid: its implicit_budget
+  std::string hybrid_history_polish = "auto";  // hybrid: implicit::HistoryPolishOptions::mode
+  int hybrid_history_polish_max = implicit::HistoryPolishOptions{}.max_spheres;  // ... its max_spheres
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

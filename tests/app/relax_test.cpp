@@ -111,6 +111,18 @@ TEST(CliRelax, BadHybridImplicitBudgetIsAnInputError) {
   }
 }
 
+// The history polish's options are checked before anything runs.
+TEST(CliRelax, BadHybridHistoryPolishOptionsAreInputErrors) {
+  for (const std::string opt : {"--hybrid-history-polish on", "--hybrid-history-polish-max -1"}) {
+    const auto out = scratch_dir("relax_bad_history_polish");
+    auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode hybrid " + opt + " -o " +
+                     out.string());
+    EXPECT_EQ(r.exit_code, 2) << opt << ": " << r.err;
+    EXPECT_NE(r.err.find(opt.substr(0, opt.find(' '))), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json")) << opt;
+  }
+}
+
 // The stage-2 options are checked before anything runs: a negative CPU cap, an unknown start.
 TEST(CliRelax, BadFrictionStageOptionsAreInputErrors) {
   for (const std::string opt : {"--friction-seconds -1", "--friction-start lukewarm", "--friction-ordering metis",
@@ -409,7 +421,8 @@ TEST(CliRun, BadInputIsAClearError) {
 }
 
 // The hybrid's implicit stage polishes the DEM's state and may not replace it: no stage takes the
-// bed above --hybrid-max-growth (default 100) × the DEM's ratio. On a 270-mobile crop of the
+// bed above --hybrid-max-growth (default 100) × the DEM's ratio (here the Newton stages alone:
+// --hybrid-history-polish off; the history polish balances this crop). On a 270-mobile crop of the
 // polydisperse sample the unguarded stages climb to ~390× before they converge in another static
 // state; guarded, the trace stays below the ceiling, the stage that crossed it is undone, and the
 // route ends not converged (exit 3), with the implicit stage's state if that halved the DEM's
@@ -430,11 +443,14 @@ TEST(CliHybrid, ImplicitStageStaysBelowTheRatioCeiling) {
     char opt[64];
     std::snprintf(opt, sizeof opt, " --hybrid-max-growth %g", growth);
     const auto r = run_cli("relax " + bed + " --length-unit d --diameter 1 --shell 8 --mode hybrid --threads 2 " +
-                           "--friction-stage off --progress-every 0 --overwrite" + opt + " -o " + out.string(),
+                           "--friction-stage off --progress-every 0 --overwrite --hybrid-history-polish off" + opt +
+                               " -o " + out.string(),
                            "timeout 300");
     const auto s = read_json(out / "summary.json");
     const nlohmann::json& src = s.contains("implicit_attempt") ? s["implicit_attempt"] : s;
     EXPECT_EQ(src["ratio_ceiling"]["max_ratio_growth"].get<double>(), growth);
+    EXPECT_EQ(src["history_polish"]["mode"], "off");
+    EXPECT_FALSE(src["history_polish"]["ran"].get<bool>());
     if (growth > 0) {
       EXPECT_LE(trace_growth(s), growth) << s["message"];
       EXPECT_GE(src["ratio_ceiling"]["reverted_stages"].get<int>(), 1);

@@ -63,7 +63,11 @@ def load_run(run_dir):
         contacts[(min(i, j), max(i, j))] = fn
         magnitudes.append(math.sqrt(sum(x * x for x in f)))
     mean_fc = sum(magnitudes) / len(magnitudes)
-    ratio = max(math.sqrt(sum(x * x for x in net[k])) for k in range(len(spheres)) if not fixed[k]) / mean_fc
+    # Spheres the route froze (listed in summary.json, 0-based rows) are not balanced by it.
+    rattlers = summary.get("rattlers", {})
+    frozen = set(rattlers.get("frozen", [])) | set(rattlers.get("frozen_few_contacts", []))
+    ratio = max(math.sqrt(sum(x * x for x in net[k])) for k in range(len(spheres))
+                if not fixed[k] and k not in frozen) / mean_fc
     ends = sum((not fixed[i]) + (not fixed[j]) for i, j in contacts)
     z_c = ends / sum(not f for f in fixed)
     return {"contacts": contacts, "max_force_ratio": ratio, "z_c": z_c}

@@ -73,7 +73,11 @@ def test_arrays_are_the_states(runs, mode):
     assert np.all((state.mobilisation >= 0) & (state.mobilisation <= 1 + 1e-12))
     mu = state.summary["material"]["friction"]
     ft = np.linalg.norm(state.F_t, axis=1)
-    assert state.sliding.sum() > 0
+    # The flag is the slipping threshold of model/slip_threshold.hpp (mobilisation within 1e-6 of 1).
+    np.testing.assert_array_equal(state.sliding, state.mobilisation >= 1 - 1e-6)
+    # The explicit and implicit states of this sample have contacts at the threshold; the hybrid's,
+    # polished by its history stage, has none (largest mobilisation 0.99991).
+    assert state.sliding.sum() > 0 or mode == "hybrid"
     np.testing.assert_allclose(ft[state.sliding], mu * state.F_n[state.sliding], rtol=1e-5)
     # F_t lies in the tangent plane.
     assert np.max(np.abs(np.einsum("ij,ij->i", state.F_t, state.normal))) <= 1e-9 * np.max(state.F_n)

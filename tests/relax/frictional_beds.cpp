@@ -12,6 +12,8 @@
 #include "geometry/container.hpp"
 #include "geometry/perturb.hpp"
 #include "geometry/region.hpp"
+#include "io/reader.hpp"
+#include "io/units.hpp"
 
 namespace packrelax::beds {
 
@@ -47,6 +49,17 @@ Packing shipped_cylinder(const Material& m) {
   po.seed = 1;
   Packing p = perturb(ideal, po);
   select_region(p, fit_container(p), RegionOptions{});
+  return p;
+}
+
+Packing polydisperse_crop(const Material& m, double shell) {
+  Packing p = read_packing(std::filesystem::path(PACKRELAX_SOURCE_DIR) / "data" / "poured_cylinder_10k_poly2.csv");
+  UnitOptions u;
+  u.unit = LengthUnit::Diameter;
+  apply_units(p, u, *nominal_diameter_in_file_units(p, u), m);
+  RegionOptions r;
+  r.shell = shell;
+  select_region(p, fit_container(p), r);
   return p;
 }
 

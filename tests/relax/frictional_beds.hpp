@@ -22,6 +22,11 @@ Packing shipped_cylinder(const Material& m);
 // spheres.
 Packing shipped_tomography_bed(const Material& m);
 
+// The shipped polydisperse pour (data/poured_cylinder_10k_poly2.csv, 10 000 beads, 2 % spread),
+// read as `relax --length-unit d` reads it (nominal d = the median measured diameter), mobile at
+// least `shell` d inside its container (8 d: 270 mobile spheres).
+Packing polydisperse_crop(const Material& m, double shell);
+
 // The static-equilibrium suite's packing (tests/relax/static_equilibrium_suite.hpp): the shipped
 // cylinder cut to z < 8.5 d, perturbed (2 % polydispersity, 0.1 % d noise, `seed`), acrylic d;
 // mobile = centres with r ≤ 4 d and 1.5 d ≤ z ≤ 7 d (334 mobile spheres at seed 2024).

@@ -557,3 +557,60 @@ TEST(FrictionalBed, HybridOptionsRefuseABadImplicitBudget) {
   ho.implicit_budget_floor_seconds = -1;
   EXPECT_THROW(ho.validate(), InputError);
 }
+
+namespace packrelax::beds {
+namespace {
+
+// The history polish on a polydisperse bed: the shipped pour's 270-mobile crop (8 d shell), whose
+// DEM stop the Newton stages cannot balance (the pseudo-transient restarts replace the state). The
+// polish solves for the springs: every sphere on ≥ 3 contacts balanced to the target with the DEM's
+// contact network and its forces kept, the spheres on two contacts (a finite swing from balance)
+// frozen and listed. Checked from the contact records: the balance (the frozen spheres excused),
+// the network against the DEM's state at the switch, the normal forces' change, and the residual
+// trace of the whole implicit stage, which never rises above 10 × the DEM's ratio.
+TEST(FrictionalBed, HybridHistoryPolishKeepsTheDemNetworkOnAPolydisperseCrop) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = polydisperse_crop(m, 8.0);
+  ASSERT_EQ(count_mobile(p), 270u);
+  const relax::HybridResult r = relax::relax_hybrid(p, m, hybrid_options(), nullptr);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_EQ(r.final_state, relax::HybridFinalState::Implicit);
+  const implicit::ImplicitSummary& s = r.implicit.summary;
+  EXPECT_EQ(s.history_polish.end, implicit::HistoryPolishEnd::Target);
+  EXPECT_GE(s.history_polish.steps, 1);
+  EXPECT_LE(s.max_force_ratio, 1e-10);
+  EXPECT_LE(s.max_torque_ratio, 1e-10);
+  // Recomputed from the records: the frozen spheres (on ≤ 2 contacts) are not balanced, every
+  // other mobile sphere is.
+  testing::BalanceOptions bo;
+  bo.excused = s.frozen_few_contacts;
+  EXPECT_TRUE(testing::forces_balanced(testing::recompute_balance(r.implicit.state, bo), 1e-10));
+  EXPECT_EQ(s.frozen_few_contacts.size(), s.history_polish.held);
+  // The DEM's network, with its forces within 1e-3 of their mean.
+  const StaticState& dem = r.dem.state;
+  std::map<std::pair<std::int64_t, std::int64_t>, double> dem_fn;
+  for (const auto& c : dem.contacts) dem_fn[{c.i, c.j}] = c.normal_force;
+  std::size_t common = 0;
+  double dfn = 0, fn = 0;
+  for (const auto& c : r.implicit.state.contacts) {
+    const auto it = dem_fn.find({c.i, c.j});
+    if (it == dem_fn.end()) continue;
+    ++common;
+    dfn += std::abs(c.normal_force - it->second);
+    fn += it->second;
+  }
+  const std::size_t union_size = dem.contacts.size() + r.implicit.state.contacts.size() - common;
+  std::printf("  contacts: %zu common of %zu (DEM %zu); mean |dF_n| / <F_n> = %.3e\n", common, union_size,
+              dem.contacts.size(), dfn / fn);
+  EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(union_size));
+  EXPECT_LT(dfn / fn, 1e-3);
+  // The trace, against the DEM's force-or-torque ratio in the static law at the switch.
+  const auto& sw = r.dem_switch.static_residual;
+  const double start = std::max(sw.max_force_ratio, sw.max_torque_ratio);
+  ASSERT_FALSE(s.residual_history.empty());
+  for (const auto& pt : s.residual_history) EXPECT_LE(pt.ratio, 10 * start) << "at " << pt.seconds << " s";
+}
+
+}  // namespace
+}  // namespace packrelax::beds

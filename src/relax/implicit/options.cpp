@@ -41,6 +41,14 @@ const char* to_string(PseudoTransient t) {
   return "?";
 }
 
+const char* to_string(HistoryPolishMode m) {
+  switch (m) {
+    case HistoryPolishMode::Off: return "off";
+    case HistoryPolishMode::Auto: return "auto";
+  }
+  return "?";
+}
+
 namespace {
 
 [[noreturn]] void fail(const std::string& m) { throw InputError("implicit options: " + m); }
@@ -122,6 +130,18 @@ void ImplicitOptions::validate() const {
   validate_polish(polish);
   validate_patches(patches);
   validate_rattlers(rattlers);
+  if (history_polish.mode != HistoryPolishMode::Off && history_polish.mode != HistoryPolishMode::Auto)
+    fail("unknown history_polish mode");
+  if (history_polish.max_steps < 1) fail("history_polish_max_steps must be >= 1");
+  positive(history_polish.overlap_fraction, "history_polish_overlap_fraction");
+  positive(history_polish.max_start_ratio, "history_polish_max_start_ratio");
+  if (!(std::isfinite(history_polish.max_ratio_growth) &&
+        (history_polish.max_ratio_growth == 0 || history_polish.max_ratio_growth > 1)))
+    fail("history_polish_max_ratio_growth must be 0 (off) or > 1");
+  if (history_polish.max_spheres < 0) fail("history_polish_max_spheres must be >= 0");
+  if (!(history_polish.wall_fraction > 0 && history_polish.wall_fraction <= 1))
+    fail("history_polish_wall_fraction must lie in (0, 1]");
+  history_polish.step.validate();
   friction.validate();
 }
 
@@ -159,6 +179,14 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["patch_fraction"] = patches.fraction;
   j["patch_radius_d"] = patches.radius;
   j["patch_rounds"] = patches.rounds;
+  j["history_polish"] = to_string(history_polish.mode);
+  j["history_polish_max_steps"] = history_polish.max_steps;
+  j["history_polish_overlap_fraction"] = history_polish.overlap_fraction;
+  j["history_polish_max_spheres"] = history_polish.max_spheres;
+  j["history_polish_max_start_ratio"] = history_polish.max_start_ratio;
+  j["history_polish_wall_fraction"] = history_polish.wall_fraction;
+  j["history_polish_max_ratio_growth"] = history_polish.max_ratio_growth;
+  j["history_polish_displacement_weight"] = history_polish.step.displacement_weight;
   j["pseudo_transient"] = to_string(transient.mode);
   j["transient_switch_ratio"] = transient.switch_ratio;
   j["max_transient_steps"] = transient.max_steps;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "friction/friction.hpp"
+#include "friction/history_step.hpp"
 #include "model/types.hpp"
 #include "newton/newton.hpp"
 
@@ -127,6 +128,34 @@ struct PatchOptions {
   int rounds = 10;
 };
 
+// The history polish (history_polish.hpp): after a carried-over history (the hybrid route), with
+// friction, steps that solve for the positions and tangential springs closest to the carried-over
+// forces that balance every sphere on ≥ 3 contacts inside its Coulomb cones (Ipopt).
+enum class HistoryPolishMode : std::uint8_t {
+  Off = 0,
+  Auto = 1,  // with friction and a carried-over history (default)
+};
+const char* to_string(HistoryPolishMode m);
+
+struct HistoryPolishOptions {
+  HistoryPolishMode mode = HistoryPolishMode::Auto;
+  int max_steps = 10;                // linearised steps; each is kept only if it lowers the max ratio
+  double overlap_fraction = 0.1;     // trust region of a step: |δx_k| ≤ this × the sphere's smallest overlap
+  // Beds with more polished spheres are not polished (the step is one Ipopt solve of the whole bed:
+  // 270 mobile spheres of the polydisperse sample, 1.6 s in all; 1 062, 16-25 s per step and no
+  // convergence in six; 2 787, ~1.3 s per Ipopt iteration and 90 iterations without convergence).
+  int max_spheres = 600;
+  // A polish is a local correction of a state near balance (a DEM's quasi-static stop, ~1e-5): from
+  // further away (a carried-over history the load path is still to follow) it is not run.
+  double max_start_ratio = 1e-3;
+  double wall_fraction = 0.5;        // of ImplicitOptions::max_wall_seconds, when set, at most
+  // After a polish that balanced its spheres, the stages that follow (for the spheres it held) may
+  // not take the bed above this × the starting ratio (ImplicitOptions::max_ratio_growth's ceiling,
+  // tightened); 0 = leave the ceiling as it is.
+  double max_ratio_growth = 10;
+  friction::HistoryStepOptions step;
+};
+
 struct RattlerOptions {
   RattlerPolicy policy = RattlerPolicy::FreezeUnderconstrained;
   int patience = 40;  // FreezeUnderconstrained: outer iterations of a load step between freeze checks
@@ -168,6 +197,7 @@ struct ImplicitOptions {
   LaggedNewtonOptions lagged;
   PolishOptions polish;
   PatchOptions patches;
+  HistoryPolishOptions history_polish;
   RattlerOptions rattlers;
   FrictionStage friction_stage = FrictionStage::On;
   friction::FrictionOptions friction;

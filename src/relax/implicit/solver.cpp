@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <ostream>
 
+#include "relax/implicit/history_polish.hpp"
 #include "relax/implicit/result.hpp"
 
 namespace packrelax::implicit::detail {
@@ -78,6 +79,7 @@ ImplicitSolver::ImplicitSolver(const Packing& packing, const Material& material,
   // the transient resumes from there).
   const PseudoTransient mode = options.transient.mode;
   const bool frictional_single_step = bed_.scales.pp.mu > 0 && load_steps_ == 1;
+  history_polish_ = options.history_polish.mode == HistoryPolishMode::Auto && carry_over && bed_.scales.pp.mu > 0;
   use_transient_ = mode == PseudoTransient::On || (mode == PseudoTransient::Auto && frictional_single_step && !carry_over);
   S.transient_used = use_transient_;
   restarts_left_ = mode == PseudoTransient::On || (mode == PseudoTransient::Auto && frictional_single_step)
@@ -87,6 +89,7 @@ ImplicitSolver::ImplicitSolver(const Packing& packing, const Material& material,
 
 ImplicitResult ImplicitSolver::solve() {
   run_stage1();
+  return_to_polished_state();
   ImplicitSummary& S = res_.summary;
   S.message = msg_.str();
   build_stage1_result(bed_, reference_, res_);
@@ -99,9 +102,12 @@ ImplicitResult ImplicitSolver::solve() {
 // The driver: every stage, and why each hands over to the next.
 void ImplicitSolver::run_stage1() {
   set_ceiling();
-  // The load path from the input: a local patch round of the spheres holding the residual (hybrid:
-  // the DEM's), then the pseudo-transient continuation (with friction from the input) to its switch.
+  // After a carried-over history (hybrid): the history polish, then a local patch round of the
+  // spheres holding the residual. From the input: the pseudo-transient continuation (with
+  // friction) to its switch.
+  if (history_polish_) run_history_polish();
   if (patches_.round_available()) try_patch_round(StageEvent::Start);
+  if (polished_) tighten_ceiling();
   if (use_transient_) run_transient(opt_.transient.switch_ratio, true);
   // The outer loop, one reference per iteration.
   for (outer_ = 0;; ++outer_, ++outer_in_step_) {
@@ -156,6 +162,65 @@ void ImplicitSolver::run_stage1() {
       return finish(non_finite ? StopReason::NewtonNonFinite : StopReason::NewtonFactorizationFailed);
     }
   }
+}
+
+// The history polish. The spheres it holds (on ≤ 2 contacts) are left to the stages after it: a
+// patch round swings them to balance where it can. When the polish balanced the others, its state
+// is kept for return_to_polished_state.
+void ImplicitSolver::run_history_polish() {
+  if (!(start_ratio_ > 0)) {
+    bed_.rebuild_pairs();
+    start_ratio_ = bed_.forces(1.0).ratio();
+  }
+  HistoryPolish(ctx_).run();
+  const HistoryPolishSummary& h = res_.summary.history_polish;
+  log_.add(Stage::HistoryPolish, h.ratio_in, std::numeric_limits<double>::quiet_NaN(), h.steps, h.seconds,
+           StageEvent::HistoryPolished);
+  if (h.end == HistoryPolishEnd::Target) polished_ = bed_.snapshot();
+}
+
+// After a history polish that balanced its spheres: the stages after it (which deal with the spheres
+// it held) may take the bed to at most HistoryPolishOptions::max_ratio_growth × the ratio the solve
+// started from, so that none replaces the polished state (return_to_polished_state is the fallback).
+void ImplicitSolver::tighten_ceiling() {
+  const double g = opt_.history_polish.max_ratio_growth;
+  if (!(g > 0)) return;
+  ctx_.ceiling = std::min(ctx_.ceiling, g * start_ratio_);
+  res_.summary.ratio_ceiling = ctx_.ceiling;
+}
+
+// When the stages after a history polish that balanced its spheres end unconverged: the polished
+// state, with the unbalanced spheres on ≤ 2 contacts frozen (RattlerPolicy::FreezeUnderconstrained),
+// if that meets the target; else the stages' end state stays.
+void ImplicitSolver::return_to_polished_state() {
+  ImplicitSummary& S = res_.summary;
+  if (!polished_ || S.converged || ctx_.interrupted() || opt_.rattlers.policy != RattlerPolicy::FreezeUnderconstrained)
+    return;
+  const BedSnapshot end = bed_.snapshot();
+  const std::vector<bool> frozen_end = bed_.frozen_few;
+  bed_.restore(*polished_);
+  bed_.rebuild_pairs();
+  const std::size_t frozen = bed_.freeze_underconstrained(bed_.forces(1.0), false);
+  reference_ = bed_.forces(1.0);
+  if (reference_.ratio() > opt_.target_force_ratio) {
+    bed_.restore(end);
+    bed_.frozen_few = frozen_end;
+    bed_.rebuild_pairs();
+    reference_ = bed_.forces(1.0);
+    return;
+  }
+  r_ref_ = reference_.ratio();
+  ctx_.record_reference(r_ref_);
+  report_outer(r_ref_);
+  log_.add(Stage::HistoryPolish, r_ref_, r_ref_, 0, 0.0, StageEvent::Converged);
+  const std::string stages_end = msg_.str();
+  msg_.str("");
+  msg_ << "force and torque ratios " << reference_.max_force_ratio << ", " << reference_.max_torque_ratio
+       << " <= target " << opt_.target_force_ratio << " in the history polish's state (" << S.history_polish.steps
+       << " steps), " << frozen << " unbalanced sphere" << (frozen == 1 ? "" : "s")
+       << " on <= 2 contacts frozen; the stages after it ended: " << stages_end;
+  S.stop_reason = StopReason::Converged;
+  S.converged = true;
 }
 
 bool ImplicitSolver::try_patch_round(StageEvent why) {
@@ -222,7 +287,8 @@ bool ImplicitSolver::polish_due(double r) {
 void ImplicitSolver::set_ceiling() {
   if (!(opt_.max_ratio_growth > 0)) return;
   bed_.rebuild_pairs();
-  ctx_.ceiling = opt_.max_ratio_growth * bed_.forces(1.0).ratio();
+  start_ratio_ = bed_.forces(1.0).ratio();
+  ctx_.ceiling = opt_.max_ratio_growth * start_ratio_;
   res_.summary.ratio_ceiling = ctx_.ceiling;
 }
 

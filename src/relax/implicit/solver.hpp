@@ -3,6 +3,7 @@
 // which lists the stages and the fallback chain in one place (relax/implicit/implicit.hpp describes
 // the method).
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "model/progress_rate.hpp"
@@ -47,6 +48,9 @@ class ImplicitSolver {
   void run_stage1();
   // The stages and the hand-overs between them.
   bool try_patch_round(StageEvent why);
+  void run_history_polish();
+  void return_to_polished_state();
+  void tighten_ceiling();
   void run_transient(double switch_ratio, bool record_start);
   void restart_transient();
   bool freeze(bool near_balance);
@@ -73,6 +77,9 @@ class ImplicitSolver {
   PatchStage patches_;
   const int load_steps_;
   bool use_transient_ = false;
+  bool history_polish_ = false;  // HistoryPolishMode::Auto with friction and a carried-over history
+  double start_ratio_ = 0;  // the true ratio the solve started from (set_ceiling, or the history polish)
+  std::optional<BedSnapshot> polished_;  // the history polish's state, when it balanced its spheres
   int restarts_left_ = 0;
   bool lagged_blocked_ = false;  // a lagged iteration went above the ceiling: not used again
   ForceEvaluation reference_;  // the kernel's forces at the current reference

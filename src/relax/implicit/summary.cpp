@@ -23,6 +23,20 @@ const char* to_string(Stage s) {
     case Stage::Transient: return "transient";
     case Stage::Lagged: return "lagged";
     case Stage::Polish: return "polish";
+    case Stage::HistoryPolish: return "history_polish";
+  }
+  return "?";
+}
+
+const char* to_string(HistoryPolishEnd e) {
+  switch (e) {
+    case HistoryPolishEnd::Target: return "target";
+    case HistoryPolishEnd::NoGain: return "no_gain";
+    case HistoryPolishEnd::StepFailed: return "step_failed";
+    case HistoryPolishEnd::MaxSteps: return "max_steps";
+    case HistoryPolishEnd::Stopped: return "stopped";
+    case HistoryPolishEnd::TooLarge: return "too_large";
+    case HistoryPolishEnd::FarFromBalance: return "far_from_balance";
   }
   return "?";
 }
@@ -50,6 +64,7 @@ const char* to_string(StageEvent e) {
     case StageEvent::WallTimeLimit: return "wall_time_limit";
     case StageEvent::Interrupted: return "interrupted";
     case StageEvent::AboveCeiling: return "above_ceiling";
+    case StageEvent::HistoryPolished: return "history_polished";
   }
   return "?";
 }
@@ -206,6 +221,18 @@ nlohmann::json friction_json(const friction::FrictionResult& fr, const ImplicitO
   return fj;
 }
 
+nlohmann::json history_polish_json(const HistoryPolishSummary& h, const ImplicitOptions& o) {
+  nlohmann::json j = {{"mode", to_string(o.history_polish.mode)}, {"ran", h.ran}};
+  if (!h.ran) return j;
+  j.update({{"end", to_string(h.end)}, {"steps", h.steps}, {"ipopt_iterations", h.ipopt_iterations},
+            {"step_status", h.step_status}, {"seconds", h.seconds}, {"polished_spheres", h.polished},
+            {"held_spheres", h.held}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
+            {"contacts_in", h.contacts_in}, {"contacts_out", h.contacts_out}, {"contacts_common", h.contacts_common},
+            {"max_displacement_d", h.max_displacement}, {"mean_normal_change", h.mean_normal_change},
+            {"mean_tangential_change", h.mean_tangential_change}});
+  return j;
+}
+
 }  // namespace
 
 nlohmann::json ImplicitResult::summary_json() const {
@@ -226,6 +253,7 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["consistent_polish"] = polish_json(s, options);
   j["local_patches"] = {{"fraction", options.patches.fraction}, {"radius_d", options.patches.radius},
                         {"rounds", s.patch_rounds}, {"spheres", s.patch_spheres}, {"seconds", s.seconds_patches}};
+  j["history_polish"] = history_polish_json(s.history_polish, options);
   j["ratio_ceiling"] = {{"max_ratio_growth", options.max_ratio_growth},
                         {"ceiling", s.ratio_ceiling > 0 ? nlohmann::json(s.ratio_ceiling) : nlohmann::json(nullptr)},
                         {"reverted_stages", s.reverted_stages}};

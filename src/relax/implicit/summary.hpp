@@ -50,6 +50,7 @@ enum class Stage : std::uint8_t {
   Transient = 1,  // a pseudo-transient pass
   Lagged = 2,     // lagged Newton outer iterations
   Polish = 3,     // consistent Newton polish passes
+  HistoryPolish = 4,  // the history polish (history_polish.hpp)
 };
 const char* to_string(Stage s);
 
@@ -76,6 +77,7 @@ enum class StageEvent : std::uint8_t {
   WallTimeLimit = 18,
   Interrupted = 19,
   AboveCeiling = 20,        // a lagged iteration left the bed above ImplicitOptions::max_ratio_growth (undone)
+  HistoryPolished = 21,     // the history polish ended
 };
 const char* to_string(StageEvent e);
 
@@ -133,6 +135,33 @@ struct TransientPass {
   double residual_in = 0, residual_out = 0;
 };
 
+// How the history polish ended (HistoryPolishOptions).
+enum class HistoryPolishEnd : std::uint8_t {
+  Target = 0,      // the polished spheres are at the target ratio
+  NoGain = 1,      // a step did not lower their max ratio (undone)
+  StepFailed = 2,  // Ipopt did not solve a step
+  MaxSteps = 3,    // max_steps steps, not at the target
+  Stopped = 4,     // a stop request or the wall-time limit
+  TooLarge = 5,    // more polished spheres than HistoryPolishOptions::max_spheres: not run
+  FarFromBalance = 6,  // their max ratio above HistoryPolishOptions::max_start_ratio: not run
+};
+const char* to_string(HistoryPolishEnd e);
+
+// The history polish (relax/implicit/history_polish.hpp), when it ran.
+struct HistoryPolishSummary {
+  bool ran = false;
+  HistoryPolishEnd end = HistoryPolishEnd::MaxSteps;
+  int steps = 0, ipopt_iterations = 0;             // steps kept; Ipopt iterations of every step tried
+  std::vector<std::string> step_status;            // Ipopt's status of each step tried
+  double seconds = 0;
+  std::size_t polished = 0, held = 0;              // mobile spheres on ≥ 3 contacts / on ≤ 2 (held)
+  double ratio_in = 0, ratio_out = 0;              // max force-or-torque ratio over the polished spheres
+  std::size_t contacts_in = 0, contacts_out = 0, contacts_common = 0;
+  double max_displacement = 0;                     // [d]
+  double mean_normal_change = 0;                   // Σ|ΔF_n| / Σ F_n over the common contacts
+  double mean_tangential_change = 0;               // Σ|ΔF_t| / Σ F_n over the common contacts
+};
+
 struct ImplicitSummary {
   bool converged = false;
   StopReason stop_reason = StopReason::MaxOuterIterations;
@@ -159,6 +188,7 @@ struct ImplicitSummary {
   // Local patches.
   int patch_rounds = 0, patch_spheres = 0;    // patches solved, and their mobile spheres in all
   double seconds_patches = 0;
+  HistoryPolishSummary history_polish;
   // ImplicitOptions::max_ratio_growth: the ceiling, and the stages undone for leaving the bed above it
   // (patch rounds, polish passes, lagged outer iterations; rejected pseudo-transient steps are
   // counted with the other rejections).
