@@ -22,9 +22,10 @@
 //     which some sphere cannot be balanced within its trust region still balances the others;
 //   * move each balanced sphere within its trust region |δx_k| ≤ max_displacement;
 //
-// and among those is closest to the target forces f̂_c (the DEM's, in the same frame):
-//   minimise  ½ Σ_c |f_c − f̂_c|² + ½ w Σ_b |δx_b / h|²,
-// the small displacement term (w) fixing the directions in which no force changes. The program is
+// and among those is closest to the target forces f̂_c (the polish gives the current ones):
+//   minimise  ½ Σ_c |f_c − f̂_c|² + ½ w Σ_b |δx_b / h|² + ρ Σ (p + n),
+// the small displacement term (w) fixing the directions in which no force changes; Ipopt sees the
+// objective scaled by 1/r0, r0 the step's starting imbalance (solve_history_step). The program is
 // convex (linear rows, concave cone rows, a convex quadratic objective). Scales: forces in units of
 // S (force_scale), torques of S L (torque_length), displacements of h = S / ⟨k'⟩ (a unit
 // displacement changes a normal force by ~S).
@@ -64,7 +65,7 @@ struct HistoryStepProblem {
 
 struct HistoryStepOptions {
   double displacement_weight = 1e-6;   // w
-  double imbalance_penalty = 1.0;      // ρ of the elastic balance rows (below)
+  double imbalance_penalty = 1.0;      // ρ of the elastic balance rows (above)
   double cone_smoothing = 1e-12;       // δ, in units of S
   double constraint_tolerance = 1e-13; // Ipopt constr_viol_tol on the scaled rows
   double tolerance = 1e-10;            // Ipopt tol
