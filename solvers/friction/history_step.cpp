@@ -88,11 +88,22 @@ struct StepProgram {
   int n_con() const { return n_linear() + static_cast<int>(nc); }
   int cone_row(std::size_t c) const { return n_linear() + static_cast<int>(c); }
   int u_col(int block) const { return static_cast<int>(3 * nc) + 3 * block; }
+  // The linear rows' values at the unknowns x (n_linear of them).
+  std::vector<double> linear_rows(const double* x) const {
+    std::vector<double> g(rhs.size(), 0.0);
+    for (const Entry& e : linear) g[e.row] += e.v * x[e.col];
+    return g;
+  }
+  // The start: the current forces, no displacement, no slack.
+  std::vector<double> start_point() const {
+    std::vector<double> x(static_cast<std::size_t>(n_var()), 0.0);
+    for (std::size_t c = 0; c < nc; ++c)
+      for (int k = 0; k < 3; ++k) x[3 * c + k] = start[c][k];
+    return x;
+  }
   // max |row − rhs| of the linear rows at the start (the scaled imbalance the step removes).
   double initial_violation() const {
-    std::vector<double> g(rhs.size(), 0.0);
-    for (const Entry& e : linear)
-      if (e.col < static_cast<int>(3 * nc)) g[e.row] += e.v * start[e.col / 3][e.col % 3];
+    const std::vector<double> g = linear_rows(start_point().data());
     double m = 0;
     for (std::size_t r = 0; r < g.size(); ++r) m = std::max(m, std::abs(g[r] - rhs[r]));
     return m;
@@ -220,13 +231,10 @@ class StepNlp : public Ipopt::TNLP {
   }
   bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*, Ipopt::Index,
                           bool, Ipopt::Number*) override {
-    std::fill(x, x + n, 0.0);
-    for (std::size_t c = 0; c < p_.nc; ++c)
-      for (int k = 0; k < 3; ++k) x[3 * c + k] = p_.start[c][k];
+    const std::vector<double> x0 = p_.start_point();
+    std::copy(x0.begin(), x0.begin() + n, x);
     // The slacks take up the imbalance of the start.
-    std::vector<double> g(p_.rhs.size(), 0.0);
-    for (const Entry& e : p_.linear)
-      if (e.col < static_cast<int>(3 * p_.nc)) g[e.row] += e.v * x[e.col];
+    const std::vector<double> g = p_.linear_rows(x0.data());
     for (int r = 0; r < static_cast<int>(6 * p_.nb); ++r) {
       const double d = p_.rhs[r] - g[r];
       x[p_.slack_col(r)] = std::max(d, 0.0);
@@ -249,8 +257,9 @@ class StepNlp : public Ipopt::TNLP {
     return true;
   }
   bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m, Ipopt::Number* g) override {
-    std::fill(g, g + m, 0.0);
-    for (const Entry& e : p_.linear) g[e.row] += e.v * x[e.col];
+    const std::vector<double> lin = p_.linear_rows(x);
+    std::copy(lin.begin(), lin.end(), g);
+    std::fill(g + lin.size(), g + m, 0.0);
     for (std::size_t c = 0; c < p_.nc; ++c) g[p_.cone_row(c)] = coulomb_cone(p_.mu[c], p_.delta, force(x, c)).value;
     return true;
   }
@@ -340,8 +349,7 @@ HistoryStepModel evaluate_history_step_model(const HistoryStepProblem& problem, 
   for (std::size_t s = 0; s < n; ++s)
     if (const int b = p.block_of[s]; b >= 0)
       for (int k = 0; k < 3; ++k) x[p.u_col(b) + k] = displacement[s][k] / p.h;
-  std::vector<double> g(p.rhs.size(), 0.0);
-  for (const Entry& e : p.linear) g[e.row] += e.v * x[e.col];
+  const std::vector<double> g = p.linear_rows(x.data());
   HistoryStepModel m;
   m.force.assign(n, Vec3::Zero());
   m.torque.assign(n, Vec3::Zero());

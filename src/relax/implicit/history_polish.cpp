@@ -8,11 +8,11 @@
 
 namespace packrelax::implicit::detail {
 
-// The state the polish started from: the forces it stays close to, and the centres.
+// The state the polish started from (for the changes it reports): its forces and centres.
 struct HistoryPolish::Origin {
   struct Force {
     double normal = 0;
-    Vec3 on_i = Vec3::Zero(), tangential = Vec3::Zero();
+    Vec3 tangential = Vec3::Zero();
   };
   std::map<Key, Force> forces;
   std::vector<Vec3> centres;
@@ -122,7 +122,7 @@ void HistoryPolish::run() {
   origin.centres = bed.centres;
   std::vector<int> nc(bed.n, 0);
   for (const auto& c : f.contacts) {
-    origin.forces[c.key] = {c.force.normal_force_elastic, c.force.force_on_i, c.force.tangential_force};
+    origin.forces[c.key] = {c.force.normal_force_elastic, c.force.tangential_force};
     ++nc[c.key.first];
     ++nc[c.key.second];
   }
