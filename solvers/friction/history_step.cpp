@@ -11,6 +11,7 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
+#include "contact/static_law.hpp"
 #include "friction/contact_terms.hpp"
 #include "friction/friction.hpp"
 #include "friction/friction_nlp.hpp"
@@ -161,9 +162,7 @@ void StepProgram::add_contact(std::size_t c, const HistoryStepContact& k, std::v
   const Mat3 P = Mat3::Identity() - n * n.transpose();
   const Mat3 G = (k.normal_force * Mat3::Identity() - n * k.tangential_force.transpose()) * P / k.distance;
   const Vec3 nxft = n.cross(k.tangential_force);
-  const Mat3 Ft = (Mat3() << 0, -k.tangential_force.z(), k.tangential_force.y(), k.tangential_force.z(), 0,
-                   -k.tangential_force.x(), -k.tangential_force.y(), k.tangential_force.x(), 0)
-                      .finished();
+  const Mat3 Ft = contact::skew(k.tangential_force);
   const int fc = static_cast<int>(3 * c);
   const Index side[2] = {k.i, k.j};
   const double sign[2] = {1.0, -1.0}, lever[2] = {k.lever_i, k.lever_j};
