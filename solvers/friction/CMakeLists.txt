@@ -1,1 +1,1 @@
-packrelax_module(friction DEPS packrelax_contact PkgConfig::IPOPT)
+packrelax_module(friction DEPS packrelax_contact packrelax_newton PkgConfig::IPOPT)

@@ -102,4 +102,37 @@ inline double cone_hessian_weight(double lambda, ConeCurvature curvature) {
   return curvature == ConeCurvature::Convex ? -std::abs(lambda) : lambda;
 }
 
+// The Euclidean projection P(v) of a contact force v = (v_n, v_t1, v_t2) onto the exact Coulomb
+// cone K = {|f_t| ≤ μ f_n}, and its Jacobian D = ∂P/∂v (symmetric, 0 ≤ D ≤ I), for the history
+// step's dual Newton iteration (history_step_dual.cpp). With s = |v_t| and ŝ = v_t / s:
+//   inside K (s ≤ μ v_n):         P = v,                          D = I;
+//   in the polar cone (μ s ≤ −v_n): P = 0,                         D = 0;
+//   otherwise, onto the ray e = (1, μ ŝ):  P = c β e,  c = 1/(1 + μ²),  β = v_n + μ s,
+//                                  D = c e eᵀ + (c β μ / s) diag(0, I − ŝ ŝᵀ).
+// D is the derivative where P is differentiable and an element of its generalised Jacobian on the
+// two boundaries, which is what a semismooth Newton iteration needs.
+struct ConeProjection {
+  Vec3 point = Vec3::Zero();
+  Mat3 jacobian = Mat3::Zero();
+};
+inline ConeProjection project_on_cone(double mu, const Vec3& v) {
+  ConeProjection p;
+  const double s = std::hypot(v[1], v[2]);
+  if (s <= mu * v[0]) {
+    p.point = v;
+    p.jacobian.setIdentity();
+    return p;
+  }
+  if (mu * s <= -v[0]) return p;
+  const double c = 1.0 / (1.0 + mu * mu), beta = v[0] + mu * s;
+  const Vec3 e(1.0, mu * v[1] / s, mu * v[2] / s);
+  p.point = c * beta * e;
+  Mat3 q = Mat3::Zero();
+  q(1, 1) = 1.0 - v[1] * v[1] / (s * s);
+  q(2, 2) = 1.0 - v[2] * v[2] / (s * s);
+  q(1, 2) = q(2, 1) = -v[1] * v[2] / (s * s);
+  p.jacobian = c * e * e.transpose() + (c * beta * mu / s) * q;
+  return p;
+}
+
 }  // namespace packrelax::friction

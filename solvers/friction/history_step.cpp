@@ -15,6 +15,7 @@
 #include "friction/contact_terms.hpp"
 #include "friction/friction.hpp"
 #include "friction/friction_nlp.hpp"
+#include "friction/step_program.hpp"
 #include "model/types.hpp"
 
 namespace packrelax::friction {
@@ -24,6 +25,14 @@ const char* to_string(HistoryStepStatus s) {
     case HistoryStepStatus::Solved: return "solved";
     case HistoryStepStatus::Acceptable: return "acceptable";
     case HistoryStepStatus::Failed: return "failed";
+  }
+  return "?";
+}
+
+const char* to_string(HistoryStepMethod m) {
+  switch (m) {
+    case HistoryStepMethod::DualNewton: return "dual_newton";
+    case HistoryStepMethod::Ipopt: return "ipopt";
   }
   return "?";
 }
@@ -58,144 +67,19 @@ void HistoryStepOptions::validate() const {
   if (!(std::isfinite(cone_smoothing) && cone_smoothing > 0)) throw InputError("history step: cone_smoothing must be > 0");
   if (!(constraint_tolerance > 0 && tolerance > 0)) throw InputError("history step: tolerances must be > 0");
   if (max_iterations < 1) throw InputError("history step: max_iterations must be >= 1");
+  if (method != HistoryStepMethod::DualNewton && method != HistoryStepMethod::Ipopt)
+    throw InputError("history step: unknown method");
+  if (!(dual_relative_tolerance > 0 && dual_relative_tolerance < 1 && dual_absolute_tolerance > 0 &&
+        dual_acceptable_fraction > 0 && dual_acceptable_fraction < 1))
+    throw InputError("history step: the dual tolerances must be > 0 and the relative ones < 1");
+  if (!(dual_divergence > 1)) throw InputError("history step: dual_divergence must be > 1");
   if (!(std::isfinite(max_seconds) && max_seconds >= 0)) throw InputError("history step: max_seconds must be >= 0");
 }
 
 namespace {
 
-struct Entry {
-  int row, col;
-  double v;
-};
-
-// The scaled program of one step (history_step.hpp): unknowns f_c (3 per contact), then u_b
-// (3 per balanced sphere); rows: 6 balance rows per balanced sphere, one Hertz row per contact
-// (both linear, `linear`), then one cone row per contact.
-struct StepProgram {
-  StepProgram(const HistoryStepProblem& p, const HistoryStepOptions& o);
-  std::size_t nc = 0, nb = 0;
-  std::vector<int> block_of;  // per sphere: its displacement block, −1 if held
-  std::vector<Vec3> t1, t2;   // contact frames
-  std::vector<double> mu;
-  std::vector<Entry> linear;  // merged (row, col) entries of the linear rows
-  std::vector<double> rhs;    // of the linear rows (equalities)
-  std::vector<Vec3> start, target;
-  double S = 1, L = 1, h = 1, w = 1, delta = 1e-12, penalty = 1;
-  std::vector<double> trust;  // per balanced sphere: the bound on each scaled displacement component
-  int u_end() const { return static_cast<int>(3 * nc + 3 * nb); }
-  int n_var() const { return u_end() + 2 * static_cast<int>(6 * nb); }  // + the slacks p, n of each balance row
-  int slack_col(int row) const { return u_end() + 2 * row; }
-  int n_linear() const { return static_cast<int>(6 * nb + nc); }
-  int n_con() const { return n_linear() + static_cast<int>(nc); }
-  int cone_row(std::size_t c) const { return n_linear() + static_cast<int>(c); }
-  int u_col(int block) const { return static_cast<int>(3 * nc) + 3 * block; }
-  // The linear rows' values at the unknowns x (n_linear of them).
-  std::vector<double> linear_rows(const double* x) const {
-    std::vector<double> g(rhs.size(), 0.0);
-    for (const Entry& e : linear) g[e.row] += e.v * x[e.col];
-    return g;
-  }
-  // The start: the current forces, no displacement, no slack.
-  std::vector<double> start_point() const {
-    std::vector<double> x(static_cast<std::size_t>(n_var()), 0.0);
-    for (std::size_t c = 0; c < nc; ++c)
-      for (int k = 0; k < 3; ++k) x[3 * c + k] = start[c][k];
-    return x;
-  }
-  // max |row − rhs| of the linear rows at the start (the scaled imbalance the step removes).
-  double initial_violation() const {
-    const std::vector<double> g = linear_rows(start_point().data());
-    double m = 0;
-    for (std::size_t r = 0; r < g.size(); ++r) m = std::max(m, std::abs(g[r] - rhs[r]));
-    return m;
-  }
-
- private:
-  void add_contact(std::size_t c, const HistoryStepContact& k, std::vector<Entry>& e) const;
-};
-
-StepProgram::StepProgram(const HistoryStepProblem& p, const HistoryStepOptions& o)
-    : nc(p.contacts.size()),
-      S(p.force_scale),
-      L(p.torque_length),
-      w(o.displacement_weight),
-      delta(o.cone_smoothing),
-      penalty(o.imbalance_penalty) {
-  block_of.assign(p.balanced.size(), -1);
-  for (std::size_t s = 0; s < p.balanced.size(); ++s)
-    if (p.balanced[s]) block_of[s] = static_cast<int>(nb++);
-  double kbar = 0;
-  for (const auto& k : p.contacts) kbar += k.normal_stiffness;
-  h = nc > 0 ? S / (kbar / static_cast<double>(nc)) : 1.0;
-  for (std::size_t s = 0; s < p.balanced.size(); ++s)
-    if (block_of[s] >= 0) trust.push_back(p.max_displacement[s] / h);
-  rhs.assign(static_cast<std::size_t>(n_linear()), 0.0);
-  for (std::size_t s = 0; s < p.balanced.size(); ++s)
-    if (block_of[s] >= 0)
-      for (int r = 0; r < 3; ++r) rhs[6 * block_of[s] + r] = -p.external_force[s][r] / S;
-  std::vector<Entry> e;
-  for (std::size_t c = 0; c < nc; ++c) {
-    const HistoryStepContact& k = p.contacts[c];
-    const auto [a, b] = tangent_frame(k.normal);
-    t1.push_back(a);
-    t2.push_back(b);
-    mu.push_back(k.friction);
-    start.emplace_back(k.normal_force / S, k.tangential_force.dot(a) / S, k.tangential_force.dot(b) / S);
-    target.emplace_back(k.target_force.dot(k.normal) / S, k.target_force.dot(a) / S, k.target_force.dot(b) / S);
-    rhs[6 * nb + c] = k.normal_force / S;
-    add_contact(c, k, e);
-  }
-  for (int r = 0; r < static_cast<int>(6 * nb); ++r) {
-    e.push_back({r, slack_col(r), 1.0});
-    e.push_back({r, slack_col(r) + 1, -1.0});
-  }
-  std::sort(e.begin(), e.end(), [](const Entry& x, const Entry& y) { return x.row != y.row ? x.row < y.row : x.col < y.col; });
-  for (const Entry& x : e) {
-    if (!linear.empty() && linear.back().row == x.row && linear.back().col == x.col) linear.back().v += x.v;
-    else linear.push_back(x);
-  }
-}
-
-// The linear rows' entries of one contact (history_step.hpp's G, H and Hertz row, scaled).
-void StepProgram::add_contact(std::size_t c, const HistoryStepContact& k, std::vector<Entry>& e) const {
-  const Vec3& n = k.normal;
-  const Mat3 P = Mat3::Identity() - n * n.transpose();
-  const Mat3 G = (k.normal_force * Mat3::Identity() - n * k.tangential_force.transpose()) * P / k.distance;
-  const Vec3 nxft = n.cross(k.tangential_force);
-  const Mat3 Ft = contact::skew(k.tangential_force);
-  const int fc = static_cast<int>(3 * c);
-  const Index side[2] = {k.i, k.j};
-  const double sign[2] = {1.0, -1.0}, lever[2] = {k.lever_i, k.lever_j};
-  const Vec3 nt1 = n.cross(t1[c]), nt2 = n.cross(t2[c]);
-  for (int s = 0; s < 2; ++s) {
-    const int bs = block_of[side[s]];
-    if (bs < 0) continue;
-    const Mat3 H = -0.5 * nxft * n.transpose() + lever[s] * Ft * P / k.distance;
-    for (int r = 0; r < 3; ++r) {
-      const int fr = 6 * bs + r, tr = fr + 3;
-      e.push_back({fr, fc, sign[s] * n[r]});
-      e.push_back({fr, fc + 1, sign[s] * t1[c][r]});
-      e.push_back({fr, fc + 2, sign[s] * t2[c][r]});
-      e.push_back({tr, fc + 1, -lever[s] * nt1[r] / L});
-      e.push_back({tr, fc + 2, -lever[s] * nt2[r] / L});
-      for (int q = 0; q < 2; ++q) {
-        const int bq = block_of[side[q]];
-        if (bq < 0) continue;
-        for (int m = 0; m < 3; ++m) {
-          e.push_back({fr, u_col(bq) + m, sign[s] * sign[q] * G(r, m) * h / S});
-          e.push_back({tr, u_col(bq) + m, sign[q] * H(r, m) * h / (S * L)});
-        }
-      }
-    }
-  }
-  const int hr = static_cast<int>(6 * nb + c);
-  e.push_back({hr, fc, 1.0});
-  for (int q = 0; q < 2; ++q) {
-    const int bq = block_of[side[q]];
-    if (bq < 0) continue;
-    for (int m = 0; m < 3; ++m) e.push_back({hr, u_col(bq) + m, sign[q] * k.normal_stiffness * n[m] * h / S});
-  }
-}
+using detail::Entry;
+using detail::StepProgram;
 
 class StepNlp : public Ipopt::TNLP {
  public:
@@ -372,6 +256,7 @@ HistoryStepResult solve_history_step(const HistoryStepProblem& problem, const Hi
     res.status = HistoryStepStatus::Solved;
     return res;
   }
+  if (options.method == HistoryStepMethod::DualNewton) return detail::solve_history_step_dual(program, options);
   // Ipopt stops with each cone's slack times its multiplier below ~tol: a force on its cone stays
   // inside it by ~tol / λ_c, and the multipliers are of the size of the force changes, i.e. of the
   // imbalance r0 the step removes. Scaled by 1/r0, the objective makes them O(1), so that the
@@ -384,7 +269,7 @@ HistoryStepResult solve_history_step(const HistoryStepProblem& problem, const Hi
   set_step_options(*app->Options(), options);
   app->Options()->SetNumericValue("obj_scaling_factor", 1.0 / r0);
   if (app->Initialize("") != Ipopt::Solve_Succeeded) {  // "": never read a stray ./ipopt.opt
-    res.ipopt_status = "Invalid_Option";
+    res.solver_status = "Invalid_Option";
     return res;
   }
   detail::prepare_scotch_ordering();
@@ -392,7 +277,7 @@ HistoryStepResult solve_history_step(const HistoryStepProblem& problem, const Hi
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (Ipopt::IsValid(app->Statistics())) res.iterations = app->Statistics()->IterationCount();
-  res.ipopt_status = detail::ipopt_status_name(st);
+  res.solver_status = detail::ipopt_status_name(st);
   res.status = st == Ipopt::Solve_Succeeded           ? HistoryStepStatus::Solved
                : st == Ipopt::Solved_To_Acceptable_Level ? HistoryStepStatus::Acceptable
                                                           : HistoryStepStatus::Failed;

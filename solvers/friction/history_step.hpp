@@ -1,5 +1,5 @@
 #pragma once
-// One step of the history polish (relax/implicit/history_polish.hpp), solved by Ipopt.
+// One step of the history polish (relax/implicit/history_polish.hpp).
 //
 // A frictional static state is a geometry and, per contact, a tangential spring: the spring is the
 // memory of the loading path and no measurement fixes it. Near a DEM's quasi-static stop the
@@ -63,29 +63,50 @@ struct HistoryStepProblem {
   void validate() const;               // throws InputError naming the first inconsistency
 };
 
+// How a step is solved. DualNewton: newton::minimize on the program's dual, with CHOLMOD
+// (history_step_dual.cpp); it has no slacks and no trust region, so a sphere that cannot be
+// balanced makes the step fail, and the caller judges the step by the law at x + δx. Ipopt: the
+// whole program above, by an interior point with MUMPS. The dual is the faster by far on large
+// beds (docs/performance.md).
+enum class HistoryStepMethod : std::uint8_t { DualNewton = 0, Ipopt = 1 };
+const char* to_string(HistoryStepMethod m);
+
 struct HistoryStepOptions {
+  HistoryStepMethod method = HistoryStepMethod::DualNewton;
   double displacement_weight = 1e-6;   // w
-  double imbalance_penalty = 1.0;      // ρ of the elastic balance rows (above)
-  double cone_smoothing = 1e-12;       // δ, in units of S
+  double imbalance_penalty = 1.0;      // ρ of the elastic balance rows (above; Ipopt)
+  double cone_smoothing = 1e-12;       // δ, in units of S (Ipopt)
   double constraint_tolerance = 1e-13; // Ipopt constr_viol_tol on the scaled rows
   double tolerance = 1e-10;            // Ipopt tol
-  int max_iterations = 300;
-  double max_seconds = 120;            // Ipopt max_cpu_time (0: none)
-  int print_level = 0;
+  // DualNewton: solved when the scaled rows are violated by ≤ max(relative · r0, absolute), r0 the
+  // step's starting violation; a Newton iteration that stalls above that but below
+  // acceptable_fraction · r0 gives an Acceptable step.
+  double dual_relative_tolerance = 1e-4;
+  double dual_absolute_tolerance = 1e-15;
+  double dual_acceptable_fraction = 1e-2;
+  // DualNewton: a solve whose |λ|∞ passes divergence · r0 is ended as failed: the multipliers of
+  // a sphere that no forces inside the cones balance grow without bound, while on a solvable step
+  // they stay within a few r0 (3 r0 on the polydisperse crop of docs/performance.md).
+  double dual_divergence = 1e3;
+  int max_iterations = 300;            // Ipopt or Newton iterations
+  double max_seconds = 120;            // CPU (Ipopt) or wall (Newton) limit (0: none)
+  int print_level = 0;                 // Ipopt
   void validate() const;               // throws InputError
 };
 
 enum class HistoryStepStatus : std::uint8_t {
-  Solved = 0,      // Ipopt converged
-  Acceptable = 1,  // Ipopt stopped at its acceptable level
+  Solved = 0,      // the solver converged
+  Acceptable = 1,  // it stopped at its acceptable level
   Failed = 2,      // anything else (infeasible, iteration or time limit): no step
 };
 const char* to_string(HistoryStepStatus s);
 
 struct HistoryStepResult {
   HistoryStepStatus status = HistoryStepStatus::Failed;
-  std::string ipopt_status;
+  std::string solver_status;          // Ipopt's return status or newton::Termination's name
   int iterations = 0;
+  int factorizations = 0;             // DualNewton: CHOLMOD factorisations
+  double residual = 0;                // the scaled rows' largest violation at the result (DualNewton)
   double seconds = 0;
   std::vector<Vec3> displacement;      // δx per sphere [m] (zero for the held ones)
   std::vector<double> normal_force;    // f_n per contact [N]

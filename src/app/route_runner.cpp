@@ -156,13 +156,18 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
       ->capture_default_str();
   cmd.add_option("--hybrid-history-polish", o.hybrid_history_polish,
                  "Hybrid: first solve for the positions and tangential springs closest to the DEM's forces that "
-                 "balance every sphere on >= 3 contacts inside its Coulomb cones (Ipopt; docs/routes.md)")
+                 "balance every sphere on >= 3 contacts inside its Coulomb cones (docs/routes.md)")
       ->check(CLI::IsMember({"auto", "off"}))
       ->capture_default_str();
   cmd.add_option("--hybrid-history-polish-max", o.hybrid_history_polish_max,
                  "Hybrid: the history polish runs only on beds with at most this many spheres on >= 3 contacts "
-                 "(each of its steps is one Ipopt solve of the whole bed)")
+                 "(each of its steps is one solve of the whole bed)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--hybrid-history-step", o.hybrid_history_step,
+                 "Hybrid: how each history-polish step is solved: dual (Newton on the dual with CHOLMOD) or ipopt "
+                 "(interior point with MUMPS)")
+      ->check(CLI::IsMember({"dual", "ipopt"}))
       ->capture_default_str();
   cmd.add_option("--hybrid-implicit-budget", o.hybrid_implicit_budget,
                  "Hybrid: the implicit stage's wall time at most this factor times the DEM's to the switch (at "
@@ -235,6 +240,8 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.implicit.history_polish.mode =
       a.hybrid_history_polish == "off" ? implicit::HistoryPolishMode::Off : implicit::HistoryPolishMode::Auto;
   o.hybrid.implicit.history_polish.max_spheres = a.hybrid_history_polish_max;
+  o.hybrid.implicit.history_polish.step.method =
+      a.hybrid_history_step == "ipopt" ? friction::HistoryStepMethod::Ipopt : friction::HistoryStepMethod::DualNewton;
   o.hybrid.switch_ratio = a.hybrid_switch_ratio;
   o.hybrid.switch_hold_checks = a.hybrid_switch_hold;
   o.hybrid.patch_fraction = a.hybrid_patch_fraction;

@@ -51,6 +51,7 @@ struct RouteCliOptions {
   double hybrid_implicit_budget = relax::HybridOptions{}.implicit_budget;    // hybrid: its implicit_budget
   std::string hybrid_history_polish = "auto";  // hybrid: implicit::HistoryPolishOptions::mode
   int hybrid_history_polish_max = implicit::HistoryPolishOptions{}.max_spheres;  // ... its max_spheres
+  std::string hybrid_history_step = "dual";  // ... its step.method: dual | ipopt
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

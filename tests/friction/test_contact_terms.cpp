@@ -1,5 +1,5 @@
 // Stage 2's per-contact terms (friction/contact_terms.hpp): gradients and Hessians against central
-// finite differences, and the convexified cone curvature.
+// finite differences, the convexified cone curvature, and the projection onto the cone.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -124,6 +124,45 @@ TEST(FrictionTerms, ConvexConeCurvatureKeepsTheLagrangianBlockPositiveDefinite) 
       exact_was_indefinite = exact_was_indefinite || min_eigenvalue(exact) < 0;
     }
   EXPECT_TRUE(exact_was_indefinite);  // else this test would not distinguish the two
+}
+
+// The projection onto the exact cone (μ = 0.28) at points inside it, in its polar cone and in
+// between (both half-spaces of f_n): a point of the cone, idempotent, the residual v − P normal to
+// P (Moreau), no point of the cone nearer, and its Jacobian against central differences (every
+// point is away from the two boundaries, where P is smooth).
+TEST(FrictionTerms, ConeProjectionIsTheNearestPointOfTheConeWithItsJacobian) {
+  const double mu = 0.28;
+  const std::vector<Vec3> pts{{1.0, 0.1, -0.05}, {1.0, 0.6, 0.8},  {-0.1, 0.9, 0.3},
+                              {-2.0, 0.1, 0.2},  {0.2, -3.0, 1.0}, {1e-3, 0.5, -0.2}};
+  for (const Vec3& v : pts) {
+    const ConeProjection p = project_on_cone(mu, v);
+    const double s = std::hypot(p.point[1], p.point[2]);
+    EXPECT_LE(s, mu * p.point[0] * (1 + 1e-14) + 1e-300);
+    EXPECT_LT((project_on_cone(mu, p.point).point - p.point).norm(), 1e-14 * (1 + v.norm()));
+    EXPECT_NEAR((v - p.point).dot(p.point), 0.0, 1e-14 * v.squaredNorm());
+    // No point of the cone (sampled along rays around the circle) is nearer.
+    for (int k = 0; k < 64; ++k)
+      for (const double len : {0.01, 0.1, 0.5, 1.0, 2.0, 4.0}) {
+        const double a = 2 * M_PI * k / 64;
+        const Vec3 q = len * Vec3(1.0, mu * std::cos(a), mu * std::sin(a));
+        EXPECT_GE((v - q).norm(), (v - p.point).norm() - 1e-12);
+      }
+    const double h = 1e-6 * v.norm();
+    for (int m = 0; m < 3; ++m) {
+      Vec3 e = Vec3::Zero();
+      e[m] = h;
+      const Vec3 fd = (project_on_cone(mu, v + e).point - project_on_cone(mu, v - e).point) / (2 * h);
+      EXPECT_LT((fd - p.jacobian.col(m)).norm(), 1e-7) << "column " << m << " at " << v.transpose();
+    }
+    EXPECT_LT((p.jacobian - p.jacobian.transpose()).norm(), 1e-15);
+    const Eigen::SelfAdjointEigenSolver<Mat3> eig(p.jacobian);
+    EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-14);
+    EXPECT_LE(eig.eigenvalues().maxCoeff(), 1 + 1e-14);
+  }
+  // The three regions are all present in the sample.
+  EXPECT_EQ(project_on_cone(mu, pts[0]).point, pts[0]);
+  EXPECT_EQ(project_on_cone(mu, pts[3]).point, Vec3::Zero());
+  EXPECT_GT(project_on_cone(mu, pts[2]).point[0], 0.0);
 }
 
 TEST(FrictionTerms, ConeCurvatureNames) {

@@ -1,10 +1,12 @@
 // The history polish's step (friction/history_step.hpp): its linear model against the contact law
 // at displaced geometries (first-order agreement, checked by halving the displacement), and solved
-// steps on a tripod nest checked from the returned forces through the contact law alone.
+// steps on a tripod nest checked from the returned forces through the contact law alone, by each
+// of its two solvers, and the two solvers against each other.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "contact/hertz_mindlin.hpp"
@@ -184,7 +186,9 @@ TEST(HistoryStep, ModelMatchesTheLawToFirstOrderInTheDisplacement) {
 // A sphere on three fixed spheres (a tripod nest) with its normal forces from its overlaps and no
 // tangential force: unbalanced in force. The steps, each applied to the geometry and evaluated by
 // the contact law alone, take it to balance, every force inside its cone.
-TEST(HistoryStep, StepsBalanceATripodNestCheckedThroughTheLaw) {
+class HistoryStepMethods : public ::testing::TestWithParam<HistoryStepMethod> {};
+
+TEST_P(HistoryStepMethods, StepsBalanceATripodNestCheckedThroughTheLaw) {
   Bed b;
   // The base spheres below the mobile one along irregular directions, overlaps 1.5, 2, 2.5 × 1e-6 d
   // (normal forces of the order of the weight).
@@ -208,8 +212,10 @@ TEST(HistoryStep, StepsBalanceATripodNestCheckedThroughTheLaw) {
   for (; steps < 12 && r_prev > 1e-10 * b.mass * 9.81; ++steps) {
     HistoryStepProblem p = problem_at(b, pairs, ft);
     p.max_displacement[3] = 0.1 * 1.5e-6 * b.d;  // the polish's trust region: 0.1 of the smallest overlap
-    const HistoryStepResult res = solve_history_step(p);
-    ASSERT_TRUE(res.ok()) << res.ipopt_status;
+    HistoryStepOptions o;
+    o.method = GetParam();
+    const HistoryStepResult res = solve_history_step(p, o);
+    ASSERT_TRUE(res.ok()) << res.solver_status;
     b.x[3] += res.displacement[3];
     ft = res.tangential_force;
     for (std::size_t c = 0; c < pairs.size(); ++c) {
@@ -223,6 +229,50 @@ TEST(HistoryStep, StepsBalanceATripodNestCheckedThroughTheLaw) {
   }
   EXPECT_LT(r_prev, 1e-10 * b.mass * 9.81);
   EXPECT_LT(steps, 12);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, HistoryStepMethods,
+                         ::testing::Values(HistoryStepMethod::DualNewton, HistoryStepMethod::Ipopt),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+// Both solvers of one step on the block, with every force pushed to 0.99 of its cone so that
+// cones are active at the solution: the same program (the trust region inactive, the slacks zero) gives the same forces and
+// displacements, and each result meets the linear rows (evaluate_history_step_model) and the cones.
+TEST(HistoryStep, DualNewtonAndIpoptGiveTheSameStep) {
+  Block blk = make_block();
+  for (std::size_t c = 0; c < blk.pairs.size(); ++c) {  // every force at 0.99 of its cone
+    const auto [i, j] = blk.pairs[c];
+    const double fn = blk.bed.pp.kn * std::pow(blk.bed.d - (blk.bed.x[i] - blk.bed.x[j]).norm(), 1.5);
+    blk.ft[c] *= 0.99 * blk.bed.pp.mu * fn / blk.ft[c].norm();
+  }
+  const HistoryStepProblem p = problem_at(blk.bed, blk.pairs, blk.ft);
+  HistoryStepOptions dual, ipopt;
+  ipopt.method = HistoryStepMethod::Ipopt;
+  dual.method = HistoryStepMethod::DualNewton;
+  dual.dual_relative_tolerance = 1e-14;  // to round-off (~1e-12 of the O(1) scaled forces here; the polish asks 1e-4 r0)
+  const HistoryStepResult a = solve_history_step(p, dual), b = solve_history_step(p, ipopt);
+  ASSERT_TRUE(a.ok()) << a.solver_status << " residual " << a.residual << " after " << a.iterations;
+  ASSERT_TRUE(b.ok()) << b.solver_status;
+  EXPECT_LE(a.residual, 1e-11);
+  double fmax = 0, dx = 0;
+  for (const auto& k : p.contacts) fmax = std::max(fmax, k.normal_force);
+  for (std::size_t s = 0; s < p.balanced.size(); ++s) dx = std::max(dx, b.displacement[s].norm());
+  int on_cone = 0;
+  for (std::size_t c = 0; c < p.contacts.size(); ++c) {
+    on_cone += a.tangential_force[c].norm() >= p.contacts[c].friction * a.normal_force[c] * (1 - 1e-9);
+    EXPECT_NEAR(a.normal_force[c], b.normal_force[c], 1e-6 * fmax) << "contact " << c;
+    EXPECT_LT((a.tangential_force[c] - b.tangential_force[c]).norm(), 1e-6 * fmax) << "contact " << c;
+    EXPECT_LE(a.tangential_force[c].norm(), p.contacts[c].friction * a.normal_force[c] * (1 + 1e-12));
+  }
+  EXPECT_GE(on_cone, 1);  // the cone is active: the projection's third branch is exercised
+  for (std::size_t s = 0; s < p.balanced.size(); ++s)
+    EXPECT_LT((a.displacement[s] - b.displacement[s]).norm(), 1e-4 * dx + 1e-15) << "sphere " << s;
+  const HistoryStepModel m = evaluate_history_step_model(p, a.normal_force, a.tangential_force, a.displacement);
+  for (std::size_t s = 0; s < p.balanced.size(); ++s) {
+    EXPECT_LT(m.force[s].norm(), 1e-11 * p.force_scale) << "sphere " << s;
+    EXPECT_LT(m.torque[s].norm(), 1e-11 * p.force_scale * p.torque_length) << "sphere " << s;
+  }
+  for (const double h : m.hertz_residual) EXPECT_LT(std::abs(h), 1e-11 * p.force_scale);
 }
 
 TEST(HistoryStep, InvalidProblemsAreRejected) {
@@ -239,6 +289,9 @@ TEST(HistoryStep, InvalidProblemsAreRejected) {
   EXPECT_THROW(solve_history_step(q), InputError);
   HistoryStepOptions o;
   o.imbalance_penalty = 0;
+  EXPECT_THROW(solve_history_step(p, o), InputError);
+  o = HistoryStepOptions{};
+  o.dual_relative_tolerance = 2;
   EXPECT_THROW(solve_history_step(p, o), InputError);
 }
 

@@ -152,8 +152,8 @@ void HistoryPolish::run() {
       break;
     }
     const friction::HistoryStepResult res = friction::solve_history_step(step_problem(f, balanced), so);
-    S.ipopt_iterations += res.iterations;
-    S.step_status.push_back(res.ipopt_status);
+    S.solver_iterations += res.iterations;
+    S.step_status.push_back(res.solver_status);
     if (!res.ok()) {
       S.end = HistoryPolishEnd::StepFailed;
       break;
@@ -197,9 +197,10 @@ void HistoryPolish::report(int step, double r_in, double r_out, const friction::
   if (!ctx_.opt.progress) return;
   char line[256];
   std::snprintf(line, sizeof line,
-                "implicit: history polish step %d: max ratio over %zu spheres %.3e -> %.3e (Ipopt %s, %d iterations, "
+                "implicit: history polish step %d: max ratio over %zu spheres %.3e -> %.3e (%s %s, %d iterations, "
                 "%.2f s) | %.2f s\n",
-                step, ctx_.summary.history_polish.polished, r_in, r_out, res.ipopt_status.c_str(), res.iterations,
+                step, ctx_.summary.history_polish.polished, r_in, r_out, friction::to_string(ctx_.opt.history_polish.step.method),
+                res.solver_status.c_str(), res.iterations,
                 res.seconds, ctx_.elapsed());
   *ctx_.opt.progress << line << std::flush;
 }

@@ -187,6 +187,7 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["history_polish_wall_fraction"] = history_polish.wall_fraction;
   j["history_polish_max_ratio_growth"] = history_polish.max_ratio_growth;
   j["history_polish_displacement_weight"] = history_polish.step.displacement_weight;
+  j["history_polish_step_method"] = friction::to_string(history_polish.step.method);
   j["pseudo_transient"] = to_string(transient.mode);
   j["transient_switch_ratio"] = transient.switch_ratio;
   j["max_transient_steps"] = transient.max_steps;

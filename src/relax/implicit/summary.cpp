@@ -224,7 +224,7 @@ nlohmann::json friction_json(const friction::FrictionResult& fr, const ImplicitO
 nlohmann::json history_polish_json(const HistoryPolishSummary& h, const ImplicitOptions& o) {
   nlohmann::json j = {{"mode", to_string(o.history_polish.mode)}, {"ran", h.ran}};
   if (!h.ran) return j;
-  j.update({{"end", to_string(h.end)}, {"steps", h.steps}, {"ipopt_iterations", h.ipopt_iterations},
+  j.update({{"end", to_string(h.end)}, {"steps", h.steps}, {"method", friction::to_string(o.history_polish.step.method)}, {"solver_iterations", h.solver_iterations},
             {"step_status", h.step_status}, {"seconds", h.seconds}, {"polished_spheres", h.polished},
             {"held_spheres", h.held}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
             {"contacts_in", h.contacts_in}, {"contacts_out", h.contacts_out}, {"contacts_common", h.contacts_common},

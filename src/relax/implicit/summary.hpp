@@ -151,8 +151,8 @@ const char* to_string(HistoryPolishEnd e);
 struct HistoryPolishSummary {
   bool ran = false;
   HistoryPolishEnd end = HistoryPolishEnd::MaxSteps;
-  int steps = 0, ipopt_iterations = 0;             // steps kept; Ipopt iterations of every step tried
-  std::vector<std::string> step_status;            // Ipopt's status of each step tried
+  int steps = 0, solver_iterations = 0;            // steps kept; solver iterations of every step tried
+  std::vector<std::string> step_status;            // the solver's status of each step tried
   double seconds = 0;
   std::size_t polished = 0, held = 0;              // mobile spheres on ≥ 3 contacts / on ≤ 2 (held)
   double ratio_in = 0, ratio_out = 0;              // max force-or-torque ratio over the polished spheres
