@@ -80,6 +80,7 @@
 #include <sstream>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #ifdef _OPENMP
@@ -565,7 +566,32 @@ struct PairRow {
   double mu = 0;
   std::size_t n_a = 0, n_b = 0, common = 0;
   double jaccard = NAN, mean_dfn = NAN, max_dfn = NAN, mean_fn = NAN;
+  double bearing_jaccard = NAN;  // the same over the contacts carrying ≥ kBearing × their route's mean F_n
 };
+
+// A contact below this fraction of the mean normal force is, to the resolution of the input, as
+// well open as closed: 1e-3 ⟨F_n⟩ is an overlap of 1e-2 of the mean one (Hertz, ξ ∝ F^(2/3)),
+// ~1e-5 d here, against ~1e-3 d of tomographic precision.
+constexpr double kBearing = 1e-3;
+
+// common / union of the two routes' contacts that carry at least kBearing × their route's mean F_n.
+double bearing_share(const std::vector<const ContactRecord*>& ca, const std::vector<const ContactRecord*>& cb,
+                     std::uint64_t (*key)(const ContactRecord&)) {
+  auto bearing = [&](const std::vector<const ContactRecord*>& c) {
+    double m = 0;
+    for (const ContactRecord* r : c) m += r->normal_force;
+    m /= std::max<std::size_t>(c.size(), 1);
+    std::unordered_set<std::uint64_t> out;
+    for (const ContactRecord* r : c)
+      if (r->normal_force >= kBearing * m) out.insert(key(*r));
+    return out;
+  };
+  const auto a = bearing(ca), b = bearing(cb);
+  std::size_t common = 0;
+  for (const std::uint64_t k : b) common += a.count(k);
+  const std::size_t uni = a.size() + b.size() - common;
+  return uni ? static_cast<double>(common) / static_cast<double>(uni) : NAN;
+}
 
 PairRow compare(const RouteRun& A, const RouteRun& B) {
   PairRow p;
@@ -574,7 +600,7 @@ PairRow compare(const RouteRun& A, const RouteRun& B) {
   p.a = A.route;
   p.b = B.route;
   if (!A.has_state || !B.has_state) return p;  // a route that did not run: nothing to compare
-  auto key = [](const ContactRecord& c) {
+  auto key = [](const ContactRecord& c) -> std::uint64_t {
     const auto i = static_cast<std::uint64_t>(std::min(c.i, c.j)), j = static_cast<std::uint64_t>(std::max(c.i, c.j));
     return (i << 32) | j;
   };
@@ -595,6 +621,7 @@ PairRow compare(const RouteRun& A, const RouteRun& B) {
   }
   const std::size_t uni = p.n_a + p.n_b - p.common;
   p.jaccard = uni ? static_cast<double>(p.common) / static_cast<double>(uni) : NAN;
+  p.bearing_jaccard = bearing_share(ca, cb, key);
   if (p.common && sf > 0) {
     p.mean_fn = sf / static_cast<double>(p.common);
     p.mean_dfn = sd / sf;
@@ -673,18 +700,20 @@ void print_tables(const std::vector<RouteRun>& runs, const std::vector<PairRow>&
   }
   if (!pairs.empty()) {
     std::printf("\nFinal contact networks, pair by pair (contacts touching a mobile sphere, keyed by sphere pair)\n");
-    std::printf("%-22s %5s %-19s %8s %8s %8s %10s %12s %12s\n", "bed", "mu", "routes A / B", "n_A", "n_B", "common",
-                "common/all", "<|dFn|>/<Fn>", "max|dFn|/<Fn>");
+    std::printf("%-22s %5s %-19s %8s %8s %8s %10s %10s %12s %12s\n", "bed", "mu", "routes A / B", "n_A", "n_B", "common",
+                "common/all", "bearing", "<|dFn|>/<Fn>", "max|dFn|/<Fn>");
     for (const PairRow& p : pairs) {
       if (std::isnan(p.jaccard)) {
         std::printf("%-22s %5.2f %-19s   (a route has no final state)\n", p.bed.c_str(), p.mu,
                     (p.a + " / " + p.b).c_str());
         continue;
       }
-      std::printf("%-22s %5.2f %-19s %8zu %8zu %8zu %10.4f %12s %12s\n", p.bed.c_str(), p.mu, (p.a + " / " + p.b).c_str(),
-                  p.n_a, p.n_b, p.common, p.jaccard, num(p.mean_dfn, "%.3e").c_str(), num(p.max_dfn, "%.3e").c_str());
+      std::printf("%-22s %5.2f %-19s %8zu %8zu %8zu %10.4f %10.4f %12s %12s\n", p.bed.c_str(), p.mu,
+                  (p.a + " / " + p.b).c_str(), p.n_a, p.n_b, p.common, p.jaccard, p.bearing_jaccard,
+                  num(p.mean_dfn, "%.3e").c_str(), num(p.max_dfn, "%.3e").c_str());
     }
-    std::printf("(common/all = common / union; dFn over the common contacts, relative to their mean normal force)\n");
+    std::printf("(common/all = common / union; bearing = the same over the contacts with F_n >= %g of their route's mean; "
+                "dFn over the common contacts, relative to their mean normal force)\n", kBearing);
   }
 }
 
@@ -723,11 +752,13 @@ void write_csv(const fs::path& path, const std::vector<RouteRun>& runs, const Op
 
 void write_pairs_csv(const fs::path& path, const std::vector<PairRow>& pairs) {
   std::ofstream f(path);
-  f << "bed,mu,route_a,route_b,n_a,n_b,common,common_over_union,mean_abs_dfn_over_mean_fn,max_abs_dfn_over_mean_fn,mean_fn_N\n";
+  f << "bed,mu,route_a,route_b,n_a,n_b,common,common_over_union,bearing_common_over_union,mean_abs_dfn_over_mean_fn,"
+       "max_abs_dfn_over_mean_fn,mean_fn_N\n";
   auto cell = [](double v) { return std::isfinite(v) ? fmt("%.6g", v) : std::string(); };
   for (const PairRow& p : pairs)
     f << p.bed << ',' << p.mu << ',' << p.a << ',' << p.b << ',' << p.n_a << ',' << p.n_b << ',' << p.common << ','
-      << cell(p.jaccard) << ',' << cell(p.mean_dfn) << ',' << cell(p.max_dfn) << ',' << cell(p.mean_fn) << '\n';
+      << cell(p.jaccard) << ',' << cell(p.bearing_jaccard) << ',' << cell(p.mean_dfn) << ',' << cell(p.max_dfn) << ','
+      << cell(p.mean_fn) << '\n';
   if (!f) throw InputError("cannot write " + path.string());
 }
 

@@ -139,6 +139,11 @@ class BenchRoutes(unittest.TestCase):
         self.assertEqual(int(p["n_b"]), len(b))
         self.assertEqual(int(p["common"]), len(common))
         self.assertAlmostEqual(float(p["common_over_union"]), len(common) / len(a.keys() | b.keys()), places=5)
+        # The same over the load-bearing contacts: F_n >= 1e-3 of the route's mean.
+        bearing_a = {k for k, f in a.items() if f >= 1e-3 * sum(a.values()) / len(a)}
+        bearing_b = {k for k, f in b.items() if f >= 1e-3 * sum(b.values()) / len(b)}
+        self.assertAlmostEqual(float(p["bearing_common_over_union"]),
+                               len(bearing_a & bearing_b) / len(bearing_a | bearing_b), places=5)
         dfn = sum(abs(a[k] - b[k]) for k in common)
         mean_fn = sum(0.5 * (a[k] + b[k]) for k in common)
         self.assertLessEqual(abs(float(p["mean_abs_dfn_over_mean_fn"]) - dfn / mean_fn), 1e-5 * dfn / mean_fn + 1e-12)
