@@ -275,6 +275,28 @@ TEST(HistoryStep, DualNewtonAndIpoptGiveTheSameStep) {
   for (const double h : m.hertz_residual) EXPECT_LT(std::abs(h), 1e-11 * p.force_scale);
 }
 
+// A sphere on one contact whose normal is 45° from the vertical cannot be balanced under gravity
+// by any force inside acrylic's cone (μ = 0.28 < 1). The dual's multipliers then grow without
+// bound: the solve ends early as "diverged" and gives no step, where Ipopt's exact penalty keeps the
+// imbalance in its slacks and returns forces inside the cone.
+TEST(HistoryStep, DualNewtonReportsASphereItCannotBalance) {
+  Bed b;
+  const Vec3 n = Vec3(1, 0, 1).normalized();
+  b.x = {Vec3::Zero(), (1 - 2e-6) * b.d * n};
+  b.mobile = {false, true};
+  const std::vector<std::pair<Index, Index>> pairs{{1, 0}};
+  const HistoryStepProblem p = problem_at(b, pairs, {Vec3::Zero()});
+  const HistoryStepResult dual = solve_history_step(p);
+  EXPECT_EQ(dual.status, HistoryStepStatus::Failed);
+  EXPECT_EQ(dual.solver_status, "diverged");
+  EXPECT_LT(dual.iterations, 50);
+  HistoryStepOptions o;
+  o.method = HistoryStepMethod::Ipopt;
+  const HistoryStepResult ipopt = solve_history_step(p, o);
+  ASSERT_TRUE(ipopt.ok()) << ipopt.solver_status;
+  EXPECT_LE(ipopt.tangential_force[0].norm(), b.pp.mu * ipopt.normal_force[0] * (1 + 1e-9));
+}
+
 TEST(HistoryStep, InvalidProblemsAreRejected) {
   Block blk = make_block();
   HistoryStepProblem p = problem_at(blk.bed, blk.pairs, blk.ft);

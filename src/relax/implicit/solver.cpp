@@ -176,7 +176,10 @@ void ImplicitSolver::run_history_polish() {
   const HistoryPolishSummary& h = res_.summary.history_polish;
   log_.add(Stage::HistoryPolish, h.ratio_in, std::numeric_limits<double>::quiet_NaN(), h.steps, h.seconds,
            StageEvent::HistoryPolished);
-  if (h.end == HistoryPolishEnd::Target) polished_ = bed_.snapshot();
+  if (h.end == HistoryPolishEnd::Target) {
+    polished_ = bed_.snapshot();
+    polished_frozen_ = bed_.frozen_few;
+  }
 }
 
 // After a history polish that balanced its spheres: the stages after it (which deal with the spheres
@@ -199,6 +202,7 @@ void ImplicitSolver::return_to_polished_state() {
   const BedSnapshot end = bed_.snapshot();
   const std::vector<bool> frozen_end = bed_.frozen_few;
   bed_.restore(*polished_);
+  bed_.frozen_few = polished_frozen_;  // the spheres the stages froze after the polish are free again
   bed_.rebuild_pairs();
   const std::size_t frozen = bed_.freeze_underconstrained(bed_.forces(1.0), false);
   reference_ = bed_.forces(1.0);

@@ -80,6 +80,7 @@ class ImplicitSolver {
   bool history_polish_ = false;  // HistoryPolishMode::Auto with friction and a carried-over history
   double start_ratio_ = 0;  // the true ratio the solve started from (set_ceiling, or the history polish)
   std::optional<BedSnapshot> polished_;  // the history polish's state, when it balanced its spheres
+  std::vector<bool> polished_frozen_;     // ... and the spheres frozen then
   int restarts_left_ = 0;
   bool lagged_blocked_ = false;  // a lagged iteration went above the ceiling: not used again
   ForceEvaluation reference_;  // the kernel's forces at the current reference
