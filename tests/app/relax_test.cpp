@@ -113,7 +113,8 @@ TEST(CliRelax, BadHybridImplicitBudgetIsAnInputError) {
 
 // The history polish's options are checked before anything runs.
 TEST(CliRelax, BadHybridHistoryPolishOptionsAreInputErrors) {
-  for (const std::string opt : {"--hybrid-history-polish on", "--hybrid-history-polish-max -1"}) {
+  for (const std::string opt : {"--hybrid-history-polish on", "--hybrid-history-polish-max -1",
+                                "--hybrid-history-step newton", "--hybrid-settle-rounds -1"}) {
     const auto out = scratch_dir("relax_bad_history_polish");
     auto r = run_cli("relax " + perturbed_cylinder() + " --length-unit d --diameter 1 --mode hybrid " + opt + " -o " +
                      out.string());

@@ -17,6 +17,8 @@
 #include <ctime>
 #include <iostream>
 #include <limits>
+#include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -610,6 +612,40 @@ TEST(FrictionalBed, HybridHistoryPolishKeepsTheDemNetworkOnAPolydisperseCrop) {
   const double start = std::max(sw.max_force_ratio, sw.max_torque_ratio);
   ASSERT_FALSE(s.residual_history.empty());
   for (const auto& pt : s.residual_history) EXPECT_LE(pt.ratio, 10 * start) << "at " << pt.seconds << " s";
+}
+
+// The same crop with the held spheres settled (HistoryPolishOptions::settle_rounds): after the
+// polish, the pseudo-transient moves the spheres it held (on two contacts, light, or sliding) with
+// every balanced sphere pinned, and the polish runs again. Every mobile sphere is then balanced in
+// the contact records, none frozen, and the network is, to a few contacts, the explicit route's
+// (the DEM run on to its own stop lets the same spheres settle onto a third contact). The price:
+// while those spheres settle, their pinned neighbours take the change of their loads, and the
+// trace rises above 10 × the DEM's ratio (printed, not asserted; measured 1.9e-3 from 2.5e-5).
+TEST(FrictionalBed, HybridSettlesTheHeldSpheresOfAPolydisperseCrop) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = polydisperse_crop(m, 8.0);
+  relax::HybridOptions ho = hybrid_options();
+  ho.implicit.history_polish.settle_rounds = 3;
+  const relax::HybridResult r = relax::relax_hybrid(p, m, ho, nullptr);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_EQ(r.final_state, relax::HybridFinalState::Implicit);
+  const implicit::ImplicitSummary& s = r.implicit.summary;
+  EXPECT_GE(s.history_polish.settle_rounds, 1);
+  EXPECT_TRUE(s.frozen_few_contacts.empty());
+  EXPECT_TRUE(testing::forces_balanced(testing::recompute_balance(r.implicit.state, {}), 1e-10));
+  const relax::ExplicitResult e = relax::relax_explicit(p, m, ho.dem, nullptr);
+  ASSERT_TRUE(e.summary.converged) << e.summary.message;
+  std::set<std::pair<std::int64_t, std::int64_t>> ex;
+  for (const auto& c : e.state.contacts) ex.insert({c.i, c.j});
+  std::size_t common = 0;
+  for (const auto& c : r.implicit.state.contacts) common += ex.count({c.i, c.j});
+  const std::size_t union_size = ex.size() + r.implicit.state.contacts.size() - common;
+  double top = 0;
+  for (const auto& pt : s.residual_history) top = std::max(top, pt.ratio);
+  std::printf("  contacts: explicit %zu, hybrid %zu, %zu common (%.2f %% of the union); trace at most %.3e\n",
+              ex.size(), r.implicit.state.contacts.size(), common, 100.0 * common / union_size, top);
+  EXPECT_GE(static_cast<double>(common), 0.99 * static_cast<double>(union_size));
 }
 
 }  // namespace

@@ -115,33 +115,53 @@ void HistoryPolish::run() {
   HistoryPolishSummary& S = ctx_.summary.history_polish;
   const HistoryPolishOptions& o = ctx_.opt.history_polish;
   const auto t0 = Clock::now();
+  // A second run (after the held spheres settled, solver.cpp) adds its steps to the first's; the
+  // counts of polished and held spheres and the changes are the last run's.
+  const bool first = !S.ran;
+  const double seconds_before = S.seconds;
   S.ran = true;
+  S.polished = S.held = 0;
   bed.rebuild_pairs();
   ForceEvaluation f = bed.forces(1.0);
   Origin origin;
   origin.centres = bed.centres;
-  std::vector<int> nc(bed.n, 0);
+  std::vector<int> nc(bed.n, 0), nstick(bed.n, 0);
+  std::vector<double> load(bed.n, 0.0);
   for (const auto& c : f.contacts) {
     origin.forces[c.key] = {c.force.normal_force_elastic, c.force.tangential_force};
     ++nc[c.key.first];
     ++nc[c.key.second];
+    const double mob = c.force.tangential_force.norm() / (bed.scales.pp.mu * c.force.normal_force_elastic);
+    nstick[c.key.first] += mob < 0.99;
+    nstick[c.key.second] += mob < 0.99;
+    load[c.key.first] += c.force.force_on_i.norm();
+    load[c.key.second] += c.force.force_on_i.norm();
   }
   std::vector<bool> balanced(bed.n, false);
   for (std::size_t i = 0; i < bed.n; ++i) {
     if (bed.inactive(i)) continue;
-    balanced[i] = nc[i] >= 3;
+    // Light and sliding spheres are held only when the held spheres settle afterwards (solver.cpp):
+    // else the stages after the polish are left with them.
+    const bool settles = o.settle_rounds > 0;
+    balanced[i] = nc[i] >= 3 && (!settles || (load[i] >= o.light_load * bed.scales.mg.norm() &&
+                                              nstick[i] >= o.min_sticking_contacts));
     ++(balanced[i] ? S.polished : S.held);
   }
-  S.contacts_in = f.contacts.size();
   double r = balanced_ratio(f, balanced);
-  S.ratio_in = r;
+  if (first) {
+    S.contacts_in = f.contacts.size();
+    S.ratio_in = r;
+  }
   S.end = HistoryPolishEnd::MaxSteps;
   const bool too_large = S.polished > static_cast<std::size_t>(o.max_spheres);
-  if (too_large || !(r <= o.max_start_ratio)) {
+  // After a settling pass the imbalance sits on the neighbours of the spheres that moved: the gate is
+  // settle_max_start_ratio then.
+  const double gate = S.settle_rounds > 0 ? o.settle_max_start_ratio : o.max_start_ratio;
+  if (too_large || !(r <= gate)) {
     S.end = too_large ? HistoryPolishEnd::TooLarge : HistoryPolishEnd::FarFromBalance;
     S.ratio_out = r;
     record_changes(f, origin);
-    S.seconds = since(t0);
+    S.seconds = seconds_before + since(t0);
     return;
   }
   for (int step = 0; step < o.max_steps; ++step) {
@@ -178,7 +198,7 @@ void HistoryPolish::run() {
   if (r <= ctx_.opt.target_force_ratio) S.end = HistoryPolishEnd::Target;
   S.ratio_out = r;
   record_changes(f, origin);
-  S.seconds = since(t0);
+  S.seconds = seconds_before + since(t0);
 }
 
 // The step's CPU cap: what is left of half the solve's wall-time limit (the other half is the

@@ -139,6 +139,12 @@ void ImplicitOptions::validate() const {
         (history_polish.max_ratio_growth == 0 || history_polish.max_ratio_growth > 1)))
     fail("history_polish_max_ratio_growth must be 0 (off) or > 1");
   if (history_polish.max_spheres < 0) fail("history_polish_max_spheres must be >= 0");
+  if (!(std::isfinite(history_polish.light_load) && history_polish.light_load >= 0))
+    fail("history_polish_light_load must be >= 0");
+  if (history_polish.min_sticking_contacts < 0) fail("history_polish_min_sticking_contacts must be >= 0");
+  if (history_polish.settle_rounds < 0 || history_polish.settle_steps < 0)
+    fail("history_polish_settle_rounds and history_polish_settle_steps must be >= 0");
+  positive(history_polish.settle_max_start_ratio, "history_polish_settle_max_start_ratio");
   if (!(history_polish.wall_fraction > 0 && history_polish.wall_fraction <= 1))
     fail("history_polish_wall_fraction must lie in (0, 1]");
   history_polish.step.validate();
@@ -188,6 +194,11 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["history_polish_max_ratio_growth"] = history_polish.max_ratio_growth;
   j["history_polish_displacement_weight"] = history_polish.step.displacement_weight;
   j["history_polish_step_method"] = friction::to_string(history_polish.step.method);
+  j["history_polish_settle_rounds"] = history_polish.settle_rounds;
+  j["history_polish_settle_steps"] = history_polish.settle_steps;
+  j["history_polish_settle_max_start_ratio"] = history_polish.settle_max_start_ratio;
+  j["history_polish_light_load"] = history_polish.light_load;
+  j["history_polish_min_sticking_contacts"] = history_polish.min_sticking_contacts;
   j["pseudo_transient"] = to_string(transient.mode);
   j["transient_switch_ratio"] = transient.switch_ratio;
   j["max_transient_steps"] = transient.max_steps;

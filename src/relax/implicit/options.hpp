@@ -153,6 +153,21 @@ struct HistoryPolishOptions {
   // not take the bed above this × the starting ratio (ImplicitOptions::max_ratio_growth's ceiling,
   // tightened); 0 = leave the ceiling as it is.
   double max_ratio_growth = 10;
+  // With settle_rounds > 0, the spheres the linearised step cannot balance are held too: a sphere
+  // whose contacts carry less than light_load × its weight in all (on the 4 d shell of the
+  // polydisperse sample the multipliers of the dual grow without bound on such spheres, whose
+  // contact forces are < 0.5 % of the mean), and one with fewer than min_sticking_contacts contacts
+  // below 0.99 of their Coulomb limit (it slides). Without settling they are polished: the stages
+  // after the polish would be left with them.
+  double light_load = 100;
+  int min_sticking_contacts = 2;
+  // After a polish that balanced its spheres: the pseudo-transient moves the held ones with every
+  // balanced sphere pinned, and the polish runs again, at most this many times (0: never; the
+  // trace then exceeds max_ratio_growth × the DEM's ratio while the pinned neighbours take the
+  // settled spheres' loads, so it is not the default).
+  int settle_rounds = 0;
+  int settle_steps = 0;  // pseudo-transient steps per settling pass (0: transient.max_steps)
+  double settle_max_start_ratio = 0.1;  // max_start_ratio of the polish after a settling pass
   friction::HistoryStepOptions step;
 };
 

@@ -105,7 +105,10 @@ void ImplicitSolver::run_stage1() {
   // After a carried-over history (hybrid): the history polish, then a local patch round of the
   // spheres holding the residual. From the input: the pseudo-transient continuation (with
   // friction) to its switch.
-  if (history_polish_) run_history_polish();
+  if (history_polish_) {
+    run_history_polish();
+    settle_held_spheres();
+  }
   if (patches_.round_available()) try_patch_round(StageEvent::Start);
   if (polished_) tighten_ceiling();
   if (use_transient_) run_transient(opt_.transient.switch_ratio, true);
@@ -179,6 +182,39 @@ void ImplicitSolver::run_history_polish() {
   if (h.end == HistoryPolishEnd::Target) {
     polished_ = bed_.snapshot();
     polished_frozen_ = bed_.frozen_few;
+  }
+}
+
+// After a history polish that balanced its spheres: the spheres it held (history_polish.hpp) move
+// along the pseudo-transient path with every balanced sphere pinned, and the polish runs again on
+// the result. The ceiling is lifted meanwhile: the imbalance of a held sphere that swings onto a
+// third contact is of the order of its weight, and the spheres the ceiling guards do not move.
+void ImplicitSolver::settle_held_spheres() {
+  HistoryPolishSummary& h = res_.summary.history_polish;
+  for (int round = 0; round < opt_.history_polish.settle_rounds && h.end == HistoryPolishEnd::Target; ++round) {
+    bed_.rebuild_pairs();
+    const ForceEvaluation f = bed_.forces(1.0);
+    if (f.ratio() <= opt_.target_force_ratio || ctx_.out_of_time()) return;
+    std::size_t free = 0;
+    for (std::size_t i = 0; i < bed_.n; ++i) {
+      if (bed_.inactive(i)) continue;
+      bed_.pinned[i] = bed_.sphere_ratio(f, i) <= opt_.target_force_ratio;
+      free += !bed_.pinned[i];
+    }
+    const double ceiling = ctx_.ceiling;
+    ctx_.ceiling = std::numeric_limits<double>::infinity();
+    transient_.reset_drag();
+    {
+      const auto t0 = Clock::now();
+      const int steps = opt_.history_polish.settle_steps > 0 ? opt_.history_polish.settle_steps : opt_.transient.max_steps;
+      const TransientPass tp = transient_.run(opt_.target_force_ratio, steps, true);
+      log_.add(Stage::Transient, tp.residual_in, tp.residual_out, tp.steps, since(t0), event_of(tp.end));
+    }
+    ctx_.ceiling = ceiling;
+    std::fill(bed_.pinned.begin(), bed_.pinned.end(), false);
+    ++h.settle_rounds;
+    h.settled_spheres = free;
+    run_history_polish();
   }
 }
 

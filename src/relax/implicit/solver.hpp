@@ -50,6 +50,7 @@ class ImplicitSolver {
   bool try_patch_round(StageEvent why);
   void run_history_polish();
   void return_to_polished_state();
+  void settle_held_spheres();
   void tighten_ceiling();
   void run_transient(double switch_ratio, bool record_start);
   void restart_transient();

@@ -226,7 +226,7 @@ nlohmann::json history_polish_json(const HistoryPolishSummary& h, const Implicit
   if (!h.ran) return j;
   j.update({{"end", to_string(h.end)}, {"steps", h.steps}, {"method", friction::to_string(o.history_polish.step.method)}, {"solver_iterations", h.solver_iterations},
             {"step_status", h.step_status}, {"seconds", h.seconds}, {"polished_spheres", h.polished},
-            {"held_spheres", h.held}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
+            {"held_spheres", h.held}, {"settle_rounds", h.settle_rounds}, {"settled_spheres", h.settled_spheres}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
             {"contacts_in", h.contacts_in}, {"contacts_out", h.contacts_out}, {"contacts_common", h.contacts_common},
             {"max_displacement_d", h.max_displacement}, {"mean_normal_change", h.mean_normal_change},
             {"mean_tangential_change", h.mean_tangential_change}});

@@ -154,7 +154,9 @@ struct HistoryPolishSummary {
   int steps = 0, solver_iterations = 0;            // steps kept; solver iterations of every step tried
   std::vector<std::string> step_status;            // the solver's status of each step tried
   double seconds = 0;
-  std::size_t polished = 0, held = 0;              // mobile spheres on ≥ 3 contacts / on ≤ 2 (held)
+  std::size_t polished = 0, held = 0;              // mobile spheres polished / held (history_polish.hpp)
+  int settle_rounds = 0;                           // settling passes of the held spheres (solver.cpp)
+  std::size_t settled_spheres = 0;                 // the spheres free in the last of them
   double ratio_in = 0, ratio_out = 0;              // max force-or-torque ratio over the polished spheres
   std::size_t contacts_in = 0, contacts_out = 0, contacts_common = 0;
   double max_displacement = 0;                     // [d]
