@@ -147,6 +147,7 @@ class StepDual : public newton::Objective {
 struct DualRun {
   newton::NewtonSummary summary;
   Vector lambda;
+  std::vector<Vec3> force, displacement;  // the primal of lambda (scaled)
   bool diverged = false;
   double seconds = 0;
 };
@@ -160,6 +161,7 @@ DualRun run_dual(const StepProgram& program, const HistoryStepOptions& options, 
   run.lambda = Vector::Zero(dual.size());
   run.summary = newton::minimize(dual, run.lambda, no);
   run.diverged = dual.diverged();
+  dual.primal(run.lambda, run.force, run.displacement);
   run.seconds = dual.seconds();
   return run;
 }
@@ -168,8 +170,8 @@ DualRun run_dual(const StepProgram& program, const HistoryStepOptions& options, 
 HistoryStepResult primal_result(const StepProgram& program, const DualRun& run, const HistoryStepOptions& options) {
   HistoryStepResult res;
   res.solver_status = run.diverged ? "diverged" : newton::to_string(run.summary.termination);
-  std::vector<Vec3> f, u;
-  StepDual(program, 0, 0).primal(run.lambda, f, u);
+  const std::vector<Vec3>& f = run.force;
+  const std::vector<Vec3>& u = run.displacement;
   std::vector<double> x = program.start_point();
   for (std::size_t c = 0; c < program.nc; ++c)
     for (int k = 0; k < 3; ++k) x[3 * c + k] = f[c][k];
