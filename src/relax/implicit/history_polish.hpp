@@ -9,14 +9,17 @@
 // path the DEM was still on. The springs, however, are the memory of a dissipative loading path,
 // not a measured quantity: any geometry with springs inside their cones that balances every sphere
 // in the static law is a static state of the DEM (started there at rest, nothing moves). The polish
-// therefore solves for the springs: each step (friction/history_step.hpp, Ipopt) finds the
-// displacements of the spheres on ≥ 3 contacts and the contact forces, inside their cones and on
-// the Hertz law to first order, that balance them and are closest to the current forces (each step
-// starts from the last); the springs are set to give those tangential forces at the new geometry.
+// therefore solves for the springs: each step (friction/history_step.hpp, by default through its
+// dual) finds the displacements of the spheres on ≥ 3 contacts and the contact forces, inside
+// their cones and on the Hertz law to first order, that balance them and are closest to the
+// current forces (each step starts from the last); the springs are set to give those tangential
+// forces at the new geometry.
 // Spheres on ≤ 2 contacts are held: a sphere on two contacts is balanced only at a finite swing
 // about the line through them (gravity's moment about that line), which is no polish. The solver
 // (solver.cpp) leaves them to the stages after the polish, and freezes them in the polished state
-// where those stages do not balance them.
+// where those stages do not balance them. With HistoryPolishOptions::settle_rounds > 0 the light
+// and sliding spheres are held too, and the solver settles the held spheres with the others
+// pinned before the polish runs again.
 //
 // A step is kept only if it lowers the max ratio over the polished spheres. The contact network is
 // kept (the displacements are ~1e-6 d) and the stage reports how far it moved the forces.
