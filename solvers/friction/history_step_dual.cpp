@@ -148,6 +148,7 @@ struct DualRun {
   newton::NewtonSummary summary;
   Vector lambda;
   std::vector<Vec3> force, displacement;  // the primal of lambda (scaled)
+  double r0 = 0;                          // the program's starting row violation
   bool diverged = false;
   double seconds = 0;
 };
@@ -158,6 +159,7 @@ DualRun run_dual(const StepProgram& program, const HistoryStepOptions& options, 
   no.max_iterations = options.max_iterations;
   no.residual_tolerance = std::max(options.dual_relative_tolerance * r0, options.dual_absolute_tolerance);
   DualRun run;
+  run.r0 = r0;
   run.lambda = Vector::Zero(dual.size());
   run.summary = newton::minimize(dual, run.lambda, no);
   run.diverged = dual.diverged();
@@ -179,9 +181,8 @@ HistoryStepResult primal_result(const StepProgram& program, const DualRun& run, 
     for (int k = 0; k < 3; ++k) x[program.u_col(static_cast<int>(b)) + k] = u[b][k];
   const std::vector<double> rows = program.linear_rows(x.data());
   for (std::size_t r = 0; r < rows.size(); ++r) res.residual = std::max(res.residual, std::abs(rows[r] - program.rhs[r]));
-  const double r0 = program.initial_violation();
   res.status = run.summary.converged() ? HistoryStepStatus::Solved
-               : !run.diverged && res.residual < options.dual_acceptable_fraction * r0 ? HistoryStepStatus::Acceptable
+               : !run.diverged && res.residual < options.dual_acceptable_fraction * run.r0 ? HistoryStepStatus::Acceptable
                                                                                        : HistoryStepStatus::Failed;
   if (!res.ok()) return res;
   res.displacement.assign(program.block_of.size(), Vec3::Zero());

@@ -25,6 +25,31 @@ double HistoryPolish::balanced_ratio(const ForceEvaluation& f, const std::vector
   return r;
 }
 
+// The spheres the polish balances: every active one on ≥ 3 contacts; with settling
+// (settle_rounds > 0) not the light ones nor those sliding on all but min_sticking_contacts − 1 of
+// their contacts. Without settling those are polished too: the stages after the polish would be
+// left with them.
+std::vector<bool> HistoryPolish::select_balanced(const ForceEvaluation& f) const {
+  const BedState& bed = ctx_.bed;
+  const HistoryPolishOptions& o = ctx_.opt.history_polish;
+  std::vector<int> nc(bed.n, 0), nstick(bed.n, 0);
+  std::vector<double> load(bed.n, 0.0);
+  for (const auto& c : f.contacts) {
+    const double mob = c.force.tangential_force.norm() / (bed.scales.pp.mu * c.force.normal_force_elastic);
+    for (const Index s : {c.key.first, c.key.second}) {
+      ++nc[s];
+      nstick[s] += mob < 0.99;
+      load[s] += c.force.force_on_i.norm();
+    }
+  }
+  const bool settles = o.settle_rounds > 0;
+  std::vector<bool> balanced(bed.n, false);
+  for (std::size_t i = 0; i < bed.n; ++i)
+    balanced[i] = !bed.inactive(i) && nc[i] >= 3 &&
+                  (!settles || (load[i] >= o.light_load * bed.scales.mg.norm() && nstick[i] >= o.min_sticking_contacts));
+  return balanced;
+}
+
 friction::HistoryStepProblem HistoryPolish::step_problem(const ForceEvaluation& f, const std::vector<bool>& balanced) const {
   const BedState& bed = ctx_.bed;
   friction::HistoryStepProblem p;
@@ -125,28 +150,10 @@ void HistoryPolish::run() {
   ForceEvaluation f = bed.forces(1.0);
   Origin origin;
   origin.centres = bed.centres;
-  std::vector<int> nc(bed.n, 0), nstick(bed.n, 0);
-  std::vector<double> load(bed.n, 0.0);
-  for (const auto& c : f.contacts) {
-    origin.forces[c.key] = {c.force.normal_force_elastic, c.force.tangential_force};
-    ++nc[c.key.first];
-    ++nc[c.key.second];
-    const double mob = c.force.tangential_force.norm() / (bed.scales.pp.mu * c.force.normal_force_elastic);
-    nstick[c.key.first] += mob < 0.99;
-    nstick[c.key.second] += mob < 0.99;
-    load[c.key.first] += c.force.force_on_i.norm();
-    load[c.key.second] += c.force.force_on_i.norm();
-  }
-  std::vector<bool> balanced(bed.n, false);
-  for (std::size_t i = 0; i < bed.n; ++i) {
-    if (bed.inactive(i)) continue;
-    // Light and sliding spheres are held only when the held spheres settle afterwards (solver.cpp):
-    // else the stages after the polish are left with them.
-    const bool settles = o.settle_rounds > 0;
-    balanced[i] = nc[i] >= 3 && (!settles || (load[i] >= o.light_load * bed.scales.mg.norm() &&
-                                              nstick[i] >= o.min_sticking_contacts));
-    ++(balanced[i] ? S.polished : S.held);
-  }
+  for (const auto& c : f.contacts) origin.forces[c.key] = {c.force.normal_force_elastic, c.force.tangential_force};
+  const std::vector<bool> balanced = select_balanced(f);
+  for (std::size_t i = 0; i < bed.n; ++i)
+    if (!bed.inactive(i)) ++(balanced[i] ? S.polished : S.held);
   double r = balanced_ratio(f, balanced);
   if (first) {
     S.contacts_in = f.contacts.size();

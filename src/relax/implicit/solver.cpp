@@ -204,12 +204,8 @@ void ImplicitSolver::settle_held_spheres() {
     const double ceiling = ctx_.ceiling;
     ctx_.ceiling = std::numeric_limits<double>::infinity();
     transient_.reset_drag();
-    {
-      const auto t0 = Clock::now();
-      const int steps = opt_.history_polish.settle_steps > 0 ? opt_.history_polish.settle_steps : opt_.transient.max_steps;
-      const TransientPass tp = transient_.run(opt_.target_force_ratio, steps, true);
-      log_.add(Stage::Transient, tp.residual_in, tp.residual_out, tp.steps, since(t0), event_of(tp.end));
-    }
+    const int steps = opt_.history_polish.settle_steps;
+    run_transient(opt_.target_force_ratio, true, steps > 0 ? steps : opt_.transient.max_steps);
     ctx_.ceiling = ceiling;
     std::fill(bed_.pinned.begin(), bed_.pinned.end(), false);
     ++h.settle_rounds;
@@ -273,9 +269,9 @@ bool ImplicitSolver::try_patch_round(StageEvent why) {
   return true;
 }
 
-void ImplicitSolver::run_transient(double switch_ratio, bool record_start) {
+void ImplicitSolver::run_transient(double switch_ratio, bool record_start, int max_steps) {
   const auto t0 = Clock::now();
-  const TransientPass tp = transient_.run(switch_ratio, opt_.transient.max_steps, record_start);
+  const TransientPass tp = transient_.run(switch_ratio, max_steps > 0 ? max_steps : opt_.transient.max_steps, record_start);
   log_.add(Stage::Transient, tp.residual_in, tp.residual_out, tp.steps, since(t0), event_of(tp.end));
 }
 

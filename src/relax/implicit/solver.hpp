@@ -52,7 +52,7 @@ class ImplicitSolver {
   void return_to_polished_state();
   void settle_held_spheres();
   void tighten_ceiling();
-  void run_transient(double switch_ratio, bool record_start);
+  void run_transient(double switch_ratio, bool record_start, int max_steps = 0);  // 0: transient.max_steps
   void restart_transient();
   bool freeze(bool near_balance);
   bool polish_due(double r);
