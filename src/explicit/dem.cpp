@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
+#include <string>
 
 #include "geometry/neighbors.hpp"
 #include "model/slip_threshold.hpp"
@@ -759,6 +760,30 @@ std::vector<DemSystem::HistoryRecord> DemSystem::contact_histories() const {
     return l.i != r.i ? l.i < r.i : l.j < r.j;
   });
   return out;
+}
+
+void DemSystem::set_springs(const std::vector<HistoryRecord>& springs) {
+  for (const HistoryRecord& h : springs) {
+    const bool in_range = h.i >= 0 && h.j >= 0 && static_cast<std::size_t>(h.i) < n_ && static_cast<std::size_t>(h.j) < n_;
+    if (!in_range || h.i == h.j) throw InputError("explicit integrator: set_springs: bad sphere index");
+    std::uint32_t a = internal_of_[h.i], b = internal_of_[h.j];
+    Vec3 spring = h.spring;
+    if (a > b) {  // the list's pair is (b, a): ξ_t changes sign with the order
+      std::swap(a, b);
+      spring = -spring;
+    }
+    if (a >= nm_) continue;  // two fixed spheres: never listed
+    const auto first = pairs_.begin() + row_[a], last = pairs_.begin() + row_[a + 1];
+    const auto it = std::lower_bound(first, last, b, [](const PairRec& r, std::uint32_t j) { return r.j < j; });
+    if (it == last || it->j != b)
+      throw InputError("explicit integrator: set_springs: spheres " + std::to_string(ids_[a]) + " and " +
+                       std::to_string(ids_[b]) + " are not a listed pair");
+    it->spring = spring;
+    it->set_state(PairState::Stick);  // the kernel sets the state at the next evaluation
+  }
+  build_derived();  // the thread split weighs pairs in contact
+  compute_forces(0.0);
+  events_ = StepEvents{};
 }
 
 DemSystem::DashpotLimiterShare DemSystem::dashpot_limiter_share() const {

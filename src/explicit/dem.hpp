@@ -232,6 +232,11 @@ class DemSystem {
     bool sliding = false;
   };
   std::vector<HistoryRecord> contact_histories() const;
+  // The inverse, before the first step: each record's spring (same convention) becomes the history of
+  // its listed pair, and the forces are evaluated again at rest (the implicit route's settling of
+  // held spheres starts the DEM from its own state). Records of two fixed spheres are skipped; a
+  // record of a pair that is not listed (farther apart than R_i + R_j + skin) throws InputError.
+  void set_springs(const std::vector<HistoryRecord>& springs);
   // The contacts (pairs in contact, at least one partner mobile; walls excluded) whose dashpots the
   // stability limiter (IntegratorOptions::dashpot_stability) binds at the current overlaps. Where it
   // binds, the dissipation is κ m*/dt, set by the time step, and not the law's β_n, β_t.

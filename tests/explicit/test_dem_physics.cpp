@@ -2,8 +2,10 @@
 // the nest of three spheres, reproducibility across threads and rebuilds, checkpoint/resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -393,6 +395,57 @@ TEST(DemCheckpoint, SaveLoadContinuesBitForBit) {
   other.dt_fraction = 0.1;
   DemSystem wrong(p, m, other);
   EXPECT_THROW(wrong.load(buf2), InputError);
+}
+
+// set_springs is the inverse of contact_histories: a system built at another's positions, given its
+// springs, has the same static-law forces (the implicit route's DEM settling starts so from its own
+// state), with the mobility changed as the settling changes it. A record of a pair that is not
+// listed is refused.
+TEST(DemSystem, SetSpringsRestoresTheStaticForcesOfAnotherSystem) {
+  Packing p = fcc_block(4, 0.0, 0.003, 0.6, 11);
+  const Material m = Material::preset("acrylic");
+  IntegratorOptions o;
+  DemSystem first(p, m, o);
+  first.step(3000);
+  Packing at = p;
+  for (std::size_t i = 0; i < p.size(); ++i) at.centres[i] = first.position(i);
+  const auto springs = first.contact_histories();
+  ASSERT_FALSE(springs.empty());
+  DemSystem second(at, m, o);
+  second.set_springs(springs);
+  const auto a = first.contacts(dem::ResidualForces::Static), b = second.contacts(dem::ResidualForces::Static);
+  ASSERT_EQ(a.size(), b.size());
+  double fmax = 0;
+  for (const auto& c : a) fmax = std::max(fmax, c.normal_force);
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].i, b[k].i);
+    EXPECT_EQ(a[k].j, b[k].j);
+    EXPECT_LE(std::abs(a[k].normal_force - b[k].normal_force), 1e-12 * fmax) << "contact " << k;
+    EXPECT_LE((a[k].tangential_force - b[k].tangential_force).norm(), 1e-12 * fmax) << "contact " << k;
+  }
+  // Half the mobile spheres fixed: the springs of their pairs with mobile partners are still set
+  // (one of them flips its internal order), those between two fixed spheres are skipped.
+  Packing half = at;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < half.size(); ++i)
+    if (half.mobility[i] == Mobility::Mobile && (k++ % 2 == 0)) half.mobility[i] = Mobility::Fixed;
+  DemSystem third(half, m, o);
+  third.set_springs(springs);
+  std::map<std::pair<Index, Index>, Vec3> fa;
+  for (const auto& c : a) fa[{c.i, c.j}] = c.tangential_force;
+  std::size_t compared = 0;
+  for (const auto& c : third.contacts(dem::ResidualForces::Static)) {
+    const auto it = fa.find({c.i, c.j});
+    ASSERT_NE(it, fa.end());
+    EXPECT_LE((it->second - c.tangential_force).norm(), 1e-12 * fmax);
+    ++compared;
+  }
+  EXPECT_GT(compared, 0u);
+  // A pair farther apart than the list reaches.
+  std::vector<DemSystem::HistoryRecord> bad = {{0, static_cast<Index>(p.size() - 1), Vec3(1e-9, 0, 0), false}};
+  if (second.is_fixed(0)) bad[0].i = static_cast<Index>(std::find(p.mobility.begin(), p.mobility.end(), Mobility::Mobile) - p.mobility.begin());
+  EXPECT_THROW(second.set_springs(bad), InputError);
+  EXPECT_THROW(second.set_springs({{0, 0, Vec3::Zero(), false}}), InputError);
 }
 
 // The same slope with the LIGGGHTS (dashpot off while sliding) and the LAMMPS (dashpot inside the
