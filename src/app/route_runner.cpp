@@ -170,9 +170,13 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
       ->check(CLI::IsMember({"dual", "ipopt"}))
       ->capture_default_str();
   cmd.add_option("--hybrid-settle-rounds", o.hybrid_settle_rounds,
-                 "Hybrid: after a history polish, move the spheres it held (on <= 2 contacts, light or sliding) with "
-                 "the balanced ones pinned and polish again, at most N times; 0: off (docs/routes.md)")
+                 "Hybrid: where the history polish does not balance the spheres on >= 3 contacts (beds above "
+                 "--hybrid-history-polish-max), at most N DEM passes settle them, those on fewer fixed, without "
+                 "tangential dashpots on sliding contacts; 0: off (docs/routes.md)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--hybrid-settle-steps", o.hybrid_settle_steps, "Hybrid: DEM steps per settling pass, at most")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--hybrid-implicit-budget", o.hybrid_implicit_budget,
                  "Hybrid: the implicit stage's wall time at most this factor times the DEM's to the switch (at "
@@ -245,7 +249,8 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.implicit.history_polish.mode =
       a.hybrid_history_polish == "off" ? implicit::HistoryPolishMode::Off : implicit::HistoryPolishMode::Auto;
   o.hybrid.implicit.history_polish.max_spheres = a.hybrid_history_polish_max;
-  o.hybrid.implicit.history_polish.settle_rounds = a.hybrid_settle_rounds;
+  o.hybrid.implicit.settle.rounds = a.hybrid_settle_rounds;
+  o.hybrid.implicit.settle.max_steps = a.hybrid_settle_steps;
   o.hybrid.implicit.history_polish.step.method =
       a.hybrid_history_step == "ipopt" ? friction::HistoryStepMethod::Ipopt : friction::HistoryStepMethod::DualNewton;
   o.hybrid.switch_ratio = a.hybrid_switch_ratio;

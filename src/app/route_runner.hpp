@@ -52,7 +52,8 @@ struct RouteCliOptions {
   std::string hybrid_history_polish = "auto";  // hybrid: implicit::HistoryPolishOptions::mode
   int hybrid_history_polish_max = implicit::HistoryPolishOptions{}.max_spheres;  // ... its max_spheres
   std::string hybrid_history_step = "dual";  // ... its step.method: dual | ipopt
-  int hybrid_settle_rounds = implicit::HistoryPolishOptions{}.settle_rounds;  // ... its settle_rounds
+  int hybrid_settle_rounds = implicit::SettleOptions{}.rounds;       // hybrid: implicit::SettleOptions::rounds
+  std::int64_t hybrid_settle_steps = implicit::SettleOptions{}.max_steps;  // ... its max_steps
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

@@ -469,8 +469,8 @@ TEST(FrictionalBed, HybridReturnsTheDemStateWhenTheImplicitStageEndsWorse) {
 
 // When the implicit stage neither converges nor halves the DEM's static-law ratio, the DEM runs on
 // from its switch (its checkpoint: here a temporary file) to the explicit route's own stop, and the
-// route returns that state. Forced here by a single outer iteration, without patches or transient
-// restarts. The DEM's run on is the explicit route's path: the same steps and the same positions as
+// route returns that state. Forced here by a single outer iteration, without patches, transient
+// restarts or DEM settling. The DEM's run on is the explicit route's path: the same steps and the same positions as
 // relax_explicit with the same options (the switch only stops the DEM, it changes none of its
 // dynamics). The state is balanced to the explicit tolerance, recomputed from its contact records.
 TEST(FrictionalBed, HybridRunsTheDemOnWhenTheImplicitStageCannotBalance) {
@@ -480,6 +480,7 @@ TEST(FrictionalBed, HybridRunsTheDemOnWhenTheImplicitStageCannotBalance) {
   ho.implicit.max_outer_iterations = 1;
   ho.patch_fraction = 0;
   ho.transient_restarts = 0;
+  ho.implicit.settle.rounds = 0;
   const auto r = relax::relax_hybrid(p, m, ho, nullptr);
   std::printf("  %s\n", r.message.c_str());
   ASSERT_FALSE(r.dem_failed);
@@ -614,38 +615,43 @@ TEST(FrictionalBed, HybridHistoryPolishKeepsTheDemNetworkOnAPolydisperseCrop) {
   for (const auto& pt : s.residual_history) EXPECT_LE(pt.ratio, 10 * start) << "at " << pt.seconds << " s";
 }
 
-// The same crop with the held spheres settled (HistoryPolishOptions::settle_rounds): after the
-// polish, the pseudo-transient moves the spheres it held (on two contacts, light, or sliding) with
-// every balanced sphere pinned, and the polish runs again. Every mobile sphere is then balanced in
-// the contact records, none frozen, and the network is, to a few contacts, the explicit route's
-// (the DEM run on to its own stop lets the same spheres settle onto a third contact). The price:
-// while those spheres settle, their pinned neighbours take the change of their loads, and the
-// trace rises above 10 × the DEM's ratio (printed, not asserted; measured 1.9e-3 from 2.5e-5).
-TEST(FrictionalBed, HybridSettlesTheHeldSpheresOfAPolydisperseCrop) {
+// The same crop as a large bed is relaxed, the history polish not run (max_spheres 0): the DEM
+// settling passes (SettleOptions) balance every sphere on ≥ 3 contacts; the unbalanced ones on
+// fewer end frozen. Checked from the contact records: the balance (the frozen spheres excused, and
+// each of them on ≤ 2 contacts), the network against the DEM's state at the switch, and how far the
+// passes moved the spheres.
+TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
   const Material m = Material::preset("acrylic");
   const Packing p = polydisperse_crop(m, 8.0);
   relax::HybridOptions ho = hybrid_options();
-  ho.implicit.history_polish.settle_rounds = 3;
+  ho.implicit.history_polish.max_spheres = 0;
   const relax::HybridResult r = relax::relax_hybrid(p, m, ho, nullptr);
   std::printf("  %s\n", r.message.c_str());
   ASSERT_TRUE(r.converged) << r.message;
   EXPECT_EQ(r.final_state, relax::HybridFinalState::Implicit);
   const implicit::ImplicitSummary& s = r.implicit.summary;
-  EXPECT_GE(s.history_polish.settle_rounds, 1);
-  EXPECT_TRUE(s.frozen_few_contacts.empty());
-  EXPECT_TRUE(testing::forces_balanced(testing::recompute_balance(r.implicit.state, {}), 1e-10));
-  const relax::ExplicitResult e = relax::relax_explicit(p, m, ho.dem, nullptr);
-  ASSERT_TRUE(e.summary.converged) << e.summary.message;
-  std::set<std::pair<std::int64_t, std::int64_t>> ex;
-  for (const auto& c : e.state.contacts) ex.insert({c.i, c.j});
+  EXPECT_EQ(s.history_polish.end, implicit::HistoryPolishEnd::TooLarge);
+  ASSERT_TRUE(s.settle.ran);
+  EXPECT_TRUE(s.settle.balanced);
+  EXPECT_GE(s.settle.passes, 1);
+  EXPECT_LE(s.settle.frozen, s.frozen_few_contacts.size());
+  testing::BalanceOptions bo;
+  bo.excused = s.frozen_few_contacts;
+  EXPECT_TRUE(testing::forces_balanced(testing::recompute_balance(r.implicit.state, bo), 1e-10));
+  std::map<std::int64_t, int> contacts;
+  for (const auto& c : r.implicit.state.contacts) ++contacts[c.i], ++contacts[c.j];
+  for (const std::int64_t id : s.frozen_few_contacts) EXPECT_LE(contacts[id], 2) << "frozen sphere " << id;
+  std::set<std::pair<std::int64_t, std::int64_t>> dem;
+  for (const auto& c : r.dem.state.contacts) dem.insert({c.i, c.j});
   std::size_t common = 0;
-  for (const auto& c : r.implicit.state.contacts) common += ex.count({c.i, c.j});
-  const std::size_t union_size = ex.size() + r.implicit.state.contacts.size() - common;
-  double top = 0;
-  for (const auto& pt : s.residual_history) top = std::max(top, pt.ratio);
-  std::printf("  contacts: explicit %zu, hybrid %zu, %zu common (%.2f %% of the union); trace at most %.3e\n",
-              ex.size(), r.implicit.state.contacts.size(), common, 100.0 * common / union_size, top);
-  EXPECT_GE(static_cast<double>(common), 0.99 * static_cast<double>(union_size));
+  for (const auto& c : r.implicit.state.contacts) common += dem.count({c.i, c.j});
+  const std::size_t union_size = dem.size() + r.implicit.state.contacts.size() - common;
+  std::printf("  settling: %d passes, %lld steps, %zu spheres, %zu frozen, max displacement %.3e d; contacts: DEM %zu, "
+              "hybrid %zu, %zu common (%.2f %% of the union)\n",
+              s.settle.passes, static_cast<long long>(s.settle.steps), s.settle.spheres, s.settle.frozen,
+              s.settle.max_displacement, dem.size(), r.implicit.state.contacts.size(), common, 100.0 * common / union_size);
+  EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(union_size));
+  EXPECT_LT(s.settle.max_displacement, 0.1);
 }
 
 }  // namespace

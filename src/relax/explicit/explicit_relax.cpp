@@ -758,8 +758,8 @@ void ExplicitRun::explain_worst_sphere(ExplicitSummary& s) const {
   s.message += buf;
   // A creeper: its dashpots carry most of its imbalance. Say what balances it.
   if (w.creeps())
-    s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid balances "
-                 "such states on monodisperse beds, not yet on polydisperse ones: docs/routes.md, known limitations)";
+    s.message += " (it slides at its dashpots' terminal speed, so the run can creep for a long time; --mode hybrid settles "
+                 "such spheres and balances the state: docs/routes.md, 'The DEM settling')";
 }
 
 }  // namespace

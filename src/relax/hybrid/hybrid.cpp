@@ -138,6 +138,7 @@ implicit::ImplicitResult implicit_from(const Packing& packing, const Material& m
   io.polish.krylov_iterations = options.polish_krylov_iterations;
   io.max_ratio_growth = options.max_ratio_growth;
   io.transient.restarts = options.transient_restarts;
+  io.settle.integrator = options.dem.integrator;  // the settling passes are its DEM
   const double n_mobile = static_cast<double>(std::max<std::size_t>(packing.count_mobile(), 1));
   const double window = std::clamp(options.transient_stall_work / n_mobile, 20.0,
                                    static_cast<double>(std::max(io.transient.stall_steps, 20)));

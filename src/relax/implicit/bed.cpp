@@ -31,7 +31,6 @@ BedState::BedState(const Packing& packing_, const Material& material_, const Imp
   if (carry_over) history = carry_over->springs;
   isolated.assign(n, false);
   frozen_few.assign(n, false);
-  pinned.assign(n, false);
 }
 
 std::int64_t BedState::id_of(std::size_t i) const {

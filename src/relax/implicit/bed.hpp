@@ -79,7 +79,6 @@ class BedState {
   std::vector<bool> fixed;
   std::vector<bool> isolated;        // mobile without a partner within reach (frozen while so)
   std::vector<bool> frozen_few;      // frozen by the rattler policy
-  std::vector<bool> pinned;          // held in place for one stage (the settling of held spheres)
   std::vector<Vec3> centres;         // current, centroid-relative [m]
   std::vector<Vec3> step_start;      // the centres at the load-step start
   std::vector<Vec3> rotations;       // rotation vectors since the load-step start
@@ -88,7 +87,7 @@ class BedState {
   int neighbor_rebuilds = 0;
 
   bool frozen(std::size_t i) const { return isolated[i] || frozen_few[i]; }
-  bool inactive(std::size_t i) const { return fixed[i] || frozen(i) || pinned[i]; }
+  bool inactive(std::size_t i) const { return fixed[i] || frozen(i); }
   std::int64_t id_of(std::size_t i) const;
   std::size_t frozen_count() const;
 

@@ -25,28 +25,13 @@ double HistoryPolish::balanced_ratio(const ForceEvaluation& f, const std::vector
   return r;
 }
 
-// The spheres the polish balances: every active one on ≥ 3 contacts; with settling
-// (settle_rounds > 0) not the light ones nor those sliding on all but min_sticking_contacts − 1 of
-// their contacts. Without settling those are polished too: the stages after the polish would be
-// left with them.
+// The spheres the polish balances: every active one on ≥ 3 contacts.
 std::vector<bool> HistoryPolish::select_balanced(const ForceEvaluation& f) const {
   const BedState& bed = ctx_.bed;
-  const HistoryPolishOptions& o = ctx_.opt.history_polish;
-  std::vector<int> nc(bed.n, 0), nstick(bed.n, 0);
-  std::vector<double> load(bed.n, 0.0);
-  for (const auto& c : f.contacts) {
-    const double mob = c.force.tangential_force.norm() / (bed.scales.pp.mu * c.force.normal_force_elastic);
-    for (const Index s : {c.key.first, c.key.second}) {
-      ++nc[s];
-      nstick[s] += mob < 0.99;
-      load[s] += c.force.force_on_i.norm();
-    }
-  }
-  const bool settles = o.settle_rounds > 0;
+  std::vector<int> nc(bed.n, 0);
+  for (const auto& c : f.contacts) ++nc[c.key.first], ++nc[c.key.second];
   std::vector<bool> balanced(bed.n, false);
-  for (std::size_t i = 0; i < bed.n; ++i)
-    balanced[i] = !bed.inactive(i) && nc[i] >= 3 &&
-                  (!settles || (load[i] >= o.light_load * bed.scales.mg.norm() && nstick[i] >= o.min_sticking_contacts));
+  for (std::size_t i = 0; i < bed.n; ++i) balanced[i] = !bed.inactive(i) && nc[i] >= 3;
   return balanced;
 }
 
@@ -140,12 +125,15 @@ void HistoryPolish::run() {
   HistoryPolishSummary& S = ctx_.summary.history_polish;
   const HistoryPolishOptions& o = ctx_.opt.history_polish;
   const auto t0 = Clock::now();
-  // A second run (after the held spheres settled, solver.cpp) adds its steps to the first's; the
-  // counts of polished and held spheres and the changes are the last run's.
-  const bool first = !S.ran;
-  const double seconds_before = S.seconds;
+  // A second run (after a DEM settling, solver.cpp) describes itself; steps, solver iterations and
+  // seconds add up over the runs.
+  const HistoryPolishSummary before = S;
+  S = HistoryPolishSummary{};
   S.ran = true;
-  S.polished = S.held = 0;
+  S.runs = before.runs + 1;
+  S.steps = before.steps;
+  S.solver_iterations = before.solver_iterations;
+  S.step_status = before.step_status;
   bed.rebuild_pairs();
   ForceEvaluation f = bed.forces(1.0);
   Origin origin;
@@ -155,20 +143,15 @@ void HistoryPolish::run() {
   for (std::size_t i = 0; i < bed.n; ++i)
     if (!bed.inactive(i)) ++(balanced[i] ? S.polished : S.held);
   double r = balanced_ratio(f, balanced);
-  if (first) {
-    S.contacts_in = f.contacts.size();
-    S.ratio_in = r;
-  }
+  S.contacts_in = f.contacts.size();
+  S.ratio_in = r;
   S.end = HistoryPolishEnd::MaxSteps;
   const bool too_large = S.polished > static_cast<std::size_t>(o.max_spheres);
-  // After a settling pass the imbalance sits on the neighbours of the spheres that moved: the gate is
-  // settle_max_start_ratio then.
-  const double gate = S.settle_rounds > 0 ? o.settle_max_start_ratio : o.max_start_ratio;
-  if (too_large || !(r <= gate)) {
+  if (too_large || !(r <= o.max_start_ratio)) {
     S.end = too_large ? HistoryPolishEnd::TooLarge : HistoryPolishEnd::FarFromBalance;
     S.ratio_out = r;
     record_changes(f, origin);
-    S.seconds = seconds_before + since(t0);
+    S.seconds = before.seconds + since(t0);
     return;
   }
   for (int step = 0; step < o.max_steps; ++step) {
@@ -205,7 +188,7 @@ void HistoryPolish::run() {
   if (r <= ctx_.opt.target_force_ratio) S.end = HistoryPolishEnd::Target;
   S.ratio_out = r;
   record_changes(f, origin);
-  S.seconds = seconds_before + since(t0);
+  S.seconds = before.seconds + since(t0);
 }
 
 // The step's CPU cap: what is left of half the solve's wall-time limit (the other half is the

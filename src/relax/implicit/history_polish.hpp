@@ -17,9 +17,8 @@
 // Spheres on ≤ 2 contacts are held: a sphere on two contacts is balanced only at a finite swing
 // about the line through them (gravity's moment about that line), which is no polish. The solver
 // (solver.cpp) leaves them to the stages after the polish, and freezes them in the polished state
-// where those stages do not balance them. With HistoryPolishOptions::settle_rounds > 0 the light
-// and sliding spheres are held too, and the solver settles the held spheres with the others
-// pinned before the polish runs again.
+// where those stages do not balance them. Where the polish does not balance the others (a bed
+// above max_spheres, a step that failed), the DEM settling (dem_settle.hpp) comes next.
 //
 // A step is kept only if it lowers the max ratio over the polished spheres. The contact network is
 // kept (the displacements are ~1e-6 d) and the stage reports how far it moved the forces.

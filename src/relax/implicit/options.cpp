@@ -139,12 +139,10 @@ void ImplicitOptions::validate() const {
         (history_polish.max_ratio_growth == 0 || history_polish.max_ratio_growth > 1)))
     fail("history_polish_max_ratio_growth must be 0 (off) or > 1");
   if (history_polish.max_spheres < 0) fail("history_polish_max_spheres must be >= 0");
-  if (!(std::isfinite(history_polish.light_load) && history_polish.light_load >= 0))
-    fail("history_polish_light_load must be >= 0");
-  if (history_polish.min_sticking_contacts < 0) fail("history_polish_min_sticking_contacts must be >= 0");
-  if (history_polish.settle_rounds < 0 || history_polish.settle_steps < 0)
-    fail("history_polish_settle_rounds and history_polish_settle_steps must be >= 0");
-  positive(history_polish.settle_max_start_ratio, "history_polish_settle_max_start_ratio");
+  if (settle.rounds < 0 || settle.max_steps < 0) fail("settle_rounds and settle_max_steps must be >= 0");
+  if (settle.check_every < 1 || settle.hold_checks < 1 || settle.stall_checks < 1)
+    fail("settle_check_every, settle_hold_checks and settle_stall_checks must be >= 1");
+  settle.integrator.validate();
   if (!(history_polish.wall_fraction > 0 && history_polish.wall_fraction <= 1))
     fail("history_polish_wall_fraction must lie in (0, 1]");
   history_polish.step.validate();
@@ -194,11 +192,12 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["history_polish_max_ratio_growth"] = history_polish.max_ratio_growth;
   j["history_polish_displacement_weight"] = history_polish.step.displacement_weight;
   j["history_polish_step_method"] = friction::to_string(history_polish.step.method);
-  j["history_polish_settle_rounds"] = history_polish.settle_rounds;
-  j["history_polish_settle_steps"] = history_polish.settle_steps;
-  j["history_polish_settle_max_start_ratio"] = history_polish.settle_max_start_ratio;
-  j["history_polish_light_load"] = history_polish.light_load;
-  j["history_polish_min_sticking_contacts"] = history_polish.min_sticking_contacts;
+  j["settle_rounds"] = settle.rounds;
+  j["settle_max_steps"] = settle.max_steps;
+  j["settle_check_every"] = settle.check_every;
+  j["settle_hold_checks"] = settle.hold_checks;
+  j["settle_stall_checks"] = settle.stall_checks;
+  j["settle_tangential_dashpot"] = contact::to_string(settle.tangential_dashpot);
   j["pseudo_transient"] = to_string(transient.mode);
   j["transient_switch_ratio"] = transient.switch_ratio;
   j["max_transient_steps"] = transient.max_steps;

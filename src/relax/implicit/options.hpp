@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "explicit/dem.hpp"
 #include "friction/friction.hpp"
 #include "friction/history_step.hpp"
 #include "model/types.hpp"
@@ -153,22 +154,32 @@ struct HistoryPolishOptions {
   // not take the bed above this × the starting ratio (ImplicitOptions::max_ratio_growth's ceiling,
   // tightened); 0 = leave the ceiling as it is.
   double max_ratio_growth = 10;
-  // With settle_rounds > 0, the spheres the linearised step cannot balance are held too: a sphere
-  // whose contacts carry less than light_load × its weight in all (on the 4 d shell of the
-  // polydisperse sample the multipliers of the dual grow without bound on such spheres, whose
-  // contact forces are < 0.5 % of the mean), and one with fewer than min_sticking_contacts contacts
-  // below 0.99 of their Coulomb limit (it slides). Without settling they are polished: the stages
-  // after the polish would be left with them.
-  double light_load = 100;
-  int min_sticking_contacts = 2;
-  // After a polish that balanced its spheres: the pseudo-transient moves the held ones with every
-  // balanced sphere pinned, and the polish runs again, at most this many times (0: never; the
-  // trace then exceeds max_ratio_growth × the DEM's ratio while the pinned neighbours take the
-  // settled spheres' loads, so it is not the default).
-  int settle_rounds = 0;
-  int settle_steps = 0;  // pseudo-transient steps per settling pass (0: transient.max_steps)
-  double settle_max_start_ratio = 0.1;  // max_start_ratio of the polish after a settling pass
   friction::HistoryStepOptions step;
+};
+
+// The DEM settling (dem_settle.hpp): after a carried-over history whose history polish did not
+// balance the spheres on ≥ 3 contacts (a bed above HistoryPolishOptions::max_spheres, a step that
+// failed), the DEM moves every active sphere on ≥ 3 contacts, those on fewer fixed, until the static
+// law balances each to the target. A pass can give a sphere a third contact, which the next pass
+// then moves too. Once every sphere on ≥ 3 contacts is balanced, the unbalanced ones on ≤ 2 are
+// frozen where they are; if the passes do not get there, the bed returns to where they started.
+struct SettleOptions {
+  int rounds = 3;                     // passes at most (0: off)
+  std::int64_t max_steps = 400'000;   // DEM steps per pass, at most
+  int check_every = 100;              // DEM steps between balance checks
+  int hold_checks = 3;                // successive checks at the target that end a pass
+  // A pass also ends when its max ratio has not fallen 10 % below its best for this many checks: a
+  // sphere left creeping on its normal dashpots (on the perturbed cylinder of the tests, at 1.6e-9
+  // after 255 000 steps). The window is long because the max ratio of a large bed can stay near its
+  // start while its light spheres slide to their places (4 d shell: ~50 000 steps).
+  int stall_checks = 1500;
+  // The DEM's integrator (the hybrid route gives its own; gravity is ImplicitOptions::gravity) and
+  // its tangential dashpot, which replaces the integrator's. OffWhileSliding (LIGGGHTS's convention)
+  // by default: a sphere on sliding contacts then slides freely to where its cones hold it instead
+  // of creeping at its dashpots' terminal speed (docs/routes.md, 'The DEM settling'). The static law
+  // is the same with every dashpot convention, so is the state it ends in.
+  dem::IntegratorOptions integrator;
+  contact::TangentialDashpot tangential_dashpot = contact::TangentialDashpot::OffWhileSliding;
 };
 
 struct RattlerOptions {
@@ -213,6 +224,7 @@ struct ImplicitOptions {
   PolishOptions polish;
   PatchOptions patches;
   HistoryPolishOptions history_polish;
+  SettleOptions settle;
   RattlerOptions rattlers;
   FrictionStage friction_stage = FrictionStage::On;
   friction::FrictionOptions friction;

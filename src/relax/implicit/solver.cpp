@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <ostream>
 
+#include "relax/implicit/dem_settle.hpp"
 #include "relax/implicit/history_polish.hpp"
 #include "relax/implicit/result.hpp"
 
@@ -107,7 +110,7 @@ void ImplicitSolver::run_stage1() {
   // friction) to its switch.
   if (history_polish_) {
     run_history_polish();
-    settle_held_spheres();
+    if (res_.summary.history_polish.end != HistoryPolishEnd::Target) run_settle();
   }
   if (patches_.round_available()) try_patch_round(StageEvent::Start);
   if (polished_) tighten_ceiling();
@@ -185,32 +188,78 @@ void ImplicitSolver::run_history_polish() {
   }
 }
 
-// After a history polish that balanced its spheres: the spheres it held (history_polish.hpp) move
-// along the pseudo-transient path with every balanced sphere pinned, and the polish runs again on
-// the result. The ceiling is lifted meanwhile: the imbalance of a held sphere that swings onto a
-// third contact is of the order of its weight, and the spheres the ceiling guards do not move.
-void ImplicitSolver::settle_held_spheres() {
-  HistoryPolishSummary& h = res_.summary.history_polish;
-  for (int round = 0; round < opt_.history_polish.settle_rounds && h.end == HistoryPolishEnd::Target; ++round) {
+// The active spheres on ≥ 3 contacts of `f` (those the DEM settling moves and balances).
+std::vector<bool> ImplicitSolver::well_connected(const ForceEvaluation& f) const {
+  std::vector<int> contacts(bed_.n, 0);
+  for (const auto& c : f.contacts) ++contacts[c.key.first], ++contacts[c.key.second];
+  std::vector<bool> out(bed_.n, false);
+  for (std::size_t i = 0; i < bed_.n; ++i) out[i] = !bed_.inactive(i) && contacts[i] >= 3;
+  return out;
+}
+
+// When the history polish did not balance the spheres on ≥ 3 contacts: DEM settling passes
+// (SettleOptions, dem_settle.hpp), until every active sphere on ≥ 3 contacts is at the target (a
+// pass that ends balanced is followed by another while one has gained a third contact), then the
+// history polish again where a pass stalled. Once they are balanced, the state is kept as a
+// polished one: the stages after it work on the spheres on ≤ 2 contacts under the tightened
+// ceiling, and those they do not balance are frozen (return_to_polished_state) — at once when the
+// bed is already above that ceiling. A settled state that is not balanced is kept only if the whole
+// bed is below the ratio the passes started from. The ceiling does not apply to the passes: it
+// guards the DEM's state against the Newton stages, and the passes are the DEM.
+void ImplicitSolver::run_settle() {
+  if (opt_.settle.rounds == 0) return;
+  SettleSummary& S = res_.summary.settle;
+  S.ran = true;
+  const auto t0 = Clock::now();
+  const BedSnapshot start = bed_.snapshot();
+  const std::vector<bool> frozen_start = bed_.frozen_few;
+  bed_.rebuild_pairs();
+  const double r_start = bed_.forces(1.0).ratio();
+  settle_passes();
+  if (!S.balanced && S.end != to_string(DemSettleEnd::Stopped)) {
+    run_history_polish();  // near balance now: the polish's linearised steps may reach the target
+    S.balanced = res_.summary.history_polish.end == HistoryPolishEnd::Target;
+  }
+  S.seconds = since(t0);
+  bed_.rebuild_pairs();
+  const ForceEvaluation f = bed_.forces(1.0);
+  if (S.balanced) {
+    polished_ = bed_.snapshot();
+    polished_frozen_ = bed_.frozen_few;
+    const double g = opt_.history_polish.max_ratio_growth;
+    if (g > 0 && f.ratio() > g * start_ratio_) S.frozen = bed_.freeze_underconstrained(f, false);
+    return;
+  }
+  if (f.ratio() < r_start) return;
+  bed_.restore(start);
+  bed_.frozen_few = frozen_start;
+  bed_.rebuild_pairs();
+}
+
+// The passes of run_settle; fills its summary (balanced: every active sphere on ≥ 3 contacts at the
+// target).
+void ImplicitSolver::settle_passes() {
+  SettleSummary& S = res_.summary.settle;
+  for (int pass = 0;; ++pass) {
     bed_.rebuild_pairs();
     const ForceEvaluation f = bed_.forces(1.0);
-    if (f.ratio() <= opt_.target_force_ratio || ctx_.out_of_time()) return;
-    std::size_t free = 0;
-    for (std::size_t i = 0; i < bed_.n; ++i) {
-      if (bed_.inactive(i)) continue;
-      bed_.pinned[i] = bed_.sphere_ratio(f, i) <= opt_.target_force_ratio;
-      free += !bed_.pinned[i];
-    }
-    const double ceiling = ctx_.ceiling;
-    ctx_.ceiling = std::numeric_limits<double>::infinity();
-    transient_.reset_drag();
-    const int steps = opt_.history_polish.settle_steps;
-    run_transient(opt_.target_force_ratio, true, steps > 0 ? steps : opt_.transient.max_steps);
-    ctx_.ceiling = ceiling;
-    std::fill(bed_.pinned.begin(), bed_.pinned.end(), false);
-    ++h.settle_rounds;
-    h.settled_spheres = free;
-    run_history_polish();
+    const std::vector<bool> mobile = well_connected(f);
+    double r = 0;
+    for (std::size_t i = 0; i < bed_.n; ++i)
+      if (mobile[i]) r = std::max(r, bed_.sphere_ratio(f, i));
+    if (pass == 0) S.ratio_in = r;
+    S.ratio_out = r;
+    S.balanced = r <= opt_.target_force_ratio;
+    const bool more = pass == 0 || S.end == to_string(DemSettleEnd::Balanced);
+    if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return;
+    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, f.mean_contact_force);
+    log_.add(Stage::Settle, r, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
+             o.seconds, StageEvent::Settled);
+    ++S.passes;
+    S.steps += o.steps;
+    S.end = to_string(o.end);
+    if (pass == 0) S.spheres = o.mobile;
+    S.max_displacement = std::max(S.max_displacement, o.max_displacement);
   }
 }
 
@@ -453,6 +502,13 @@ void ImplicitSolver::finish(StopReason why) {
         msg_ << S.transient_steps << " pseudo-transient steps (" << S.transient_rejections << " rejected) and ";
       msg_ << outer_ << " outer iterations (" << K << " load step" << (K > 1 ? "s" : "") << ")";
       if (S.patch_rounds > 0) msg_ << ", " << S.patch_rounds << " local patch" << (S.patch_rounds > 1 ? "es" : "");
+      if (S.settle.balanced) {
+        msg_ << ", " << S.settle.passes << " DEM settling pass" << (S.settle.passes == 1 ? "" : "es") << " ("
+             << S.settle.steps << " steps)";
+        if (S.settle.frozen > 0)
+          msg_ << " and " << S.settle.frozen << " unbalanced sphere" << (S.settle.frozen == 1 ? "" : "s")
+               << " on <= 2 contacts frozen";
+      }
       break;
     case StopReason::WallTimeLimit:
     case StopReason::Interrupted:

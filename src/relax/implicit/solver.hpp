@@ -50,7 +50,9 @@ class ImplicitSolver {
   bool try_patch_round(StageEvent why);
   void run_history_polish();
   void return_to_polished_state();
-  void settle_held_spheres();
+  void run_settle();
+  void settle_passes();
+  std::vector<bool> well_connected(const ForceEvaluation& f) const;
   void tighten_ceiling();
   void run_transient(double switch_ratio, bool record_start, int max_steps = 0);  // 0: transient.max_steps
   void restart_transient();

@@ -24,6 +24,7 @@ const char* to_string(Stage s) {
     case Stage::Lagged: return "lagged";
     case Stage::Polish: return "polish";
     case Stage::HistoryPolish: return "history_polish";
+    case Stage::Settle: return "settle";
   }
   return "?";
 }
@@ -65,6 +66,7 @@ const char* to_string(StageEvent e) {
     case StageEvent::Interrupted: return "interrupted";
     case StageEvent::AboveCeiling: return "above_ceiling";
     case StageEvent::HistoryPolished: return "history_polished";
+    case StageEvent::Settled: return "settled";
   }
   return "?";
 }
@@ -224,12 +226,22 @@ nlohmann::json friction_json(const friction::FrictionResult& fr, const ImplicitO
 nlohmann::json history_polish_json(const HistoryPolishSummary& h, const ImplicitOptions& o) {
   nlohmann::json j = {{"mode", to_string(o.history_polish.mode)}, {"ran", h.ran}};
   if (!h.ran) return j;
-  j.update({{"end", to_string(h.end)}, {"steps", h.steps}, {"method", friction::to_string(o.history_polish.step.method)}, {"solver_iterations", h.solver_iterations},
+  j.update({{"end", to_string(h.end)}, {"runs", h.runs}, {"steps", h.steps}, {"method", friction::to_string(o.history_polish.step.method)}, {"solver_iterations", h.solver_iterations},
             {"step_status", h.step_status}, {"seconds", h.seconds}, {"polished_spheres", h.polished},
-            {"held_spheres", h.held}, {"settle_rounds", h.settle_rounds}, {"settled_spheres", h.settled_spheres}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
+            {"held_spheres", h.held}, {"ratio_in", h.ratio_in}, {"ratio_out", h.ratio_out},
             {"contacts_in", h.contacts_in}, {"contacts_out", h.contacts_out}, {"contacts_common", h.contacts_common},
             {"max_displacement_d", h.max_displacement}, {"mean_normal_change", h.mean_normal_change},
             {"mean_tangential_change", h.mean_tangential_change}});
+  return j;
+}
+
+nlohmann::json settle_json(const SettleSummary& s, const ImplicitOptions& o) {
+  nlohmann::json j = {{"rounds", o.settle.rounds}, {"ran", s.ran}};
+  if (!s.ran) return j;
+  j.update({{"balanced", s.balanced}, {"end", s.end}, {"passes", s.passes}, {"steps", s.steps}, {"spheres", s.spheres},
+            {"frozen", s.frozen}, {"ratio_in", s.ratio_in}, {"ratio_out", s.ratio_out},
+            {"max_displacement_d", s.max_displacement}, {"seconds", s.seconds},
+            {"tangential_dashpot", contact::to_string(o.settle.tangential_dashpot)}});
   return j;
 }
 
@@ -254,6 +266,7 @@ nlohmann::json ImplicitResult::summary_json() const {
   j["local_patches"] = {{"fraction", options.patches.fraction}, {"radius_d", options.patches.radius},
                         {"rounds", s.patch_rounds}, {"spheres", s.patch_spheres}, {"seconds", s.seconds_patches}};
   j["history_polish"] = history_polish_json(s.history_polish, options);
+  j["settle"] = settle_json(s.settle, options);
   j["ratio_ceiling"] = {{"max_ratio_growth", options.max_ratio_growth},
                         {"ceiling", s.ratio_ceiling > 0 ? nlohmann::json(s.ratio_ceiling) : nlohmann::json(nullptr)},
                         {"reverted_stages", s.reverted_stages}};

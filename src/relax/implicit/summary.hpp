@@ -51,6 +51,7 @@ enum class Stage : std::uint8_t {
   Lagged = 2,     // lagged Newton outer iterations
   Polish = 3,     // consistent Newton polish passes
   HistoryPolish = 4,  // the history polish (history_polish.hpp)
+  Settle = 5,         // a DEM settling pass (dem_settle.hpp)
 };
 const char* to_string(Stage s);
 
@@ -78,6 +79,7 @@ enum class StageEvent : std::uint8_t {
   Interrupted = 19,
   AboveCeiling = 20,        // a lagged iteration left the bed above ImplicitOptions::max_ratio_growth (undone)
   HistoryPolished = 21,     // the history polish ended
+  Settled = 22,             // a DEM settling pass ended
 };
 const char* to_string(StageEvent e);
 
@@ -150,18 +152,31 @@ const char* to_string(HistoryPolishEnd e);
 // The history polish (relax/implicit/history_polish.hpp), when it ran.
 struct HistoryPolishSummary {
   bool ran = false;
+  int runs = 0;                                    // 2 when it ran again after a DEM settling
   HistoryPolishEnd end = HistoryPolishEnd::MaxSteps;
   int steps = 0, solver_iterations = 0;            // steps kept; solver iterations of every step tried
   std::vector<std::string> step_status;            // the solver's status of each step tried
   double seconds = 0;
   std::size_t polished = 0, held = 0;              // mobile spheres polished / held (history_polish.hpp)
-  int settle_rounds = 0;                           // settling passes of the held spheres (solver.cpp)
-  std::size_t settled_spheres = 0;                 // the spheres free in the last of them
   double ratio_in = 0, ratio_out = 0;              // max force-or-torque ratio over the polished spheres
   std::size_t contacts_in = 0, contacts_out = 0, contacts_common = 0;
   double max_displacement = 0;                     // [d]
   double mean_normal_change = 0;                   // Σ|ΔF_n| / Σ F_n over the common contacts
   double mean_tangential_change = 0;               // Σ|ΔF_t| / Σ F_n over the common contacts
+};
+
+// The DEM settling (SettleOptions, dem_settle.hpp), when it ran.
+struct SettleSummary {
+  bool ran = false;
+  bool balanced = false;          // every active sphere on ≥ 3 contacts at the target
+  std::string end;                // how the last pass ended (dem_settle.hpp)
+  int passes = 0;
+  std::int64_t steps = 0;         // DEM steps of all passes
+  std::size_t spheres = 0;        // moved in the first pass
+  std::size_t frozen = 0;         // unbalanced spheres on ≤ 2 contacts frozen after it
+  double ratio_in = 0, ratio_out = 0;  // max force-or-torque ratio over the active spheres on ≥ 3 contacts
+  double max_displacement = 0;    // [d], over all passes
+  double seconds = 0;
 };
 
 struct ImplicitSummary {
@@ -191,6 +206,7 @@ struct ImplicitSummary {
   int patch_rounds = 0, patch_spheres = 0;    // patches solved, and their mobile spheres in all
   double seconds_patches = 0;
   HistoryPolishSummary history_polish;
+  SettleSummary settle;
   // ImplicitOptions::max_ratio_growth: the ceiling, and the stages undone for leaving the bed above it
   // (patch rounds, polish passes, lagged outer iterations; rejected pseudo-transient steps are
   // counted with the other rejections).
