@@ -652,6 +652,10 @@ TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
               s.settle.max_displacement, dem.size(), r.implicit.state.contacts.size(), common, 100.0 * common / union_size);
   EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(union_size));
   EXPECT_LT(s.settle.max_displacement, 0.1);
+  // The stage's own account of the change agrees: the DEM's contacts, their normal forces kept.
+  EXPECT_EQ(s.settle.contacts_in, dem.size());
+  EXPECT_EQ(s.settle.contacts_common, common);
+  EXPECT_LT(s.settle.mean_normal_change, 1e-3);
 }
 
 }  // namespace

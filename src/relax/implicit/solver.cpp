@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <ostream>
 
 #include "relax/implicit/dem_settle.hpp"
@@ -214,7 +215,8 @@ void ImplicitSolver::run_settle() {
   const BedSnapshot start = bed_.snapshot();
   const std::vector<bool> frozen_start = bed_.frozen_few;
   bed_.rebuild_pairs();
-  const double r_start = bed_.forces(1.0).ratio();
+  const ForceEvaluation f_start = bed_.forces(1.0);
+  const double r_start = f_start.ratio();
   settle_passes();
   if (!S.balanced && S.end != to_string(DemSettleEnd::Stopped)) {
     run_history_polish();  // near balance now: the polish's linearised steps may reach the target
@@ -223,6 +225,7 @@ void ImplicitSolver::run_settle() {
   S.seconds = since(t0);
   bed_.rebuild_pairs();
   const ForceEvaluation f = bed_.forces(1.0);
+  record_network_change(f_start, f, S);
   if (S.balanced) {
     polished_ = bed_.snapshot();
     polished_frozen_ = bed_.frozen_few;
@@ -234,6 +237,25 @@ void ImplicitSolver::run_settle() {
   bed_.restore(start);
   bed_.frozen_few = frozen_start;
   bed_.rebuild_pairs();
+}
+
+// How the settling changed the contact network (SettleSummary's contacts and normal forces).
+void ImplicitSolver::record_network_change(const ForceEvaluation& before, const ForceEvaluation& after,
+                                           SettleSummary& S) {
+  std::map<Key, double> fn;
+  for (const auto& c : before.contacts) fn[c.key] = c.force.normal_force_elastic;
+  S.contacts_in = before.contacts.size();
+  S.contacts_out = after.contacts.size();
+  S.contacts_common = 0;
+  double dn = 0, sum = 0;
+  for (const auto& c : after.contacts) {
+    const auto it = fn.find(c.key);
+    if (it == fn.end()) continue;
+    ++S.contacts_common;
+    dn += std::abs(c.force.normal_force_elastic - it->second);
+    sum += it->second;
+  }
+  S.mean_normal_change = sum > 0 ? dn / sum : 0;
 }
 
 // The passes of run_settle; fills its summary (balanced: every active sphere on ≥ 3 contacts at the

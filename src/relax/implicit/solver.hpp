@@ -52,6 +52,7 @@ class ImplicitSolver {
   void return_to_polished_state();
   void run_settle();
   void settle_passes();
+  static void record_network_change(const ForceEvaluation& before, const ForceEvaluation& after, SettleSummary& S);
   std::vector<bool> well_connected(const ForceEvaluation& f) const;
   void tighten_ceiling();
   void run_transient(double switch_ratio, bool record_start, int max_steps = 0);  // 0: transient.max_steps

@@ -240,7 +240,9 @@ nlohmann::json settle_json(const SettleSummary& s, const ImplicitOptions& o) {
   if (!s.ran) return j;
   j.update({{"balanced", s.balanced}, {"end", s.end}, {"passes", s.passes}, {"steps", s.steps}, {"spheres", s.spheres},
             {"frozen", s.frozen}, {"ratio_in", s.ratio_in}, {"ratio_out", s.ratio_out},
-            {"max_displacement_d", s.max_displacement}, {"seconds", s.seconds},
+            {"max_displacement_d", s.max_displacement}, {"contacts_in", s.contacts_in},
+            {"contacts_out", s.contacts_out}, {"contacts_common", s.contacts_common},
+            {"mean_normal_change", s.mean_normal_change}, {"seconds", s.seconds},
             {"tangential_dashpot", contact::to_string(o.settle.tangential_dashpot)}});
   return j;
 }

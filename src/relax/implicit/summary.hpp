@@ -176,6 +176,10 @@ struct SettleSummary {
   std::size_t frozen = 0;         // unbalanced spheres on ≤ 2 contacts frozen after it
   double ratio_in = 0, ratio_out = 0;  // max force-or-torque ratio over the active spheres on ≥ 3 contacts
   double max_displacement = 0;    // [d], over all passes
+  // The contact network before the passes and after them (and the history polish after them):
+  // contacts, those in both, and Σ|ΔF_n| / Σ F_n over those in both.
+  std::size_t contacts_in = 0, contacts_out = 0, contacts_common = 0;
+  double mean_normal_change = 0;
   double seconds = 0;
 };
 
