@@ -60,12 +60,13 @@ struct HybridOptions {
   // DEM's state at the switch is returned as it is (HybridFinalState::Dem).
   bool finish_with_dem = true;
   // The implicit stage's wall time is at most implicit_budget × the DEM's wall time to the switch
-  // (and at least implicit_budget_floor_seconds). When the budget runs out the route goes on as when
-  // the implicit stage stalls (the DEM runs on, or its state at the switch is returned). It is 3
-  // because the stage's DEM settling (implicit::SettleOptions) continues the DEM: on the
-  // polydisperse sample it takes 1.3–2.7 times the DEM's steps to the switch (4 d and 1.4 d shells).
-  // 0 = no budget.
-  double implicit_budget = 3.0;
+  // (and at least implicit_budget_floor_seconds): a polish that costs more than the DEM it polishes
+  // has failed to polish. When the budget runs out the route goes on as when the implicit stage
+  // stalls (the DEM runs on, or its state at the switch is returned). On the polydisperse sample
+  // (4 d shell) the stage cannot balance the DEM's state and, unbounded, spends 2-3 times the DEM's
+  // time before it gives up; where it converges (the monodisperse 10 000-sphere bed) it takes a
+  // third of it. 0 = no budget.
+  double implicit_budget = 1.0;
   double implicit_budget_floor_seconds = 10.0;
   double max_wall_seconds = 0;         // whole route (0 = none): the implicit stage gets what the DEM
                                        // left (implicit.max_wall_seconds, if set, is not exceeded)

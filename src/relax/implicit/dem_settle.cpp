@@ -39,10 +39,12 @@ std::vector<dem::DemSystem::HistoryRecord> springs_of(const BedState& bed, const
   return out;
 }
 
-// The worst static-law imbalance of the DEM's mobile spheres, in units of `mean_force`.
+// The worst static-law imbalance of the DEM's mobile spheres on ≥ 3 contacts, in units of `mean_force`.
 double worst_ratio(const dem::DemSystem& dem, double mean_force) {
-  const dem::Residuals r = dem.residuals(dem::ResidualForces::Static);
-  return std::max(r.max_force_ratio, r.max_torque_ratio) * r.mean_contact_force / mean_force;
+  const double mean = dem.residuals(dem::ResidualForces::Static).mean_contact_force;
+  for (const auto& w : dem.worst_spheres(dem.n_mobile()))
+    if (w.contacts >= 3) return std::max(w.force_ratio, w.torque_ratio) * mean / mean_force;
+  return 0.0;
 }
 
 // The DEM's positions and springs become the bed's (history committed, load step restarted).

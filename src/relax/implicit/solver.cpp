@@ -218,7 +218,7 @@ void ImplicitSolver::run_settle() {
   const ForceEvaluation f_start = bed_.forces(1.0);
   const double r_start = f_start.ratio();
   settle_passes();
-  if (!S.balanced && S.end != to_string(DemSettleEnd::Stopped)) {
+  if (!S.balanced && S.squeezed == 0 && S.end != to_string(DemSettleEnd::Stopped)) {
     run_history_polish();  // near balance now: the polish's linearised steps may reach the target
     S.balanced = res_.summary.history_polish.end == HistoryPolishEnd::Target;
   }
@@ -258,23 +258,35 @@ void ImplicitSolver::record_network_change(const ForceEvaluation& before, const 
   S.mean_normal_change = sum > 0 ? dn / sum : 0;
 }
 
-// The passes of run_settle; fills its summary (balanced: every active sphere on ≥ 3 contacts at the
-// target).
+// The passes of run_settle; fills its summary. Balanced: every active sphere on ≥ 3 contacts at the
+// target, and none on ≤ 2 above the tightened ceiling. Such a "squeezed" sphere was fixed during a
+// pass while a neighbour moved onto it: it would be frozen as a rigid support carrying that
+// neighbour's load (on the 4 d shell of the polydisperse sample, 8 spheres, one at 6.5 ⟨F_c⟩).
+// Moved by a further pass they roll in their cages and the pass stalls (measured: 7 left after
+// 200 000 steps), so no pass follows one that squeezed a sphere.
 void ImplicitSolver::settle_passes() {
   SettleSummary& S = res_.summary.settle;
+  const double g = opt_.history_polish.max_ratio_growth;
+  const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
   for (int pass = 0;; ++pass) {
     bed_.rebuild_pairs();
     const ForceEvaluation f = bed_.forces(1.0);
-    const std::vector<bool> mobile = well_connected(f);
+    std::vector<bool> moved = well_connected(f);
     double r = 0;
-    for (std::size_t i = 0; i < bed_.n; ++i)
-      if (mobile[i]) r = std::max(r, bed_.sphere_ratio(f, i));
+    std::size_t squeezed = 0;
+    for (std::size_t i = 0; i < bed_.n; ++i) {
+      if (bed_.inactive(i)) continue;
+      const double ri = bed_.sphere_ratio(f, i);
+      if (moved[i]) r = std::max(r, ri);
+      else squeezed += ri > squeeze;
+    }
     if (pass == 0) S.ratio_in = r;
     S.ratio_out = r;
-    S.balanced = r <= opt_.target_force_ratio;
-    const bool more = pass == 0 || S.end == to_string(DemSettleEnd::Balanced);
+    S.squeezed = squeezed;
+    S.balanced = r <= opt_.target_force_ratio && squeezed == 0;
+    const bool more = pass == 0 || (S.end == to_string(DemSettleEnd::Balanced) && squeezed == 0);
     if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return;
-    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, f.mean_contact_force);
+    const DemSettleOutcome o = settle_by_dem(ctx_, moved, f.mean_contact_force);
     log_.add(Stage::Settle, r, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
              o.seconds, StageEvent::Settled);
     ++S.passes;
