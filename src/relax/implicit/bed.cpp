@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <string>
 
 namespace packrelax::implicit::detail {
@@ -31,6 +32,32 @@ BedState::BedState(const Packing& packing_, const Material& material_, const Imp
   if (carry_over) history = carry_over->springs;
   isolated.assign(n, false);
   frozen_few.assign(n, false);
+}
+
+NetworkChange network_change(const ForceEvaluation& before, const ForceEvaluation& after) {
+  std::map<Key, const contact::ContactForce*> was;
+  for (const auto& c : before.contacts) was[c.key] = &c.force;
+  NetworkChange out;
+  double dn = 0, dt = 0, fn = 0;
+  for (const auto& c : after.contacts) {
+    const auto it = was.find(c.key);
+    if (it == was.end()) continue;
+    ++out.common;
+    dn += std::abs(c.force.normal_force_elastic - it->second->normal_force_elastic);
+    dt += (c.force.tangential_force - it->second->tangential_force).norm();
+    fn += it->second->normal_force_elastic;
+  }
+  out.mean_normal_change = fn > 0 ? dn / fn : 0;
+  out.mean_tangential_change = fn > 0 ? dt / fn : 0;
+  return out;
+}
+
+std::vector<bool> BedState::well_connected(const ForceEvaluation& f) const {
+  std::vector<int> contacts(n, 0);
+  for (const auto& c : f.contacts) ++contacts[c.key.first], ++contacts[c.key.second];
+  std::vector<bool> out(n, false);
+  for (std::size_t i = 0; i < n; ++i) out[i] = !inactive(i) && contacts[i] >= 3;
+  return out;
 }
 
 std::int64_t BedState::id_of(std::size_t i) const {

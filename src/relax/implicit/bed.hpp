@@ -65,6 +65,14 @@ struct BedSnapshot {
   std::map<Key, Vec3> history;
 };
 
+// How a stage changed the contact network, over the contacts of both evaluations: how many, and
+// Σ|ΔF_n| / Σ F_n and Σ|ΔF_t| / Σ F_n (F_n of `before`).
+struct NetworkChange {
+  std::size_t common = 0;
+  double mean_normal_change = 0, mean_tangential_change = 0;
+};
+NetworkChange network_change(const ForceEvaluation& before, const ForceEvaluation& after);
+
 class BedState {
  public:
   BedState(const Packing& packing, const Material& material, const ImplicitOptions& options,
@@ -118,6 +126,8 @@ class BedState {
   double sphere_residual(const ForceEvaluation& f, std::size_t i) const;
   // max(|F_i|, |τ_i|/R) / ⟨|F_c|⟩ of sphere i.
   double sphere_ratio(const ForceEvaluation& f, std::size_t i) const;
+  // The active spheres on ≥ 3 contacts of `f` (those the history polish and the DEM settling balance).
+  std::vector<bool> well_connected(const ForceEvaluation& f) const;
   // RattlerPolicy::FreezeUnderconstrained: freezes the active spheres above target on ≤ 2 contacts
   // (and, with `mechanisms`, on 3 contacts that all slide); returns how many.
   std::size_t freeze_underconstrained(const ForceEvaluation& f, bool mechanisms);

@@ -3,18 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <ostream>
 
 namespace packrelax::implicit::detail {
 
 // The state the polish started from (for the changes it reports): its forces and centres.
 struct HistoryPolish::Origin {
-  struct Force {
-    double normal = 0;
-    Vec3 tangential = Vec3::Zero();
-  };
-  std::map<Key, Force> forces;
+  ForceEvaluation forces;
   std::vector<Vec3> centres;
 };
 
@@ -23,16 +18,6 @@ double HistoryPolish::balanced_ratio(const ForceEvaluation& f, const std::vector
   for (std::size_t i = 0; i < balanced.size(); ++i)
     if (balanced[i]) r = std::max(r, ctx_.bed.sphere_ratio(f, i));
   return r;
-}
-
-// The spheres the polish balances: every active one on ≥ 3 contacts.
-std::vector<bool> HistoryPolish::select_balanced(const ForceEvaluation& f) const {
-  const BedState& bed = ctx_.bed;
-  std::vector<int> nc(bed.n, 0);
-  for (const auto& c : f.contacts) ++nc[c.key.first], ++nc[c.key.second];
-  std::vector<bool> balanced(bed.n, false);
-  for (std::size_t i = 0; i < bed.n; ++i) balanced[i] = !bed.inactive(i) && nc[i] >= 3;
-  return balanced;
 }
 
 friction::HistoryStepProblem HistoryPolish::step_problem(const ForceEvaluation& f, const std::vector<bool>& balanced) const {
@@ -99,18 +84,10 @@ void HistoryPolish::record_changes(const ForceEvaluation& f, const Origin& origi
   HistoryPolishSummary& S = ctx_.summary.history_polish;
   const BedState& bed = ctx_.bed;
   S.contacts_out = f.contacts.size();
-  double dn = 0, dt = 0, fn = 0;
-  S.contacts_common = 0;
-  for (const auto& c : f.contacts) {
-    const auto it = origin.forces.find(c.key);
-    if (it == origin.forces.end()) continue;
-    ++S.contacts_common;
-    dn += std::abs(c.force.normal_force_elastic - it->second.normal);
-    dt += (c.force.tangential_force - it->second.tangential).norm();
-    fn += it->second.normal;
-  }
-  S.mean_normal_change = fn > 0 ? dn / fn : 0;
-  S.mean_tangential_change = fn > 0 ? dt / fn : 0;
+  const NetworkChange change = network_change(origin.forces, f);
+  S.contacts_common = change.common;
+  S.mean_normal_change = change.mean_normal_change;
+  S.mean_tangential_change = change.mean_tangential_change;
   S.max_displacement = 0;
   for (std::size_t i = 0; i < bed.n; ++i)
     S.max_displacement = std::max(S.max_displacement, (bed.centres[i] - origin.centres[i]).norm() / bed.scales.d);
@@ -138,8 +115,8 @@ void HistoryPolish::run() {
   ForceEvaluation f = bed.forces(1.0);
   Origin origin;
   origin.centres = bed.centres;
-  for (const auto& c : f.contacts) origin.forces[c.key] = {c.force.normal_force_elastic, c.force.tangential_force};
-  const std::vector<bool> balanced = select_balanced(f);
+  origin.forces = f;
+  const std::vector<bool> balanced = bed.well_connected(f);
   for (std::size_t i = 0; i < bed.n; ++i)
     if (!bed.inactive(i)) ++(balanced[i] ? S.polished : S.held);
   double r = balanced_ratio(f, balanced);

@@ -41,7 +41,6 @@ class HistoryPolish {
   double balanced_ratio(const ForceEvaluation& f, const std::vector<bool>& balanced) const;
   void record_changes(const ForceEvaluation& f, const Origin& origin);
   bool cap_step_time(friction::HistoryStepOptions& so) const;
-  std::vector<bool> select_balanced(const ForceEvaluation& f) const;
   void report(int step, double r_in, double r_out, const friction::HistoryStepResult& res) const;
 
   SolveContext& ctx_;

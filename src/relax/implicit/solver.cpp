@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
-#include <map>
 #include <ostream>
 
 #include "relax/implicit/dem_settle.hpp"
@@ -189,15 +188,6 @@ void ImplicitSolver::run_history_polish() {
   }
 }
 
-// The active spheres on ≥ 3 contacts of `f` (those the DEM settling moves and balances).
-std::vector<bool> ImplicitSolver::well_connected(const ForceEvaluation& f) const {
-  std::vector<int> contacts(bed_.n, 0);
-  for (const auto& c : f.contacts) ++contacts[c.key.first], ++contacts[c.key.second];
-  std::vector<bool> out(bed_.n, false);
-  for (std::size_t i = 0; i < bed_.n; ++i) out[i] = !bed_.inactive(i) && contacts[i] >= 3;
-  return out;
-}
-
 // When the history polish did not balance the spheres on ≥ 3 contacts: DEM settling passes
 // (SettleOptions, dem_settle.hpp), until every active sphere on ≥ 3 contacts is at the target (a
 // pass that ends balanced is followed by another while one has gained a third contact), then the
@@ -217,15 +207,19 @@ void ImplicitSolver::run_settle() {
   bed_.rebuild_pairs();
   const ForceEvaluation f_start = bed_.forces(1.0);
   const double r_start = f_start.ratio();
-  settle_passes();
-  if (!S.balanced && S.squeezed == 0 && S.end != to_string(DemSettleEnd::Stopped)) {
+  const DemSettleEnd last = settle_passes();
+  if (!S.balanced && S.squeezed == 0 && last != DemSettleEnd::Stopped) {
     run_history_polish();  // near balance now: the polish's linearised steps may reach the target
     S.balanced = res_.summary.history_polish.end == HistoryPolishEnd::Target;
   }
   S.seconds = since(t0);
   bed_.rebuild_pairs();
   const ForceEvaluation f = bed_.forces(1.0);
-  record_network_change(f_start, f, S);
+  const NetworkChange change = network_change(f_start, f);
+  S.contacts_in = f_start.contacts.size();
+  S.contacts_out = f.contacts.size();
+  S.contacts_common = change.common;
+  S.mean_normal_change = change.mean_normal_change;
   if (S.balanced) {
     polished_ = bed_.snapshot();
     polished_frozen_ = bed_.frozen_few;
@@ -239,39 +233,21 @@ void ImplicitSolver::run_settle() {
   bed_.rebuild_pairs();
 }
 
-// How the settling changed the contact network (SettleSummary's contacts and normal forces).
-void ImplicitSolver::record_network_change(const ForceEvaluation& before, const ForceEvaluation& after,
-                                           SettleSummary& S) {
-  std::map<Key, double> fn;
-  for (const auto& c : before.contacts) fn[c.key] = c.force.normal_force_elastic;
-  S.contacts_in = before.contacts.size();
-  S.contacts_out = after.contacts.size();
-  S.contacts_common = 0;
-  double dn = 0, sum = 0;
-  for (const auto& c : after.contacts) {
-    const auto it = fn.find(c.key);
-    if (it == fn.end()) continue;
-    ++S.contacts_common;
-    dn += std::abs(c.force.normal_force_elastic - it->second);
-    sum += it->second;
-  }
-  S.mean_normal_change = sum > 0 ? dn / sum : 0;
-}
-
 // The passes of run_settle; fills its summary. Balanced: every active sphere on ≥ 3 contacts at the
 // target, and none on ≤ 2 above the tightened ceiling. Such a "squeezed" sphere was fixed during a
 // pass while a neighbour moved onto it: it would be frozen as a rigid support carrying that
 // neighbour's load (on the 4 d shell of the polydisperse sample, 8 spheres, one at 6.5 ⟨F_c⟩).
 // Moved by a further pass they roll in their cages and the pass stalls (measured: 7 left after
-// 200 000 steps), so no pass follows one that squeezed a sphere.
-void ImplicitSolver::settle_passes() {
+// 200 000 steps), so no pass follows one that squeezed a sphere. Returns how the last pass ended.
+DemSettleEnd ImplicitSolver::settle_passes() {
   SettleSummary& S = res_.summary.settle;
   const double g = opt_.history_polish.max_ratio_growth;
   const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
+  DemSettleEnd last = DemSettleEnd::NoMobileSphere;
   for (int pass = 0;; ++pass) {
     bed_.rebuild_pairs();
     const ForceEvaluation f = bed_.forces(1.0);
-    std::vector<bool> moved = well_connected(f);
+    const std::vector<bool> moved = bed_.well_connected(f);
     double r = 0;
     std::size_t squeezed = 0;
     for (std::size_t i = 0; i < bed_.n; ++i) {
@@ -284,13 +260,14 @@ void ImplicitSolver::settle_passes() {
     S.ratio_out = r;
     S.squeezed = squeezed;
     S.balanced = r <= opt_.target_force_ratio && squeezed == 0;
-    const bool more = pass == 0 || (S.end == to_string(DemSettleEnd::Balanced) && squeezed == 0);
-    if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return;
+    const bool more = pass == 0 || (last == DemSettleEnd::Balanced && squeezed == 0);
+    if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return last;
     const DemSettleOutcome o = settle_by_dem(ctx_, moved, f.mean_contact_force);
     log_.add(Stage::Settle, r, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
              o.seconds, StageEvent::Settled);
     ++S.passes;
     S.steps += o.steps;
+    last = o.end;
     S.end = to_string(o.end);
     if (pass == 0) S.spheres = o.mobile;
     S.max_displacement = std::max(S.max_displacement, o.max_displacement);
@@ -352,9 +329,9 @@ bool ImplicitSolver::try_patch_round(StageEvent why) {
   return true;
 }
 
-void ImplicitSolver::run_transient(double switch_ratio, bool record_start, int max_steps) {
+void ImplicitSolver::run_transient(double switch_ratio, bool record_start) {
   const auto t0 = Clock::now();
-  const TransientPass tp = transient_.run(switch_ratio, max_steps > 0 ? max_steps : opt_.transient.max_steps, record_start);
+  const TransientPass tp = transient_.run(switch_ratio, opt_.transient.max_steps, record_start);
   log_.add(Stage::Transient, tp.residual_in, tp.residual_out, tp.steps, since(t0), event_of(tp.end));
 }
 

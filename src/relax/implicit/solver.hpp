@@ -8,6 +8,7 @@
 
 #include "model/progress_rate.hpp"
 #include "relax/implicit/context.hpp"
+#include "relax/implicit/dem_settle.hpp"
 #include "relax/implicit/lagged_newton.hpp"
 #include "relax/implicit/patches.hpp"
 #include "relax/implicit/polish.hpp"
@@ -51,11 +52,9 @@ class ImplicitSolver {
   void run_history_polish();
   void return_to_polished_state();
   void run_settle();
-  void settle_passes();
-  static void record_network_change(const ForceEvaluation& before, const ForceEvaluation& after, SettleSummary& S);
-  std::vector<bool> well_connected(const ForceEvaluation& f) const;
+  DemSettleEnd settle_passes();
   void tighten_ceiling();
-  void run_transient(double switch_ratio, bool record_start, int max_steps = 0);  // 0: transient.max_steps
+  void run_transient(double switch_ratio, bool record_start);
   void restart_transient();
   bool freeze(bool near_balance);
   bool polish_due(double r);
