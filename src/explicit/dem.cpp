@@ -159,6 +159,16 @@ void DemSystem::set_drag_time(double tau) {
   opt_.drag_time = tau;
 }
 
+void DemSystem::set_sphere_drag_time(std::size_t i, double tau) {
+  if (i >= n_) throw InputError("explicit integrator: sphere index out of range for a drag");
+  const auto k = internal_of_[i];
+  if (k >= nm_) throw InputError("explicit integrator: cannot put a drag on a fixed sphere");
+  if (!(std::isfinite(tau) && tau >= 0)) throw InputError("explicit integrator: a sphere's drag time must be >= 0 s (0 = off)");
+  if (tau > 0 && !(0.5 * dt_ < tau)) throw InputError("explicit integrator: a sphere's drag time must exceed dt/2 (explicit drag is unstable)");
+  if (sphere_drag_rate_.empty()) sphere_drag_rate_.assign(nm_, 0.0);
+  sphere_drag_rate_[k] = tau > 0 ? 1.0 / tau : 0.0;
+}
+
 std::uint32_t DemSystem::param_index(std::uint32_t i, std::uint32_t j) {
   const bool jfixed = j >= nm_;
   const auto key = std::make_tuple(rad_[i], rad_[j], jfixed);
@@ -459,9 +469,11 @@ void DemSystem::step(std::int64_t nsteps) {
     // (evaluated with the velocity before the kick: explicit, stable for dt/2 < τ).
     const double drag = opt_.drag_time > 0 ? h / opt_.drag_time : 0.0;
     const double spin_drag = drag + (opt_.spin_drag_time > 0 ? h / opt_.spin_drag_time : 0.0);
+    const double* sd = sphere_drag_rate_.empty() ? nullptr : sphere_drag_rate_.data();
     auto kick = [&](std::size_t k) {
-      v[k] += (h * im[k]) * f[k] - drag * v[k];
-      if (rotate) w[k] += (h * ii[k]) * t[k] - spin_drag * w[k];
+      const double own = sd ? h * sd[k] : 0.0;
+      v[k] += (h * im[k]) * f[k] - (drag + own) * v[k];
+      if (rotate) w[k] += (h * ii[k]) * t[k] - (spin_drag + own) * w[k];
     };
     // First half-kick and drift with the stored forces.
     double maxd2 = 0;

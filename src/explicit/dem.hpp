@@ -187,6 +187,9 @@ class DemSystem {
   // Switch the background drag on (τ > 0) or off (0) between steps (IntegratorOptions::drag_time).
   void set_drag_time(double tau);
   void set_spin_drag_time(double tau);  // IntegratorOptions::spin_drag_time
+  // A drag on mobile sphere i alone, on its translation and rotation (F − m v/τ, T − I ω/τ; τ [s],
+  // 0 = off), on top of the background drag. Like it, it vanishes at rest and is not a contact force.
+  void set_sphere_drag_time(std::size_t i, double tau);
 
   std::int64_t steps() const { return steps_; }
   double time() const { return time_; }
@@ -325,6 +328,7 @@ class DemSystem {
   std::vector<std::int64_t> ids_;
   std::vector<Vec3> x_, x0_, xbuild_, v_, w_, f_, t_;
   std::vector<double> rad_, inv_m_, inv_i_, mass_phys_;
+  std::vector<double> sphere_drag_rate_;  // 1/τ per mobile sphere (set_sphere_drag_time); empty = none
   double diameter_ = 0, dt_ = 0, rayleigh_ = 0, skin_ = 0, time_ = 0;
   std::int64_t steps_ = 0, rebuilds_ = 0;
   // Verlet list: CSR rows over the mobile spheres, pairs sorted by (i, j); pi_ is the row of each

@@ -451,6 +451,39 @@ TEST(DemSystem, SetSpringsRestoresTheStaticForcesOfAnotherSystem) {
 // The same slope with the LIGGGHTS (dashpot off while sliding) and the LAMMPS (dashpot inside the
 // cap) variants of the law: a sliding contact carries exactly μF_n, so the non-rotating sphere has no
 // terminal speed and accelerates at g (sin θ − μ cos θ), as a block on an incline does.
+// A drag on one sphere (set_sphere_drag_time) decays its velocity and spin as the explicit scheme
+// gives, (1 − dt/(2τ))^(2N) after N steps, and leaves a free sphere beside it untouched; it is
+// refused on a fixed sphere and below dt/2.
+TEST(DemSystem, SphereDragDecaysOnlyItsOwnSphere) {
+  IntegratorOptions o;
+  o.gravity = Vec3::Zero();
+  const Material m = Material::preset("acrylic");
+  DemSystem s(make_packing({Vec3(0, 0, 0), Vec3(10 * kD, 0, 0), Vec3(20 * kD, 0, 0)}, {false, false, true}), m, o);
+  const Vec3 v0(1e-3, -2e-3, 5e-4), w0(3.0, 0.0, -1.0);
+  for (std::size_t i : {0u, 1u}) {
+    s.set_velocity(i, v0);
+    s.set_spin(i, w0);
+  }
+  const double tau = 40 * s.dt();
+  s.set_sphere_drag_time(0, tau);
+  const int n = 100;
+  s.step(n);
+  const double decay = std::pow(1 - 0.5 * s.dt() / tau, 2 * n);
+  EXPECT_NEAR((s.velocity(0) - decay * v0).norm() / v0.norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.spin(0) - decay * w0).norm() / w0.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(decay, std::exp(-n * s.dt() / tau), 0.01);
+  EXPECT_NEAR((s.velocity(1) - v0).norm() / v0.norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.spin(1) - w0).norm() / w0.norm(), 0.0, 1e-12);
+  s.set_sphere_drag_time(0, 0.0);  // off again
+  const Vec3 v_off = s.velocity(0);
+  s.step(10);
+  EXPECT_NEAR((s.velocity(0) - v_off).norm() / v_off.norm(), 0.0, 1e-12);
+  EXPECT_THROW(s.set_sphere_drag_time(2, tau), InputError);
+  EXPECT_THROW(s.set_sphere_drag_time(3, tau), InputError);
+  EXPECT_THROW(s.set_sphere_drag_time(0, 0.4 * s.dt()), InputError);
+  EXPECT_THROW(s.set_sphere_drag_time(0, -1.0), InputError);
+}
+
 TEST(DemPhysics, SlidingSphereAcceleratesWhenTheDashpotIsOffWhileSlidingOrInsideTheCap) {
   const double mu = 0.28, g = 9.81, th = std::atan(1.5 * mu), T = 2e-3;
   Material m = Material::preset("acrylic");
