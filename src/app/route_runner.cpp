@@ -171,12 +171,23 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
       ->capture_default_str();
   cmd.add_option("--hybrid-settle-rounds", o.hybrid_settle_rounds,
                  "Hybrid: where the history polish does not balance the spheres on >= 3 contacts (beds above "
-                 "--hybrid-history-polish-max), at most N DEM passes settle them, those on fewer fixed, without "
-                 "tangential dashpots on sliding contacts; 0: off (docs/routes.md)")
+                 "--hybrid-history-polish-max), at most N DEM passes settle them without tangential dashpots on "
+                 "sliding contacts: the first moves every sphere, the others fix those on <= 2 contacts; 0: off "
+                 "(docs/routes.md)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd.add_option("--hybrid-settle-steps", o.hybrid_settle_steps, "Hybrid: DEM steps per settling pass, at most")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--hybrid-settle-handover", o.hybrid_settle_handover,
+                 "Hybrid: the first settling pass, once its best max ratio is below this, ends after 100 checks "
+                 "without a 10 % gain")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--hybrid-settle-free-drag", o.hybrid_settle_free_drag,
+                 "Hybrid: the drag, in DEM steps, on each sphere of the first settling pass while it is on <= 2 "
+                 "contacts; 0: those spheres are fixed in every pass")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd.add_option("--hybrid-implicit-budget", o.hybrid_implicit_budget,
                  "Hybrid: the implicit stage's wall time at most this factor times the DEM's to the switch (at "
@@ -251,6 +262,8 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.implicit.history_polish.max_spheres = a.hybrid_history_polish_max;
   o.hybrid.implicit.settle.rounds = a.hybrid_settle_rounds;
   o.hybrid.implicit.settle.max_steps = a.hybrid_settle_steps;
+  o.hybrid.implicit.settle.underconstrained_drag_steps = a.hybrid_settle_free_drag;
+  o.hybrid.implicit.settle.handover_ratio = a.hybrid_settle_handover;
   o.hybrid.implicit.history_polish.step.method =
       a.hybrid_history_step == "ipopt" ? friction::HistoryStepMethod::Ipopt : friction::HistoryStepMethod::DualNewton;
   o.hybrid.switch_ratio = a.hybrid_switch_ratio;

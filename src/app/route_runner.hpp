@@ -54,6 +54,8 @@ struct RouteCliOptions {
   std::string hybrid_history_step = "dual";  // ... its step.method: dual | ipopt
   int hybrid_settle_rounds = implicit::SettleOptions{}.rounds;       // hybrid: implicit::SettleOptions::rounds
   std::int64_t hybrid_settle_steps = implicit::SettleOptions{}.max_steps;  // ... its max_steps
+  double hybrid_settle_handover = implicit::SettleOptions{}.handover_ratio;  // ... its handover_ratio
+  double hybrid_settle_free_drag = implicit::SettleOptions{}.underconstrained_drag_steps;  // ... underconstrained_drag_steps
 };
 
 void add_route_options(CLI::App& cmd, RouteCliOptions& o);

@@ -616,10 +616,10 @@ TEST(FrictionalBed, HybridHistoryPolishKeepsTheDemNetworkOnAPolydisperseCrop) {
 }
 
 // The same crop as a large bed is relaxed, the history polish not run (max_spheres 0): the DEM
-// settling passes (SettleOptions) balance every sphere on ≥ 3 contacts; the unbalanced ones on
-// fewer end frozen. Checked from the contact records: the balance (the frozen spheres excused, and
-// each of them on ≤ 2 contacts), the network against the DEM's state at the switch, and how far the
-// passes moved the spheres.
+// settling passes (SettleOptions; the first moves every sphere, those on ≤ 2 contacts under a
+// drag) balance every sphere on ≥ 3 contacts; the unbalanced ones on fewer end frozen. Checked from
+// the contact records: the balance (the frozen spheres excused, and each of them on ≤ 2 contacts),
+// the network against the DEM's state at the switch, and how far the passes moved the spheres.
 TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
   const Material m = Material::preset("acrylic");
   const Packing p = polydisperse_crop(m, 8.0);
@@ -641,16 +641,41 @@ TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
   std::map<std::int64_t, int> contacts;
   for (const auto& c : r.implicit.state.contacts) ++contacts[c.i], ++contacts[c.j];
   for (const std::int64_t id : s.frozen_few_contacts) EXPECT_LE(contacts[id], 2) << "frozen sphere " << id;
-  std::set<std::pair<std::int64_t, std::int64_t>> dem;
-  for (const auto& c : r.dem.state.contacts) dem.insert({c.i, c.j});
-  std::size_t common = 0;
-  for (const auto& c : r.implicit.state.contacts) common += dem.count({c.i, c.j});
-  const std::size_t union_size = dem.size() + r.implicit.state.contacts.size() - common;
-  std::printf("  settling: %d passes, %lld steps, %zu spheres, %zu frozen, max displacement %.3e d; contacts: DEM %zu, "
-              "hybrid %zu, %zu common (%.2f %% of the union)\n",
-              s.settle.passes, static_cast<long long>(s.settle.steps), s.settle.spheres, s.settle.frozen,
-              s.settle.max_displacement, dem.size(), r.implicit.state.contacts.size(), common, 100.0 * common / union_size);
-  EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(union_size));
+  // The DEM's network: its contacts kept, and the contacts gained light — the first pass lets the
+  // spheres on ≤ 2 contacts come to rest on a new one, at the scale of their weight (here ~4e-5 of
+  // the mean normal force), as the DEM does when it runs on.
+  std::map<std::pair<std::int64_t, std::int64_t>, double> dem;
+  for (const auto& c : r.dem.state.contacts) dem[{c.i, c.j}] = c.normal_force;
+  double fn = 0;
+  for (const auto& c : r.implicit.state.contacts) fn += c.normal_force;
+  const double mean_fn = fn / static_cast<double>(r.implicit.state.contacts.size());
+  std::size_t common = 0, bearing = 0, bearing_common = 0;
+  double fn_new = 0;
+  for (const auto& c : r.implicit.state.contacts) {
+    const auto it = dem.find({c.i, c.j});
+    const bool shared = it != dem.end();
+    common += shared;
+    if (!shared) fn_new = std::max(fn_new, c.normal_force);
+    if (c.normal_force >= 1e-3 * mean_fn || (shared && it->second >= 1e-3 * mean_fn)) {
+      ++bearing;
+      bearing_common += shared;
+    }
+  }
+  for (const auto& [key, f] : dem) {  // bearing DEM contacts the hybrid lost
+    bool kept = false;
+    for (const auto& c : r.implicit.state.contacts) kept = kept || (c.i == key.first && c.j == key.second);
+    bearing += !kept && f >= 1e-3 * mean_fn;
+  }
+  std::printf("  settling: %d passes (free first: %d), %lld steps, %zu spheres, %zu frozen, max displacement %.3e d; "
+              "contacts: DEM %zu, hybrid %zu, %zu common; bearing (F_n >= 1e-3 <F_n>) %zu of %zu in both; gained ones "
+              "at most %.2e <F_n>\n",
+              s.settle.passes, s.settle.free_pass, static_cast<long long>(s.settle.steps), s.settle.spheres, s.settle.frozen,
+              s.settle.max_displacement, dem.size(), r.implicit.state.contacts.size(), common, bearing_common, bearing,
+              fn_new / mean_fn);
+  EXPECT_TRUE(s.settle.free_pass);
+  EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(dem.size()));
+  EXPECT_GE(static_cast<double>(bearing_common), 0.995 * static_cast<double>(bearing));
+  EXPECT_LT(fn_new, 1e-3 * mean_fn);
   EXPECT_LT(s.settle.max_displacement, 0.1);
   // The stage's own account of the change agrees: the DEM's contacts, their normal forces kept.
   EXPECT_EQ(s.settle.contacts_in, dem.size());

@@ -39,12 +39,26 @@ std::vector<dem::DemSystem::HistoryRecord> springs_of(const BedState& bed, const
   return out;
 }
 
-// The worst static-law imbalance of the DEM's mobile spheres on ≥ 3 contacts, in units of `mean_force`.
-double worst_ratio(const dem::DemSystem& dem, double mean_force) {
+// The worst static-law imbalance of the DEM's mobile spheres on ≥ 3 contacts, in units of `mean_force`
+// (none: ratio 0).
+struct Worst {
+  double ratio = 0;
+  dem::SphereResidual sphere;
+};
+// With tau > 0, it also puts the drag tau [s] on every mobile sphere on ≤ 2 contacts, and takes it
+// off the others.
+Worst worst_ratio(dem::DemSystem& dem, double mean_force, double tau) {
   const double mean = dem.residuals(dem::ResidualForces::Static).mean_contact_force;
-  for (const auto& w : dem.worst_spheres(dem.n_mobile()))
-    if (w.contacts >= 3) return std::max(w.force_ratio, w.torque_ratio) * mean / mean_force;
-  return 0.0;
+  Worst worst;
+  bool found = false;
+  for (const auto& w : dem.worst_spheres(dem.n_mobile())) {
+    if (tau > 0) dem.set_sphere_drag_time(w.index, w.contacts <= 2 ? tau : 0.0);
+    if (found || w.contacts < 3) continue;
+    worst = {std::max(w.force_ratio, w.torque_ratio) * mean / mean_force, w};
+    found = true;
+    if (!(tau > 0)) break;
+  }
+  return worst;
 }
 
 // The DEM's positions and springs become the bed's (history committed, load step restarted).
@@ -60,17 +74,22 @@ void take_state(BedState& bed, const dem::DemSystem& dem, const std::vector<bool
   bed.restart_step_here();
 }
 
-void report(const SolveContext& ctx, const DemSettleOutcome& o, const char* what) {
+void report(const SolveContext& ctx, const DemSettleOutcome& o, const dem::DemSystem& dem, const dem::SphereResidual& w,
+            double d, const char* what) {
   if (!ctx.opt.progress) return;
-  char line[256];
-  std::snprintf(line, sizeof line, "implicit: DEM settling of %zu spheres, step %lld: max ratio %.3e -> %.3e (%s, %.2f s) | %.2f s\n",
-                o.mobile, static_cast<long long>(o.steps), o.ratio_in, o.ratio_out, what, o.seconds, ctx.elapsed());
+  const double moved = (dem.position(w.index) - dem.initial_position(w.index)).norm() / d;
+  char line[384];
+  std::snprintf(line, sizeof line,
+                "implicit: DEM settling of %zu spheres, step %lld: max ratio %.3e -> %.3e (%s, %.2f s); worst id %lld: %d contacts "
+                "(%d sliding), %.1e d/s, moved %.1e d, with its dashpots %.1e | %.2f s\n",
+                o.mobile, static_cast<long long>(o.steps), o.ratio_in, o.ratio_out, what, o.seconds, static_cast<long long>(w.id),
+                w.contacts, w.sliding, w.speed / d, moved, w.dynamic_force_ratio, ctx.elapsed());
   *ctx.opt.progress << line << std::flush;
 }
 
 }  // namespace
 
-DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile_in, double mean_force) {
+DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile_in, bool drag_few, double mean_force) {
   BedState& bed = ctx.bed;
   const SettleOptions& o = ctx.opt.settle;
   const auto t0 = Clock::now();
@@ -86,7 +105,9 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
   io.law.tangential_dashpot = o.tangential_dashpot;
   dem::DemSystem dem(settling_packing(bed, mobile), bed.material, io);
   dem.set_springs(springs_of(bed, mobile));
-  out.ratio_in = out.ratio_out = worst_ratio(dem, mean_force);
+  const double tau = drag_few ? o.underconstrained_drag_steps * dem.dt() : 0.0;
+  Worst worst = worst_ratio(dem, mean_force, tau);
+  out.ratio_in = out.ratio_out = worst.ratio;
   const double target = ctx.opt.target_force_ratio;
   const std::int64_t check = o.check_every;
   int held = 0, flat = 0;
@@ -99,7 +120,8 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
     }
     dem.step(check);
     out.steps += check;
-    out.ratio_out = worst_ratio(dem, mean_force);
+    worst = worst_ratio(dem, mean_force, tau);
+    out.ratio_out = worst.ratio;
     held = out.ratio_out <= target ? held + 1 : 0;
     if (held >= o.hold_checks) {
       out.end = DemSettleEnd::Balanced;
@@ -111,19 +133,19 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
     } else {
       ++flat;
     }
-    if (flat >= o.stall_checks) {
+    if (flat >= o.stall_checks || (drag_few && best < o.handover_ratio && flat >= o.handover_checks)) {
       out.end = DemSettleEnd::Stalled;
       break;
     }
     out.seconds = since(t0);
     if (out.seconds - last_report >= 2.0) {
-      report(ctx, out, "running");
+      report(ctx, out, dem, worst.sphere, bed.scales.d, "running");
       last_report = out.seconds;
     }
   }
   take_state(bed, dem, mobile, out);
   out.seconds = since(t0);
-  report(ctx, out, to_string(out.end));
+  report(ctx, out, dem, worst.sphere, bed.scales.d, to_string(out.end));
   return out;
 }
 

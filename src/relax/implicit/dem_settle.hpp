@@ -33,9 +33,10 @@ struct DemSettleOutcome {
   double seconds = 0;
 };
 
-// Moves the active spheres of `mobile` by the DEM, the rest fixed; `mean_force` is the bed's ⟨|F_c|⟩
+// Moves the active spheres of `mobile` by the DEM, the rest fixed; with `drag_few`, each while it is on
+// ≤ 2 contacts under the drag of SettleOptions::underconstrained_drag_steps; `mean_force` is the bed's ⟨|F_c|⟩
 // that the ratios are taken in. The bed is left at the DEM's last state, its springs committed,
 // whatever the end.
-DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile, double mean_force);
+DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile, bool drag_few, double mean_force);
 
 }  // namespace packrelax::implicit::detail

@@ -142,6 +142,10 @@ void ImplicitOptions::validate() const {
   if (settle.rounds < 0 || settle.max_steps < 0) fail("settle_rounds and settle_max_steps must be >= 0");
   if (settle.check_every < 1 || settle.hold_checks < 1 || settle.stall_checks < 1)
     fail("settle_check_every, settle_hold_checks and settle_stall_checks must be >= 1");
+  if (!(std::isfinite(settle.handover_ratio) && settle.handover_ratio >= 0) || settle.handover_checks < 1)
+    fail("settle_handover_ratio must be >= 0 and settle_handover_checks >= 1");
+  if (!(std::isfinite(settle.underconstrained_drag_steps) && settle.underconstrained_drag_steps >= 0))
+    fail("settle_underconstrained_drag_steps must be >= 0 (0: the spheres on <= 2 contacts are fixed)");
   settle.integrator.validate();
   if (!(history_polish.wall_fraction > 0 && history_polish.wall_fraction <= 1))
     fail("history_polish_wall_fraction must lie in (0, 1]");
@@ -197,6 +201,9 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["settle_check_every"] = settle.check_every;
   j["settle_hold_checks"] = settle.hold_checks;
   j["settle_stall_checks"] = settle.stall_checks;
+  j["settle_handover_ratio"] = settle.handover_ratio;
+  j["settle_handover_checks"] = settle.handover_checks;
+  j["settle_underconstrained_drag_steps"] = settle.underconstrained_drag_steps;
   j["settle_tangential_dashpot"] = contact::to_string(settle.tangential_dashpot);
   j["pseudo_transient"] = to_string(transient.mode);
   j["transient_switch_ratio"] = transient.switch_ratio;

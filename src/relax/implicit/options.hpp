@@ -159,10 +159,12 @@ struct HistoryPolishOptions {
 
 // The DEM settling (dem_settle.hpp): after a carried-over history whose history polish did not
 // balance the spheres on ≥ 3 contacts (a bed above HistoryPolishOptions::max_spheres, a step that
-// failed), the DEM moves every active sphere on ≥ 3 contacts, those on fewer fixed, until the static
-// law balances each to the target. A pass can give a sphere a third contact, which the next pass
-// then moves too. Once every sphere on ≥ 3 contacts is balanced, the unbalanced ones on ≤ 2 are
-// frozen where they are; if the passes do not get there, the bed returns to where they started.
+// failed). A first pass moves every active sphere, each one while it is on ≤ 2 contacts under a drag
+// (underconstrained_drag_steps), and hands over near balance; the passes after it move the active
+// spheres on ≥ 3 contacts, those on fewer fixed, until the static law balances each to the target
+// (a pass can give a sphere a third contact, which the next pass then moves too). Once every sphere
+// on ≥ 3 contacts is balanced, the unbalanced ones on ≤ 2 are frozen where they are; if the passes
+// do not get there, the bed returns to where they started.
 struct SettleOptions {
   int rounds = 3;                     // passes at most (0: off)
   std::int64_t max_steps = 400'000;   // DEM steps per pass, at most
@@ -173,6 +175,19 @@ struct SettleOptions {
   // after 255 000 steps). The window is long because the max ratio of a large bed can stay near its
   // start while its light spheres slide to their places (4 d shell: ~50 000 steps).
   int stall_checks = 1500;
+  // > 0: the first pass moves the active spheres on ≤ 2 contacts too, each while it is on ≤ 2
+  // contacts under a drag on its translation and rotation of this many DEM steps
+  // (dem::DemSystem::set_sphere_drag_time), which vanishes at rest. Fixed, such spheres are pushed
+  // into by moving neighbours and end "squeezed" (solver.cpp, settle_passes); free without a drag
+  // they roll in their cages and the pass stalls; under a drag they move off their load and stop.
+  // 0: they are fixed in every pass.
+  double underconstrained_drag_steps = 2000;
+  // That first pass hands over: once its best max ratio is below handover_ratio, it ends (stalled)
+  // after handover_checks checks without a 10 % gain, and a pass with the spheres on ≤ 2 contacts
+  // fixed follows. A sphere that gained a third contact under the drag would otherwise creep at the
+  // drag's terminal speed and keep its neighbours unbalanced.
+  double handover_ratio = 1e-6;
+  int handover_checks = 100;
   // The DEM's integrator (the hybrid route gives its own; gravity is ImplicitOptions::gravity) and
   // its tangential dashpot, which replaces the integrator's. OffWhileSliding (LIGGGHTS's convention)
   // by default: a sphere on sliding contacts then slides freely to where its cones hold it instead

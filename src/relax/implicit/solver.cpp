@@ -112,7 +112,9 @@ void ImplicitSolver::run_stage1() {
     run_history_polish();
     if (res_.summary.history_polish.end != HistoryPolishEnd::Target) run_settle();
   }
-  if (patches_.round_available()) try_patch_round(StageEvent::Start);
+  const bool patch_round = patches_.round_available();
+  if (patch_round) try_patch_round(StageEvent::Start);
+  if (freeze_after_patch_ && patch_round) freeze_settled();
   if (polished_) tighten_ceiling();
   if (use_transient_) run_transient(opt_.transient.switch_ratio, true);
   // The outer loop, one reference per iteration.
@@ -225,6 +227,7 @@ void ImplicitSolver::run_settle() {
     polished_frozen_ = bed_.frozen_few;
     const double g = opt_.history_polish.max_ratio_growth;
     if (g > 0 && f.ratio() > g * start_ratio_) S.frozen = bed_.freeze_underconstrained(f, false);
+    freeze_after_patch_ = S.free_pass;
     return;
   }
   if (f.ratio() < r_start) return;
@@ -241,37 +244,64 @@ void ImplicitSolver::run_settle() {
 // 200 000 steps), so no pass follows one that squeezed a sphere. Returns how the last pass ended.
 DemSettleEnd ImplicitSolver::settle_passes() {
   SettleSummary& S = res_.summary.settle;
-  const double g = opt_.history_polish.max_ratio_growth;
-  const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
   DemSettleEnd last = DemSettleEnd::NoMobileSphere;
+  bool last_free = false;
   for (int pass = 0;; ++pass) {
-    bed_.rebuild_pairs();
-    const ForceEvaluation f = bed_.forces(1.0);
-    const std::vector<bool> moved = bed_.well_connected(f);
-    double r = 0;
-    std::size_t squeezed = 0;
-    for (std::size_t i = 0; i < bed_.n; ++i) {
-      if (bed_.inactive(i)) continue;
-      const double ri = bed_.sphere_ratio(f, i);
-      if (moved[i]) r = std::max(r, ri);
-      else squeezed += ri > squeeze;
-    }
-    if (pass == 0) S.ratio_in = r;
-    S.ratio_out = r;
-    S.squeezed = squeezed;
-    S.balanced = r <= opt_.target_force_ratio && squeezed == 0;
-    const bool more = pass == 0 || (last == DemSettleEnd::Balanced && squeezed == 0);
+    const SettleCheck c = settle_check();
+    if (pass == 0) S.ratio_in = c.ratio;
+    const bool more = pass == 0 || (c.squeezed == 0 && (last == DemSettleEnd::Balanced || (last_free && last != DemSettleEnd::Stopped)));
     if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return last;
-    const DemSettleOutcome o = settle_by_dem(ctx_, moved, f.mean_contact_force);
-    log_.add(Stage::Settle, r, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
+    // The first pass moves the spheres on ≤ 2 contacts too (under their drag), when asked.
+    const bool free = pass == 0 && opt_.settle.underconstrained_drag_steps > 0;
+    const std::vector<bool> mobile = free ? std::vector<bool>(bed_.n, true) : c.moved;
+    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, mean_force_);
+    log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
              o.seconds, StageEvent::Settled);
     ++S.passes;
     S.steps += o.steps;
     last = o.end;
+    last_free = free;
+    S.free_pass = S.free_pass || free;
     S.end = to_string(o.end);
     if (pass == 0) S.spheres = o.mobile;
     S.max_displacement = std::max(S.max_displacement, o.max_displacement);
   }
+}
+
+// The balance of the settled state (rebuilds the pair list); fills the summary's ratio_out,
+// squeezed and balanced.
+ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
+  SettleSummary& S = res_.summary.settle;
+  const double g = opt_.history_polish.max_ratio_growth;
+  const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
+  bed_.rebuild_pairs();
+  const ForceEvaluation f = bed_.forces(1.0);
+  mean_force_ = f.mean_contact_force;
+  SettleCheck c;
+  c.moved = bed_.well_connected(f);
+  for (std::size_t i = 0; i < bed_.n; ++i) {
+    if (bed_.inactive(i)) continue;
+    const double ri = bed_.sphere_ratio(f, i);
+    if (c.moved[i]) c.ratio = std::max(c.ratio, ri);
+    else c.squeezed += ri > squeeze;
+  }
+  c.balanced = c.ratio <= opt_.target_force_ratio && c.squeezed == 0;
+  S.ratio_out = c.ratio;
+  S.squeezed = c.squeezed;
+  S.balanced = c.balanced;
+  return c;
+}
+
+// After DEM settling passes that balanced the spheres on ≥ 3 contacts and whose first pass moved
+// those on fewer too, and the patch round after them (with patches off the stages after them try,
+// and return_to_polished_state freezes): the spheres on ≤ 2 contacts still unbalanced are frozen at
+// once. They have had their pass, and the Newton stages, which balance such spheres
+// on small beds through the patch round, spend the whole budget on them on large ones (the 4 d
+// shell of the polydisperse sample: 29 s for none).
+void ImplicitSolver::freeze_settled() {
+  bed_.rebuild_pairs();
+  res_.summary.settle.frozen += bed_.freeze_underconstrained(bed_.forces(1.0), false);
+  bed_.rebuild_pairs();
 }
 
 // After a history polish that balanced its spheres: the stages after it (which deal with the spheres

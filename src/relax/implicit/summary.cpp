@@ -238,7 +238,8 @@ nlohmann::json history_polish_json(const HistoryPolishSummary& h, const Implicit
 nlohmann::json settle_json(const SettleSummary& s, const ImplicitOptions& o) {
   nlohmann::json j = {{"rounds", o.settle.rounds}, {"ran", s.ran}};
   if (!s.ran) return j;
-  j.update({{"balanced", s.balanced}, {"end", s.end}, {"passes", s.passes}, {"steps", s.steps}, {"spheres", s.spheres},
+  j.update({{"balanced", s.balanced}, {"end", s.end}, {"passes", s.passes}, {"free_pass", s.free_pass},
+            {"underconstrained_drag_steps", o.settle.underconstrained_drag_steps}, {"steps", s.steps}, {"spheres", s.spheres},
             {"frozen", s.frozen}, {"squeezed", s.squeezed}, {"ratio_in", s.ratio_in}, {"ratio_out", s.ratio_out},
             {"max_displacement_d", s.max_displacement}, {"contacts_in", s.contacts_in},
             {"contacts_out", s.contacts_out}, {"contacts_common", s.contacts_common},

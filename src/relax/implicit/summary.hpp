@@ -171,9 +171,10 @@ struct SettleSummary {
   bool balanced = false;          // every active sphere on ≥ 3 contacts at the target, none squeezed
   std::string end;                // how the last pass ended (dem_settle.hpp)
   int passes = 0;
+  bool free_pass = false;         // the first pass moved the spheres on ≤ 2 contacts too
   std::int64_t steps = 0;         // DEM steps of all passes
   std::size_t spheres = 0;        // moved in the first pass
-  std::size_t frozen = 0;         // unbalanced spheres on ≤ 2 contacts frozen after it
+  std::size_t frozen = 0;         // unbalanced spheres on ≤ 2 contacts frozen after the passes
   std::size_t squeezed = 0;       // spheres on ≤ 2 contacts above the tightened ceiling after the last pass
   double ratio_in = 0, ratio_out = 0;  // max force-or-torque ratio over the active spheres on ≥ 3 contacts
   double max_displacement = 0;    // [d], over all passes
