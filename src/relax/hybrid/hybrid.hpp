@@ -63,7 +63,7 @@ struct HybridOptions {
   // (and at least implicit_budget_floor_seconds): a polish that costs more than the DEM it polishes
   // has failed to polish. When the budget runs out the route goes on as when the implicit stage
   // stalls (the DEM runs on, or its state at the switch is returned). On the polydisperse sample
-  // the DEM settling balances the DEM's state in 1.3 (4 d shell) and 2.0 (1.4 d shell) times the
+  // the DEM settling balances the DEM's state in 1.2 (4 d shell) and 2.4 (1.4 d shell) times the
   // DEM's time to the switch; where Newton converges (the monodisperse 10 000-sphere bed) it takes
   // a third of it. 0 = no budget.
   double implicit_budget = 3.0;
