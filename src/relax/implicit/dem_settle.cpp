@@ -39,15 +39,15 @@ std::vector<dem::DemSystem::HistoryRecord> springs_of(const BedState& bed, const
   return out;
 }
 
-// The worst static-law imbalance of the DEM's mobile spheres on ≥ 3 contacts, in units of `mean_force`
-// (none: ratio 0).
+// A check of the pass: the worst static-law imbalance of the DEM's mobile spheres on ≥ 3 contacts, in
+// units of `mean_force` (none: ratio 0).
 struct Worst {
   double ratio = 0;
   dem::SphereResidual sphere;
 };
-// With tau > 0, it also puts the drag tau [s] on every mobile sphere on ≤ 2 contacts, and takes it
-// off the others.
-Worst worst_ratio(dem::DemSystem& dem, double mean_force, double tau) {
+// With tau > 0 it also puts the drag tau [s] on every mobile sphere on ≤ 2 contacts and takes it off
+// the others, from the same list of spheres (one pass over the pairs per check).
+Worst check_pass(dem::DemSystem& dem, double mean_force, double tau) {
   const double mean = dem.residuals(dem::ResidualForces::Static).mean_contact_force;
   Worst worst;
   bool found = false;
@@ -106,7 +106,7 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
   dem::DemSystem dem(settling_packing(bed, mobile), bed.material, io);
   dem.set_springs(springs_of(bed, mobile));
   const double tau = drag_few ? o.underconstrained_drag_steps * dem.dt() : 0.0;
-  Worst worst = worst_ratio(dem, mean_force, tau);
+  Worst worst = check_pass(dem, mean_force, tau);
   out.ratio_in = out.ratio_out = worst.ratio;
   const double target = ctx.opt.target_force_ratio;
   const std::int64_t check = o.check_every;
@@ -120,7 +120,7 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
     }
     dem.step(check);
     out.steps += check;
-    worst = worst_ratio(dem, mean_force, tau);
+    worst = check_pass(dem, mean_force, tau);
     out.ratio_out = worst.ratio;
     held = out.ratio_out <= target ? held + 1 : 0;
     if (held >= o.hold_checks) {

@@ -114,7 +114,7 @@ void ImplicitSolver::run_stage1() {
   }
   const bool patch_round = patches_.round_available();
   if (patch_round) try_patch_round(StageEvent::Start);
-  if (freeze_after_patch_ && patch_round) freeze_settled();
+  if (patch_round && res_.summary.settle.balanced && res_.summary.settle.free_pass) freeze_settled();
   if (polished_) tighten_ceiling();
   if (use_transient_) run_transient(opt_.transient.switch_ratio, true);
   // The outer loop, one reference per iteration.
@@ -227,7 +227,6 @@ void ImplicitSolver::run_settle() {
     polished_frozen_ = bed_.frozen_few;
     const double g = opt_.history_polish.max_ratio_growth;
     if (g > 0 && f.ratio() > g * start_ratio_) S.frozen = bed_.freeze_underconstrained(f, false);
-    freeze_after_patch_ = S.free_pass;
     return;
   }
   if (f.ratio() < r_start) return;
@@ -245,22 +244,22 @@ void ImplicitSolver::run_settle() {
 DemSettleEnd ImplicitSolver::settle_passes() {
   SettleSummary& S = res_.summary.settle;
   DemSettleEnd last = DemSettleEnd::NoMobileSphere;
-  bool last_free = false;
+  const bool free_first = opt_.settle.underconstrained_drag_steps > 0;
   for (int pass = 0;; ++pass) {
     const SettleCheck c = settle_check();
     if (pass == 0) S.ratio_in = c.ratio;
-    const bool more = pass == 0 || (c.squeezed == 0 && (last == DemSettleEnd::Balanced || (last_free && last != DemSettleEnd::Stopped)));
+    const bool after_free = pass == 1 && free_first && last != DemSettleEnd::Stopped;
+    const bool more = pass == 0 || (c.squeezed == 0 && (last == DemSettleEnd::Balanced || after_free));
     if (S.balanced || !more || pass == opt_.settle.rounds || ctx_.out_of_time()) return last;
     // The first pass moves the spheres on ≤ 2 contacts too (under their drag), when asked.
-    const bool free = pass == 0 && opt_.settle.underconstrained_drag_steps > 0;
+    const bool free = pass == 0 && free_first;
     const std::vector<bool> mobile = free ? std::vector<bool>(bed_.n, true) : c.moved;
-    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, mean_force_);
+    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, c.mean_force);
     log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
              o.seconds, StageEvent::Settled);
     ++S.passes;
     S.steps += o.steps;
     last = o.end;
-    last_free = free;
     S.free_pass = S.free_pass || free;
     S.end = to_string(o.end);
     if (pass == 0) S.spheres = o.mobile;
@@ -276,8 +275,8 @@ ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
   const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
   bed_.rebuild_pairs();
   const ForceEvaluation f = bed_.forces(1.0);
-  mean_force_ = f.mean_contact_force;
   SettleCheck c;
+  c.mean_force = f.mean_contact_force;
   c.moved = bed_.well_connected(f);
   for (std::size_t i = 0; i < bed_.n; ++i) {
     if (bed_.inactive(i)) continue;
@@ -301,7 +300,6 @@ ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
 void ImplicitSolver::freeze_settled() {
   bed_.rebuild_pairs();
   res_.summary.settle.frozen += bed_.freeze_underconstrained(bed_.forces(1.0), false);
-  bed_.rebuild_pairs();
 }
 
 // After a history polish that balanced its spheres: the stages after it (which deal with the spheres

@@ -58,6 +58,7 @@ class ImplicitSolver {
     double ratio = 0;          // their max ratio
     std::size_t squeezed = 0;  // active spheres on ≤ 2 contacts above the tightened ceiling
     bool balanced = false;
+    double mean_force = 0;     // the bed's ⟨|F_c|⟩, the unit of the passes' ratios
   };
   SettleCheck settle_check();
   void freeze_settled();
@@ -89,8 +90,6 @@ class ImplicitSolver {
   const int load_steps_;
   bool use_transient_ = false;
   bool history_polish_ = false;  // HistoryPolishMode::Auto with friction and a carried-over history
-  bool freeze_after_patch_ = false;  // run_settle balanced the bed after a free pass (freeze_settled)
-  double mean_force_ = 0;   // the bed's ⟨|F_c|⟩ at the last settle_check
   double start_ratio_ = 0;  // the true ratio the solve started from (set_ceiling, or the history polish)
   std::optional<BedSnapshot> polished_;  // the history polish's state, when it balanced its spheres
   std::vector<bool> polished_frozen_;     // ... and the spheres frozen then
