@@ -79,8 +79,6 @@
 #include <memory>
 #include <sstream>
 #include <string>
-#include <unordered_map>
-#include <unordered_set>
 #include <vector>
 
 #ifdef _OPENMP
@@ -89,6 +87,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "analysis/compare.hpp"
 #include "analysis/contacts.hpp"
 #include "app/cli_common.hpp"
 #include "explicit/dem.hpp"
@@ -566,33 +565,12 @@ struct PairRow {
   double mu = 0;
   std::size_t n_a = 0, n_b = 0, common = 0;
   double jaccard = NAN, mean_dfn = NAN, max_dfn = NAN, mean_fn = NAN;
-  double bearing_jaccard = NAN;  // the same over the contacts carrying ≥ kBearing × their route's mean F_n
+  double bearing_jaccard = NAN;  // the same over the contacts carrying ≥ 1e-3 × their route's mean F_n
 };
 
-// A contact below this fraction of the mean normal force is, to the resolution of the input, as
-// well open as closed: 1e-3 ⟨F_n⟩ is an overlap of 1e-2 of the mean one (Hertz, ξ ∝ F^(2/3)),
-// ~1e-5 d here, against ~1e-3 d of tomographic precision.
-constexpr double kBearing = 1e-3;
-
-// common / union of the two routes' contacts that carry at least kBearing × their route's mean F_n.
-double bearing_share(const std::vector<const ContactRecord*>& ca, const std::vector<const ContactRecord*>& cb,
-                     std::uint64_t (*key)(const ContactRecord&)) {
-  auto bearing = [&](const std::vector<const ContactRecord*>& c) {
-    double m = 0;
-    for (const ContactRecord* r : c) m += r->normal_force;
-    m /= std::max<std::size_t>(c.size(), 1);
-    std::unordered_set<std::uint64_t> out;
-    for (const ContactRecord* r : c)
-      if (r->normal_force >= kBearing * m) out.insert(key(*r));
-    return out;
-  };
-  const auto a = bearing(ca), b = bearing(cb);
-  std::size_t common = 0;
-  for (const std::uint64_t k : b) common += a.count(k);
-  const std::size_t uni = a.size() + b.size() - common;
-  return uni ? static_cast<double>(common) / static_cast<double>(uni) : NAN;
-}
-
+// A contact below 1e-3 of the mean normal force is, to the resolution of the input, as well open as
+// closed: 1e-3 ⟨F_n⟩ is an overlap of 1e-2 of the mean one (Hertz, ξ ∝ F^(2/3)), ~1e-5 d here,
+// against ~1e-3 d of tomographic precision (analysis::CompareOptions::bearing_fraction).
 PairRow compare(const RouteRun& A, const RouteRun& B) {
   PairRow p;
   p.bed = A.bed;
@@ -600,32 +578,16 @@ PairRow compare(const RouteRun& A, const RouteRun& B) {
   p.a = A.route;
   p.b = B.route;
   if (!A.has_state || !B.has_state) return p;  // a route that did not run: nothing to compare
-  auto key = [](const ContactRecord& c) -> std::uint64_t {
-    const auto i = static_cast<std::uint64_t>(std::min(c.i, c.j)), j = static_cast<std::uint64_t>(std::max(c.i, c.j));
-    return (i << 32) | j;
-  };
-  std::unordered_map<std::uint64_t, double> fa;
-  const auto ca = mobile_contacts(A.state), cb = mobile_contacts(B.state);
-  for (const ContactRecord* c : ca) fa[key(*c)] = c->normal_force;
-  p.n_a = ca.size();
-  p.n_b = cb.size();
-  double sd = 0, sf = 0, md = 0;
-  for (const ContactRecord* c : cb) {
-    const auto it = fa.find(key(*c));
-    if (it == fa.end()) continue;
-    ++p.common;
-    const double d = std::abs(it->second - c->normal_force);
-    sd += d;
-    md = std::max(md, d);
-    sf += 0.5 * (it->second + c->normal_force);
-  }
-  const std::size_t uni = p.n_a + p.n_b - p.common;
-  p.jaccard = uni ? static_cast<double>(p.common) / static_cast<double>(uni) : NAN;
-  p.bearing_jaccard = bearing_share(ca, cb, key);
-  if (p.common && sf > 0) {
-    p.mean_fn = sf / static_cast<double>(p.common);
-    p.mean_dfn = sd / sf;
-    p.max_dfn = md / p.mean_fn;
+  const analysis::StateComparison c = analysis::compare_states(A.state, B.state);
+  p.n_a = c.contacts_a;
+  p.n_b = c.contacts_b;
+  p.common = c.common;
+  p.jaccard = c.common_over_union;
+  p.bearing_jaccard = c.bearing_common_over_union;
+  if (c.common > 0) {
+    p.mean_fn = c.mean_normal_force;
+    p.mean_dfn = c.mean_normal_change;
+    p.max_dfn = c.max_normal_change;
   }
   return p;
 }
@@ -713,7 +675,7 @@ void print_tables(const std::vector<RouteRun>& runs, const std::vector<PairRow>&
                   num(p.mean_dfn, "%.3e").c_str(), num(p.max_dfn, "%.3e").c_str());
     }
     std::printf("(common/all = common / union; bearing = the same over the contacts with F_n >= %g of their route's mean; "
-                "dFn over the common contacts, relative to their mean normal force)\n", kBearing);
+                "dFn over the common contacts, relative to their mean normal force)\n", analysis::CompareOptions{}.bearing_fraction);
   }
 }
 

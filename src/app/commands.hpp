@@ -12,6 +12,7 @@ using Command = std::function<int()>;
 Command add_info_command(CLI::App& app);
 Command add_perturb_command(CLI::App& app);
 Command add_analyze_command(CLI::App& app);
+Command add_compare_command(CLI::App& app);
 Command add_relax_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_report_command(CLI::App& app);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   commands["info"] = packrelax::cli::add_info_command(app);
   commands["perturb"] = packrelax::cli::add_perturb_command(app);
   commands["analyze"] = packrelax::cli::add_analyze_command(app);
+  commands["compare"] = packrelax::cli::add_compare_command(app);
   commands["relax"] = packrelax::cli::add_relax_command(app);
   commands["run"] = packrelax::cli::add_run_command(app);
   commands["report"] = packrelax::cli::add_report_command(app);
