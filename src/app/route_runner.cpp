@@ -184,6 +184,11 @@ void add_route_options(CLI::App& cmd, RouteCliOptions& o) {
                  "without a 10 % gain")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd.add_option("--hybrid-settle-polish", o.hybrid_settle_polish,
+                 "Hybrid: the settling passes balance to this ratio and the Newton stages take the bed on to the "
+                 "target (a last pass does if they do not within 3 outer iterations); 0: the passes go to the target")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--hybrid-settle-free-drag", o.hybrid_settle_free_drag,
                  "Hybrid: the drag, in DEM steps, on each sphere of the first settling pass while it is on <= 2 "
                  "contacts; 0: those spheres are fixed in every pass")
@@ -264,6 +269,7 @@ relax::RouteOptions route_options(const RouteCliOptions& a, const std::filesyste
   o.hybrid.implicit.settle.max_steps = a.hybrid_settle_steps;
   o.hybrid.implicit.settle.underconstrained_drag_steps = a.hybrid_settle_free_drag;
   o.hybrid.implicit.settle.handover_ratio = a.hybrid_settle_handover;
+  o.hybrid.implicit.settle.polish_ratio = a.hybrid_settle_polish;
   o.hybrid.implicit.history_polish.step.method =
       a.hybrid_history_step == "ipopt" ? friction::HistoryStepMethod::Ipopt : friction::HistoryStepMethod::DualNewton;
   o.hybrid.switch_ratio = a.hybrid_switch_ratio;

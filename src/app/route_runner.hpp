@@ -55,6 +55,7 @@ struct RouteCliOptions {
   int hybrid_settle_rounds = implicit::SettleOptions{}.rounds;       // hybrid: implicit::SettleOptions::rounds
   std::int64_t hybrid_settle_steps = implicit::SettleOptions{}.max_steps;  // ... its max_steps
   double hybrid_settle_handover = implicit::SettleOptions{}.handover_ratio;  // ... its handover_ratio
+  double hybrid_settle_polish = implicit::SettleOptions{}.polish_ratio;  // ... its polish_ratio
   double hybrid_settle_free_drag = implicit::SettleOptions{}.underconstrained_drag_steps;  // ... underconstrained_drag_steps
 };
 

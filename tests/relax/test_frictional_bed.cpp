@@ -262,6 +262,36 @@ TEST(FrictionalBed, HybridPatchesTheSpheresHoldingTheDemResidual) {
   expect_every_mobile_sphere_balanced(off.implicit.state);
 }
 
+// The DEM settling stops at SettleOptions::polish_ratio and leaves the rest to the Newton stages;
+// when they have not converged within polish_outer_iterations, the settled state returns and a last
+// pass takes it to the target (ImplicitSolver::try_settle_tail). Patches off, so that the Newton
+// stages also have the spheres on ≤ 2 contacts to balance and do not finish at once. Checked from
+// the contact records; with polish_ratio 0 the passes go to the target themselves and no tail runs.
+TEST(FrictionalBed, HybridSettlingFinishesByTheDemWhenNewtonDoesNot) {
+  const Material m = Material::preset("acrylic");
+  const Packing p = suite_case(m);
+  ImplicitOptions o = options();
+  o.settle.polish_outer_iterations = 1;
+  const auto r = run_hybrid("suite hybrid, settling tail", p, m, 1e-4, o, 0.0);
+  ASSERT_TRUE(r.converged) << r.message;
+  const auto& s = r.implicit.summary.settle;
+  ASSERT_TRUE(s.ran);
+  EXPECT_DOUBLE_EQ(s.goal_ratio, implicit::SettleOptions{}.polish_ratio);
+  EXPECT_TRUE(s.tail);
+  EXPECT_GT(s.tail_steps, 0);
+  EXPECT_LE(s.tail_steps, s.steps);
+  expect_every_mobile_sphere_balanced(r.implicit.state);
+  const auto j = r.implicit.summary_json();
+  EXPECT_EQ(j["settle"]["tail"], true);
+  EXPECT_EQ(j["options"]["settle_polish_ratio"], implicit::SettleOptions{}.polish_ratio);
+  o.settle.polish_ratio = 0;
+  const auto direct = run_hybrid("suite hybrid, settling to the target", p, m, 1e-4, o, 0.0);
+  ASSERT_TRUE(direct.converged) << direct.message;
+  EXPECT_FALSE(direct.implicit.summary.settle.tail);
+  EXPECT_DOUBLE_EQ(direct.implicit.summary.settle.goal_ratio, o.target_force_ratio);
+  expect_every_mobile_sphere_balanced(direct.implicit.state);
+}
+
 // The polish's linear solves by GMRES on a stale LU (polish.krylov_iterations > 0, an inexact Newton
 // with forcing term polish_krylov_tolerance): the same target on every mobile sphere, with fewer
 // factorisations than polish steps.
@@ -617,7 +647,8 @@ TEST(FrictionalBed, HybridHistoryPolishKeepsTheDemNetworkOnAPolydisperseCrop) {
 
 // The same crop as a large bed is relaxed, the history polish not run (max_spheres 0): the DEM
 // settling passes (SettleOptions; the first moves every sphere, those on ≤ 2 contacts under a
-// drag) balance every sphere on ≥ 3 contacts; the unbalanced ones on fewer end frozen. Checked from
+// drag) balance every sphere on ≥ 3 contacts to the polish ratio and the Newton stages take them to
+// the target; the unbalanced ones on fewer end frozen. Checked from
 // the contact records: the balance (the frozen spheres excused, and each of them on ≤ 2 contacts),
 // the network against the DEM's state at the switch, and how far the passes moved the spheres.
 TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
@@ -661,23 +692,29 @@ TEST(FrictionalBed, HybridSettlesAPolydisperseCropByTheDem) {
       bearing_common += shared;
     }
   }
+  double fn_lost = 0;
   for (const auto& [key, f] : dem) {  // bearing DEM contacts the hybrid lost
     bool kept = false;
     for (const auto& c : r.implicit.state.contacts) kept = kept || (c.i == key.first && c.j == key.second);
     bearing += !kept && f >= 1e-3 * mean_fn;
+    if (!kept) fn_lost = std::max(fn_lost, f);
   }
   std::printf("  settling: %d passes (free first: %d), %lld steps, %zu spheres, %zu frozen, max displacement %.3e d; "
               "contacts: DEM %zu, hybrid %zu, %zu common; bearing (F_n >= 1e-3 <F_n>) %zu of %zu in both; gained ones "
-              "at most %.2e <F_n>\n",
+              "at most %.2e <F_n>, lost ones at most %.2e\n",
               s.settle.passes, s.settle.free_pass, static_cast<long long>(s.settle.steps), s.settle.spheres, s.settle.frozen,
               s.settle.max_displacement, dem.size(), r.implicit.state.contacts.size(), common, bearing_common, bearing,
-              fn_new / mean_fn);
+              fn_new / mean_fn, fn_lost / mean_fn);
   EXPECT_TRUE(s.settle.free_pass);
   EXPECT_GE(static_cast<double>(common), 0.995 * static_cast<double>(dem.size()));
+  // The contacts lost, like those gained, are light: spheres on few contacts at the scale of their
+  // weight.
+  EXPECT_LT(fn_lost, 1e-3 * mean_fn);
   EXPECT_GE(static_cast<double>(bearing_common), 0.995 * static_cast<double>(bearing));
   EXPECT_LT(fn_new, 1e-3 * mean_fn);
   EXPECT_LT(s.settle.max_displacement, 0.1);
-  // The stage's own account of the change agrees: the DEM's contacts, their normal forces kept.
+  // The stage's own account of the change agrees: the DEM's contacts, their normal forces kept. It
+  // is taken where the passes end (at SettleOptions::polish_ratio), before the Newton stages finish.
   EXPECT_EQ(s.settle.contacts_in, dem.size());
   EXPECT_EQ(s.settle.contacts_common, common);
   EXPECT_LT(s.settle.mean_normal_change, 1e-3);

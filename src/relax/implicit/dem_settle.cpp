@@ -89,7 +89,8 @@ void report(const SolveContext& ctx, const DemSettleOutcome& o, const dem::DemSy
 
 }  // namespace
 
-DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile_in, bool drag_few, double mean_force) {
+DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile_in, bool drag_few, double mean_force,
+                               double target) {
   BedState& bed = ctx.bed;
   const SettleOptions& o = ctx.opt.settle;
   const auto t0 = Clock::now();
@@ -108,7 +109,6 @@ DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobil
   const double tau = drag_few ? o.underconstrained_drag_steps * dem.dt() : 0.0;
   Worst worst = check_pass(dem, mean_force, tau);
   out.ratio_in = out.ratio_out = worst.ratio;
-  const double target = ctx.opt.target_force_ratio;
   const std::int64_t check = o.check_every;
   int held = 0, flat = 0;
   double best = out.ratio_in, last_report = 0;

@@ -10,7 +10,7 @@
 // What: the DEM (explicit/dem.hpp: the same contact law) from the bed's positions and springs at
 // rest, with the spheres of `mobile` free and the others fixed, and the tangential dashpot of
 // SettleOptions (by default none on a sliding contact, so a creeping sphere slides on to where its
-// cones hold it), until the static law balances each mobile sphere to the solve's target: max(|F_i|,
+// cones hold it), until the static law balances each mobile sphere to the pass's target: max(|F_i|,
 // |τ_i|/R) ≤ target × ⟨|F_c|⟩ of the whole bed at the pass's start (the bed's own ratio, not the
 // DEM's over its mobile spheres), at hold_checks successive checks. Their positions and springs
 // then replace the bed's.
@@ -35,8 +35,9 @@ struct DemSettleOutcome {
 
 // Moves the active spheres of `mobile` by the DEM, the rest fixed; with `drag_few`, each while it is on
 // ≤ 2 contacts under the drag of SettleOptions::underconstrained_drag_steps; `mean_force` is the bed's ⟨|F_c|⟩
-// that the ratios are taken in. The bed is left at the DEM's last state, its springs committed,
-// whatever the end.
-DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile, bool drag_few, double mean_force);
+// that the ratios are taken in, `target` the ratio the pass balances to. The bed is left at the DEM's
+// last state, its springs committed, whatever the end.
+DemSettleOutcome settle_by_dem(SolveContext& ctx, const std::vector<bool>& mobile, bool drag_few, double mean_force,
+                               double target);
 
 }  // namespace packrelax::implicit::detail

@@ -144,6 +144,8 @@ void ImplicitOptions::validate() const {
     fail("settle_check_every, settle_hold_checks and settle_stall_checks must be >= 1");
   if (!(std::isfinite(settle.handover_ratio) && settle.handover_ratio >= 0) || settle.handover_checks < 1)
     fail("settle_handover_ratio must be >= 0 and settle_handover_checks >= 1");
+  if (!(std::isfinite(settle.polish_ratio) && settle.polish_ratio >= 0) || settle.polish_outer_iterations < 1)
+    fail("settle_polish_ratio must be >= 0 and settle_polish_outer_iterations >= 1");
   if (!(std::isfinite(settle.underconstrained_drag_steps) && settle.underconstrained_drag_steps >= 0))
     fail("settle_underconstrained_drag_steps must be >= 0 (0: the spheres on <= 2 contacts are fixed)");
   settle.integrator.validate();
@@ -203,6 +205,8 @@ nlohmann::json ImplicitOptions::to_json() const {
   j["settle_stall_checks"] = settle.stall_checks;
   j["settle_handover_ratio"] = settle.handover_ratio;
   j["settle_handover_checks"] = settle.handover_checks;
+  j["settle_polish_ratio"] = settle.polish_ratio;
+  j["settle_polish_outer_iterations"] = settle.polish_outer_iterations;
   j["settle_underconstrained_drag_steps"] = settle.underconstrained_drag_steps;
   j["settle_tangential_dashpot"] = contact::to_string(settle.tangential_dashpot);
   j["pseudo_transient"] = to_string(transient.mode);

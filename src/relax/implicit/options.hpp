@@ -188,6 +188,17 @@ struct SettleOptions {
   // drag's terminal speed and keep its neighbours unbalanced.
   double handover_ratio = 1e-6;
   int handover_checks = 100;
+  // The passes balance the spheres on ≥ 3 contacts to max(polish_ratio, the solve's target), and the
+  // Newton stages take the bed from there to the target: near balance, with the spheres on ≤ 2
+  // contacts frozen, the consistent Newton step converges in a few iterations where the DEM decays
+  // slowly along the bed's soft modes (with `--shell 1.4` on the polydisperse sample, from 1e-7 to
+  // 1e-10: 3 Newton iterations in 4 s against ~85 000 DEM steps in ~35 s, to the same state within
+  // 1e-9 of the normal forces). Should the Newton
+  // stages not converge within polish_outer_iterations outer iterations, the settled state returns
+  // and a pass takes it on to the target by the DEM (ImplicitSolver::settle_tail). 0: the passes go
+  // to the target themselves.
+  double polish_ratio = 1e-7;
+  int polish_outer_iterations = 3;
   // The DEM's integrator (the hybrid route gives its own; gravity is ImplicitOptions::gravity) and
   // its tangential dashpot, which replaces the integrator's. OffWhileSliding (LIGGGHTS's convention)
   // by default: a sphere on sliding contacts then slides freely to where its cones hold it instead

@@ -135,6 +135,9 @@ void ImplicitSolver::run_stage1() {
     const int flat = near_balance ? std::max(stall_.no_improve, stall_.no_progress) : stall_.no_improve;
     const bool stuck = flat >= std::max(2, opt_.stall_outer_iterations / 2) ||
                        (outer_in_step_ > 0 && outer_in_step_ % opt_.rattlers.patience == 0);
+    // After a settling that stopped at its polish ratio: the DEM takes the settled state on to the
+    // target when the Newton stages are stuck or have had polish_outer_iterations.
+    if ((stuck || outer_ >= opt_.settle.polish_outer_iterations) && try_settle_tail()) continue;
     // Stuck, first fallback: the pseudo-transient resumes from here (the state reached is a point
     // of the path: its springs are committed). Not an outer iteration.
     if (stuck && restarts_left_ > 0 && step_ == load_steps_) {
@@ -147,8 +150,8 @@ void ImplicitSolver::run_stage1() {
       --outer_;
       continue;
     }
-    if (stall_.no_improve >= opt_.stall_outer_iterations) return finish(StopReason::Stalled);
-    if (outer_ >= opt_.max_outer_iterations) return finish(StopReason::MaxOuterIterations);
+    if (stall_.no_improve >= opt_.stall_outer_iterations && !try_settle_tail()) return finish(StopReason::Stalled);
+    if (outer_ >= opt_.max_outer_iterations && !try_settle_tail()) return finish(StopReason::MaxOuterIterations);
     // The lagged Newton until it converges slowly, then the consistent polish; a polish pass that
     // stalls or fails hands over to a patch round (the polish resumes after it), or else back to the
     // lagged Newton for polish.cooldown iterations.
@@ -158,6 +161,7 @@ void ImplicitSolver::run_stage1() {
     }
     // Above the ceiling the lagged iteration is not used again: the transient resumes while it can.
     if (lagged_blocked_) {
+      if (try_settle_tail()) continue;
       if (restarts_left_ > 0) {
         restart_transient();
         --outer_;
@@ -166,6 +170,7 @@ void ImplicitSolver::run_stage1() {
       return finish(StopReason::Stalled);
     }
     if (!lagged_iteration(lambda, r)) {
+      if (try_settle_tail()) continue;
       const bool non_finite = newton_failure_.termination == newton::Termination::NonFinite;
       return finish(non_finite ? StopReason::NewtonNonFinite : StopReason::NewtonFactorizationFailed);
     }
@@ -209,7 +214,9 @@ void ImplicitSolver::run_settle() {
   bed_.rebuild_pairs();
   const ForceEvaluation f_start = bed_.forces(1.0);
   const double r_start = f_start.ratio();
-  const DemSettleEnd last = settle_passes();
+  const double goal = std::max(opt_.target_force_ratio, opt_.settle.polish_ratio);
+  S.goal_ratio = goal;
+  const DemSettleEnd last = settle_passes(goal);
   if (!S.balanced && S.squeezed == 0 && last != DemSettleEnd::Stopped) {
     run_history_polish();  // near balance now: the polish's linearised steps may reach the target
     S.balanced = res_.summary.history_polish.end == HistoryPolishEnd::Target;
@@ -225,6 +232,7 @@ void ImplicitSolver::run_settle() {
   if (S.balanced) {
     polished_ = bed_.snapshot();
     polished_frozen_ = bed_.frozen_few;
+    tail_pending_ = goal > opt_.target_force_ratio && S.ratio_out > opt_.target_force_ratio;
     const double g = opt_.history_polish.max_ratio_growth;
     if (g > 0 && f.ratio() > g * start_ratio_) S.frozen = bed_.freeze_underconstrained(f, false);
     return;
@@ -241,12 +249,12 @@ void ImplicitSolver::run_settle() {
 // neighbour's load (on the 4 d shell of the polydisperse sample, 8 spheres, one at 6.5 ⟨F_c⟩).
 // Moved by a further pass they roll in their cages and the pass stalls (measured: 7 left after
 // 200 000 steps), so no pass follows one that squeezed a sphere. Returns how the last pass ended.
-DemSettleEnd ImplicitSolver::settle_passes() {
+DemSettleEnd ImplicitSolver::settle_passes(double goal) {
   SettleSummary& S = res_.summary.settle;
   DemSettleEnd last = DemSettleEnd::NoMobileSphere;
   const bool free_first = opt_.settle.underconstrained_drag_steps > 0;
   for (int pass = 0;; ++pass) {
-    const SettleCheck c = settle_check();
+    const SettleCheck c = settle_check(goal);
     if (pass == 0) S.ratio_in = c.ratio;
     const bool after_free = pass == 1 && free_first && last != DemSettleEnd::Stopped;
     const bool more = pass == 0 || (c.squeezed == 0 && (last == DemSettleEnd::Balanced || after_free));
@@ -254,7 +262,7 @@ DemSettleEnd ImplicitSolver::settle_passes() {
     // The first pass moves the spheres on ≤ 2 contacts too (under their drag), when asked.
     const bool free = pass == 0 && free_first;
     const std::vector<bool> mobile = free ? std::vector<bool>(bed_.n, true) : c.moved;
-    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, c.mean_force);
+    const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, c.mean_force, goal);
     log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
              o.seconds, StageEvent::Settled);
     ++S.passes;
@@ -269,7 +277,7 @@ DemSettleEnd ImplicitSolver::settle_passes() {
 
 // The balance of the settled state (rebuilds the pair list); fills the summary's ratio_out,
 // squeezed and balanced.
-ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
+ImplicitSolver::SettleCheck ImplicitSolver::settle_check(double goal) {
   SettleSummary& S = res_.summary.settle;
   const double g = opt_.history_polish.max_ratio_growth;
   const double squeeze = g > 0 ? g * start_ratio_ : std::numeric_limits<double>::infinity();
@@ -284,7 +292,7 @@ ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
     if (c.moved[i]) c.ratio = std::max(c.ratio, ri);
     else c.squeezed += ri > squeeze;
   }
-  c.balanced = c.ratio <= opt_.target_force_ratio && c.squeezed == 0;
+  c.balanced = c.ratio <= goal && c.squeezed == 0;
   S.ratio_out = c.ratio;
   S.squeezed = c.squeezed;
   S.balanced = c.balanced;
@@ -300,6 +308,37 @@ ImplicitSolver::SettleCheck ImplicitSolver::settle_check() {
 void ImplicitSolver::freeze_settled() {
   bed_.rebuild_pairs();
   res_.summary.settle.frozen += bed_.freeze_underconstrained(bed_.forces(1.0), false);
+}
+
+// The settling's fallback when it stopped at SettleOptions::polish_ratio and the Newton stages have
+// not taken the bed on to the target: the settled state returns, a pass moves its spheres on ≥ 3
+// contacts (those on fewer fixed) until the static law balances them to the target, and the
+// unbalanced spheres on ≤ 2 contacts are frozen as after the passes. Once per solve; false when it
+// does not apply or there is no time left for it.
+bool ImplicitSolver::try_settle_tail() {
+  if (!tail_pending_ || !polished_ || ctx_.out_of_time()) return false;
+  tail_pending_ = false;
+  SettleSummary& S = res_.summary.settle;
+  const auto t0 = Clock::now();
+  bed_.restore(*polished_);
+  bed_.frozen_few = polished_frozen_;
+  const SettleCheck c = settle_check(opt_.target_force_ratio);
+  const DemSettleOutcome o = settle_by_dem(ctx_, c.moved, false, c.mean_force, opt_.target_force_ratio);
+  log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
+           o.seconds, StageEvent::Settled);
+  S.tail = true;
+  S.tail_steps = o.steps;
+  S.steps += o.steps;
+  ++S.passes;
+  if (settle_check(opt_.target_force_ratio).balanced) {
+    polished_ = bed_.snapshot();
+    polished_frozen_ = bed_.frozen_few;
+    if (opt_.patches.fraction > 0 && S.free_pass) freeze_settled();  // as after the passes (run_stage1)
+  }
+  S.seconds += since(t0);
+  stall_.reset();
+  lagged_.reset();
+  return true;
 }
 
 // After a history polish that balanced its spheres: the stages after it (which deal with the spheres

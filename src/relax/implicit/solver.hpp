@@ -52,7 +52,7 @@ class ImplicitSolver {
   void run_history_polish();
   void return_to_polished_state();
   void run_settle();
-  DemSettleEnd settle_passes();
+  DemSettleEnd settle_passes(double goal);
   struct SettleCheck {
     std::vector<bool> moved;   // the active spheres on ≥ 3 contacts
     double ratio = 0;          // their max ratio
@@ -60,8 +60,9 @@ class ImplicitSolver {
     bool balanced = false;
     double mean_force = 0;     // the bed's ⟨|F_c|⟩, the unit of the passes' ratios
   };
-  SettleCheck settle_check();
+  SettleCheck settle_check(double goal);
   void freeze_settled();
+  bool try_settle_tail();
   void tighten_ceiling();
   void run_transient(double switch_ratio, bool record_start);
   void restart_transient();
@@ -93,6 +94,7 @@ class ImplicitSolver {
   double start_ratio_ = 0;  // the true ratio the solve started from (set_ceiling, or the history polish)
   std::optional<BedSnapshot> polished_;  // the history polish's state, when it balanced its spheres
   std::vector<bool> polished_frozen_;     // ... and the spheres frozen then
+  bool tail_pending_ = false;  // the settling stopped at SettleOptions::polish_ratio, above the target
   int restarts_left_ = 0;
   bool lagged_blocked_ = false;  // a lagged iteration went above the ceiling: not used again
   ForceEvaluation reference_;  // the kernel's forces at the current reference

@@ -241,7 +241,8 @@ nlohmann::json settle_json(const SettleSummary& s, const ImplicitOptions& o) {
   j.update({{"balanced", s.balanced}, {"end", s.end}, {"passes", s.passes}, {"free_pass", s.free_pass},
             {"underconstrained_drag_steps", o.settle.underconstrained_drag_steps}, {"steps", s.steps}, {"spheres", s.spheres},
             {"frozen", s.frozen}, {"squeezed", s.squeezed}, {"ratio_in", s.ratio_in}, {"ratio_out", s.ratio_out},
-            {"max_displacement_d", s.max_displacement}, {"contacts_in", s.contacts_in},
+            {"max_displacement_d", s.max_displacement}, {"goal_ratio", s.goal_ratio}, {"tail", s.tail},
+            {"tail_steps", s.tail_steps}, {"contacts_in", s.contacts_in},
             {"contacts_out", s.contacts_out}, {"contacts_common", s.contacts_common},
             {"mean_normal_change", s.mean_normal_change}, {"seconds", s.seconds},
             {"tangential_dashpot", contact::to_string(o.settle.tangential_dashpot)}});

@@ -168,7 +168,7 @@ struct HistoryPolishSummary {
 // The DEM settling (SettleOptions, dem_settle.hpp), when it ran.
 struct SettleSummary {
   bool ran = false;
-  bool balanced = false;          // every active sphere on ≥ 3 contacts at the target, none squeezed
+  bool balanced = false;          // every active sphere on ≥ 3 contacts at goal_ratio, none squeezed
   std::string end;                // how the last pass ended (dem_settle.hpp)
   int passes = 0;
   bool free_pass = false;         // the first pass moved the spheres on ≤ 2 contacts too
@@ -177,6 +177,9 @@ struct SettleSummary {
   std::size_t frozen = 0;         // unbalanced spheres on ≤ 2 contacts frozen after the passes
   std::size_t squeezed = 0;       // spheres on ≤ 2 contacts above the tightened ceiling after the last pass
   double ratio_in = 0, ratio_out = 0;  // max force-or-torque ratio over the active spheres on ≥ 3 contacts
+  double goal_ratio = 0;          // what the passes balanced to: max(target, SettleOptions::polish_ratio)
+  bool tail = false;              // the Newton stages did not finish, and a pass took the bed to the target
+  std::int64_t tail_steps = 0;
   double max_displacement = 0;    // [d], over all passes
   // The contact network before the passes and after them (and the history polish after them):
   // contacts, those in both, and Σ|ΔF_n| / Σ F_n over those in both.
