@@ -99,6 +99,7 @@ void bind_packing(py::module_& m);
 void bind_state(py::module_& m);
 void bind_relax(py::module_& m);
 void bind_analyze(py::module_& m);
+void bind_compare(py::module_& m);
 
 // Raises KeyboardInterrupt(message) with the attribute .state = `state`.
 [[noreturn]] void raise_interrupted(const std::string& message, py::object state);

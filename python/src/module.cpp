@@ -23,7 +23,8 @@ PYBIND11_MODULE(packrelax, m) {
 
 read_packing / Packing give a packing in SI units, select chooses the fixed shell, relax relaxes
 the mobile spheres by the explicit, implicit or hybrid route, analyze computes the paper's
-quantities, StaticState.write writes the CLI's run directory. Options are the CLI's, with '_'
+quantities, compare compares two states contact by contact, StaticState.write writes the CLI's
+run directory. Options are the CLI's, with '_'
 for '-'. Bad input raises InputError (a ValueError) with the CLI's message.)";
   m.attr("__version__") = PACKRELAX_VERSION;
   py::register_exception<packrelax::InputError>(m, "InputError", PyExc_ValueError);
@@ -31,4 +32,5 @@ for '-'. Bad input raises InputError (a ValueError) with the CLI's message.)";
   bind_state(m);
   bind_relax(m);
   bind_analyze(m);
+  bind_compare(m);
 }

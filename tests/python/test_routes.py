@@ -112,3 +112,18 @@ def test_threads_give_the_clis_numbers_for_the_same_count(tmp_path, sample):
     cli("relax", SAMPLE, *SAMPLE_ARGS, "--mode", "explicit", "--threads", 2, "-o", tmp_path / "cli")
     packrelax.relax(sample, mode="explicit", threads=2, out=str(tmp_path / "py"))
     compare_directories(tmp_path / "cli", tmp_path / "py")
+
+
+def test_compare_is_the_clis(runs, tmp_path):
+    (base_e, state_e), (base_h, state_h) = runs["explicit"], runs["hybrid"]
+    out = tmp_path / "compare.json"
+    cli("compare", base_e / "cli", base_h / "cli", "-o", out)
+    with open(out) as f:
+        expected = json.load(f)
+    result = packrelax.compare(state_e, state_h)
+    for key in ("contacts", "bearing", "threshold", "displacement_d", "same_input", "normal_force"):
+        assert result[key] == pytest.approx(expected[key], rel=1e-12), key
+    assert result["contacts"]["common"] > 0.9 * result["contacts"]["a"]
+    assert packrelax.compare(state_h, state_h)["contacts"]["common_over_union"] == 1.0
+    with pytest.raises(packrelax.InputError, match="q epsilon"):
+        packrelax.compare(state_e, state_h, q_epsilon=2.0)
