@@ -161,15 +161,15 @@ struct HistoryPolishOptions {
 // balance the spheres on ≥ 3 contacts (a bed above HistoryPolishOptions::max_spheres, a step that
 // failed). A first pass moves every active sphere, each one while it is on ≤ 2 contacts under a drag
 // (underconstrained_drag_steps), and hands over near balance; the passes after it move the active
-// spheres on ≥ 3 contacts, those on fewer fixed, until the static law balances each to the target
-// (a pass can give a sphere a third contact, which the next pass then moves too). Once every sphere
+// spheres on ≥ 3 contacts, those on fewer fixed, until the static law balances each to
+// max(target, polish_ratio), from where the Newton stages go on (a pass can give a sphere a third contact, which the next pass then moves too). Once every sphere
 // on ≥ 3 contacts is balanced, the unbalanced ones on ≤ 2 are frozen where they are; if the passes
 // do not get there, the bed returns to where they started.
 struct SettleOptions {
   int rounds = 3;                     // passes at most (0: off)
   std::int64_t max_steps = 400'000;   // DEM steps per pass, at most
   int check_every = 100;              // DEM steps between balance checks
-  int hold_checks = 3;                // successive checks at the target that end a pass
+  int hold_checks = 3;                // successive checks at the pass's goal that end a pass
   // A pass also ends when its max ratio has not fallen 10 % below its best for this many checks: a
   // sphere left creeping on its normal dashpots (on the perturbed cylinder of the tests, at 1.6e-9
   // after 255 000 steps). The window is long because the max ratio of a large bed can stay near its
@@ -195,7 +195,7 @@ struct SettleOptions {
   // 1e-10: 3 Newton iterations in 4 s against ~85 000 DEM steps in ~35 s, to the same state within
   // 1e-9 of the normal forces). Should the Newton
   // stages not converge within polish_outer_iterations outer iterations, the settled state returns
-  // and a pass takes it on to the target by the DEM (ImplicitSolver::settle_tail). 0: the passes go
+  // and a pass takes it on to the target by the DEM (ImplicitSolver::try_settle_tail). 0: the passes go
   // to the target themselves.
   double polish_ratio = 1e-7;
   int polish_outer_iterations = 3;

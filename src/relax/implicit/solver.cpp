@@ -196,12 +196,12 @@ void ImplicitSolver::run_history_polish() {
 }
 
 // When the history polish did not balance the spheres on ≥ 3 contacts: DEM settling passes
-// (SettleOptions, dem_settle.hpp), until every active sphere on ≥ 3 contacts is at the target (a
-// pass that ends balanced is followed by another while one has gained a third contact), then the
-// history polish again where a pass stalled. Once they are balanced, the state is kept as a
-// polished one: the stages after it work on the spheres on ≤ 2 contacts under the tightened
-// ceiling, and those they do not balance are frozen (return_to_polished_state) — at once when the
-// bed is already above that ceiling. A settled state that is not balanced is kept only if the whole
+// (SettleOptions, dem_settle.hpp), until every active sphere on ≥ 3 contacts is at the goal,
+// max(target, polish_ratio) (a pass that ends balanced is followed by another while one has gained
+// a third contact), then the history polish again where a pass stalled. Once they are balanced,
+// the state is kept as a polished one: the stages after it work on the spheres on ≤ 2 contacts
+// under the tightened ceiling, and those they do not balance are frozen (return_to_polished_state)
+// — at once when the bed is already above that ceiling. A settled state that is not balanced is kept only if the whole
 // bed is below the ratio the passes started from. The ceiling does not apply to the passes: it
 // guards the DEM's state against the Newton stages, and the passes are the DEM.
 void ImplicitSolver::run_settle() {
@@ -243,8 +243,8 @@ void ImplicitSolver::run_settle() {
   bed_.rebuild_pairs();
 }
 
-// The passes of run_settle; fills its summary. Balanced: every active sphere on ≥ 3 contacts at the
-// target, and none on ≤ 2 above the tightened ceiling. Such a "squeezed" sphere was fixed during a
+// The passes of run_settle; fills its summary. Balanced: every active sphere on ≥ 3 contacts at
+// `goal`, and none on ≤ 2 above the tightened ceiling. Such a "squeezed" sphere was fixed during a
 // pass while a neighbour moved onto it: it would be frozen as a rigid support carrying that
 // neighbour's load (on the 4 d shell of the polydisperse sample, 8 spheres, one at 6.5 ⟨F_c⟩).
 // Moved by a further pass they roll in their cages and the pass stalls (measured: 7 left after
