@@ -61,8 +61,9 @@ void check_same_spheres(const StaticState& a, const StaticState& b) {
 }
 
 // Contacts: common, union, bearing, normal-force change, threshold kept.
-void compare_contacts(const StaticState& a, const StaticState& b, const CompareOptions& o, StateComparison& r) {
-  const auto ma = contact_map(a, in_scope(a)), mb = contact_map(b, in_scope(b));
+void compare_contacts(const StaticState& a, const StaticState& b, const std::vector<char>& scope_a,
+                      const std::vector<char>& scope_b, const CompareOptions& o, StateComparison& r) {
+  const auto ma = contact_map(a, scope_a), mb = contact_map(b, scope_b);
   r.contacts_a = ma.size();
   r.contacts_b = mb.size();
   const double bear_a = o.bearing_fraction * mean_normal_force(ma), bear_b = o.bearing_fraction * mean_normal_force(mb);
@@ -127,10 +128,10 @@ StateComparison compare_states(const StaticState& a, const StaticState& b, const
   options.validate();
   check_same_spheres(a, b);
   StateComparison r;
-  compare_contacts(a, b, options, r);
+  const auto sa = in_scope(a), sb = in_scope(b);
+  compare_contacts(a, b, sa, sb, options, r);
   compare_displacements(a, b, r);
   r.epsilons = options.epsilons;
-  const auto sa = in_scope(a), sb = in_scope(b);
   for (const double e : options.epsilons) {
     r.q_a.push_back(slip_fraction(a.contacts, sa, a.material.friction, e).q);
     r.q_b.push_back(slip_fraction(b.contacts, sb, b.material.friction, e).q);

@@ -263,16 +263,21 @@ DemSettleEnd ImplicitSolver::settle_passes(double goal) {
     const bool free = pass == 0 && free_first;
     const std::vector<bool> mobile = free ? std::vector<bool>(bed_.n, true) : c.moved;
     const DemSettleOutcome o = settle_by_dem(ctx_, mobile, free, c.mean_force, goal);
-    log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
-             o.seconds, StageEvent::Settled);
-    ++S.passes;
-    S.steps += o.steps;
+    record_settle_pass(c.ratio, o);
     last = o.end;
     S.free_pass = S.free_pass || free;
     S.end = to_string(o.end);
     if (pass == 0) S.spheres = o.mobile;
     S.max_displacement = std::max(S.max_displacement, o.max_displacement);
   }
+}
+
+// One settling pass in the stage log and the summary's pass and step counts.
+void ImplicitSolver::record_settle_pass(double ratio_in, const DemSettleOutcome& o) {
+  log_.add(Stage::Settle, ratio_in, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
+           o.seconds, StageEvent::Settled);
+  ++res_.summary.settle.passes;
+  res_.summary.settle.steps += o.steps;
 }
 
 // The balance of the settled state (rebuilds the pair list); fills the summary's ratio_out,
@@ -324,12 +329,9 @@ bool ImplicitSolver::try_settle_tail() {
   bed_.frozen_few = polished_frozen_;
   const SettleCheck c = settle_check(opt_.target_force_ratio);
   const DemSettleOutcome o = settle_by_dem(ctx_, c.moved, false, c.mean_force, opt_.target_force_ratio);
-  log_.add(Stage::Settle, c.ratio, o.ratio_out, static_cast<int>(std::min<std::int64_t>(o.steps, std::numeric_limits<int>::max())),
-           o.seconds, StageEvent::Settled);
+  record_settle_pass(c.ratio, o);
   S.tail = true;
   S.tail_steps = o.steps;
-  S.steps += o.steps;
-  ++S.passes;
   if (settle_check(opt_.target_force_ratio).balanced) {
     polished_ = bed_.snapshot();
     polished_frozen_ = bed_.frozen_few;

@@ -53,6 +53,7 @@ class ImplicitSolver {
   void return_to_polished_state();
   void run_settle();
   DemSettleEnd settle_passes(double goal);
+  void record_settle_pass(double ratio_in, const DemSettleOutcome& o);
   struct SettleCheck {
     std::vector<bool> moved;   // the active spheres on ≥ 3 contacts
     double ratio = 0;          // their max ratio
